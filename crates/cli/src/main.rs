@@ -1,0 +1,2 @@
+//! The `cvdt` command-line mesher (contract in DESIGN.md).
+fn main() {}

@@ -1,0 +1,16 @@
+//! Developer commands, run as `cargo xtask <task>` (alias in `.cargo/config.toml`).
+//!
+//! A plain subcommand match in the rust-analyzer style: each task is a function.
+
+use anyhow::{bail, Result};
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.first().map(String::as_str) {
+        Some("help") | None => {
+            println!("cargo xtask <task>\n\ntasks:\n  help    this text");
+            Ok(())
+        }
+        Some(other) => bail!("unknown xtask `{other}`; run `cargo xtask help`"),
+    }
+}

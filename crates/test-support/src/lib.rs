@@ -1,0 +1,1 @@
+//! Test support: generators of closed triangulated surfaces (torus, nested spheres, boxes with cavities, thin plates with holes, thin-walled boxes, slivery surfaces) and random point sets with fixed seeds.

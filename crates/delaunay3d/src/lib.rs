@@ -1,1 +1,312 @@
-//! Delaunay kernel: spatial sort (BRIO + Hilbert), point location, incremental (constrained) Bowyer–Watson insertion.
+//! Exact incremental 3D Delaunay tetrahedralization.
+//!
+//! Bowyer–Watson insertion (Bowyer 1981, Watson 1981) on [`TetMesh`], the
+//! hull closed by the vertex at infinity, points inserted in BRIO order
+//! (Amenta–Choi–Rote) with Hilbert-sorted rounds ([`sort`]), located by a
+//! stochastic visibility walk (Devillers–Pion–Teillaud 2002) from the last
+//! created tetrahedron. The conflict region is grown with an explicit stack
+//! using the exact, symbolically perturbed in-sphere test of
+//! `cvdt-predicates`, so that degenerate input (lattices, cospherical points)
+//! gives a valid Delaunay tetrahedralization whose every decision is exact.
+//!
+//! Constrained insertion: a cavity never crosses a face marked constrained
+//! in the mesh, so recovered surface triangles survive interior insertion
+//! (the mesh is then constrained Delaunay: locally Delaunay across every
+//! unconstrained face).
+
+mod insert;
+pub mod sort;
+
+pub use insert::{locate, Location};
+
+use cvdt_predicates::{orient3d, validate_points, CoordinateError, Sign};
+use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, VertKind, FACE_VERTS};
+use glam::DVec3;
+
+/// Why a tetrahedralization could not be built or a point not inserted.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// A coordinate is NaN, infinite or out of the exact range.
+    #[error(transparent)]
+    Coordinate(#[from] CoordinateError),
+    /// Fewer than four distinct points.
+    #[error("need at least 4 distinct points, got {distinct}")]
+    TooFewPoints {
+        /// Distinct points found.
+        distinct: usize,
+    },
+    /// Every point lies on one line.
+    #[error("all points are collinear: there is no tetrahedralization")]
+    Collinear,
+    /// Every point lies in one plane.
+    #[error("all points are coplanar: there is no tetrahedralization")]
+    Coplanar,
+    /// The point lies exactly on a constrained face: split the face instead.
+    #[error("point {point:?} lies on a constrained face of tetrahedron {tet}")]
+    OnConstraint {
+        /// The point.
+        point: [f64; 3],
+        /// A tetrahedron with that face.
+        tet: u32,
+    },
+}
+
+/// What happened to the input points.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct InsertReport {
+    /// Points inserted as vertices.
+    pub inserted: usize,
+    /// Points equal to an earlier point: `(input index, the vertex it equals)`.
+    pub duplicates: Vec<(u32, VertId)>,
+}
+
+/// The result of [`Delaunay::insert`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Inserted {
+    /// A new vertex.
+    New(VertId),
+    /// The point equals this existing vertex; nothing changed.
+    Duplicate(VertId),
+}
+
+/// An incremental Delaunay tetrahedralization: the mesh plus the scratch
+/// state of the insertion kernel (stamps, stacks), reused across insertions
+/// so that the hot loop does not allocate.
+#[derive(Clone, Debug)]
+pub struct Delaunay {
+    mesh: TetMesh,
+    /// Per-tetrahedron stamp: `2s` in the cavity of insertion `s`, `2s+1`
+    /// tested and outside.
+    mark: Vec<u32>,
+    stamp: u32,
+    last: TetId,
+    cavity: Vec<TetId>,
+    stack: Vec<TetId>,
+    boundary: Vec<TetFace>,
+    new_tets: Vec<TetId>,
+    star: Vec<insert::StarFace>,
+    edge_table: Vec<(u32, u64, TetFace)>,
+}
+
+impl Delaunay {
+    /// Start from a mesh that already is a (constrained) Delaunay
+    /// tetrahedralization closed by the vertex at infinity, e.g. a stored
+    /// boundary tetrahedralization.
+    pub fn from_mesh(mesh: TetMesh) -> Delaunay {
+        let last = mesh.live_tets().next().unwrap_or(TetId::NONE);
+        Delaunay {
+            mark: vec![0; mesh.num_tet_slots()],
+            mesh,
+            stamp: 0,
+            last,
+            cavity: Vec::new(),
+            stack: Vec::new(),
+            boundary: Vec::new(),
+            new_tets: Vec::new(),
+            star: Vec::new(),
+            edge_table: vec![(0, 0, TetFace::NONE); 256],
+        }
+    }
+
+    /// The Delaunay tetrahedralization of `points`, which become vertices
+    /// `0..n` in order (duplicates stay as isolated points with no
+    /// tetrahedron, and are reported).
+    ///
+    /// Cost: expected O(n log n) for well-distributed points (BRIO + Hilbert
+    /// order, walking location); one exact predicate per conflict test.
+    pub fn from_points(points: &[DVec3]) -> Result<(TetMesh, InsertReport), Error> {
+        let raw: Vec<[f64; 3]> = points.iter().map(|p| p.to_array()).collect();
+        validate_points(&raw)?;
+        let mut d = Delaunay::from_mesh(TetMesh::with_points(points.to_vec()));
+        let order = sort::brio_order(points, 0xC0FFEE);
+        let report = d.insert_existing(&order)?;
+        Ok((d.into_mesh(), report))
+    }
+
+    /// Insert the mesh's own points `order` (ids into `mesh.points()`), which
+    /// are not yet in any tetrahedron. If the mesh is empty, the first
+    /// non-degenerate four points start it.
+    pub fn insert_existing(&mut self, order: &[u32]) -> Result<InsertReport, Error> {
+        let mut report = InsertReport::default();
+        let mut rest = order;
+        if self.mesh.num_live_tets() == 0 {
+            let used = self.bootstrap(order, &mut report)?;
+            rest = &order[used..];
+        }
+        for &i in rest {
+            if self.mesh.vert_tet(VertId(i)) != TetId::NONE {
+                continue;
+            }
+            match self.insert_vertex(VertId(i), self.last)? {
+                Inserted::New(_) => report.inserted += 1,
+                Inserted::Duplicate(v) => report.duplicates.push((i, v)),
+            }
+        }
+        report.duplicates.sort_unstable();
+        Ok(report)
+    }
+
+    /// Insert a new point near tetrahedron `hint` (any live tetrahedron,
+    /// or [`TetId::NONE`] for the last created one). Respects constrained
+    /// faces. Cost: a walk from the hint plus O(cavity size).
+    pub fn insert(&mut self, p: DVec3, kind: VertKind, hint: TetId) -> Result<Inserted, Error> {
+        validate_points(&[p.to_array()])?;
+        let v = self.mesh.push_point(p, kind);
+        let r = self.insert_vertex(v, hint);
+        if !matches!(r, Ok(Inserted::New(_))) {
+            self.mesh.pop_point();
+        }
+        r
+    }
+
+    /// Find the tetrahedron containing `p`, walking from `hint` (see [`locate`]).
+    pub fn locate(&mut self, p: DVec3, hint: TetId) -> Location {
+        let hint = if hint == TetId::NONE { self.last } else { hint };
+        locate(&self.mesh, p, hint)
+    }
+
+    /// The mesh.
+    pub fn mesh(&self) -> &TetMesh {
+        &self.mesh
+    }
+
+    /// Mutable access to the mesh, for stages that mark constraints or
+    /// regions. Operations that change tetrahedra must keep the invariants.
+    pub fn mesh_mut(&mut self) -> &mut TetMesh {
+        &mut self.mesh
+    }
+
+    /// The mesh, giving up the kernel state.
+    pub fn into_mesh(self) -> TetMesh {
+        self.mesh
+    }
+
+    /// The last tetrahedron created (a good walk start for a nearby point).
+    pub fn last(&self) -> TetId {
+        self.last
+    }
+
+    /// Build the first tetrahedron (and its four hull tetrahedra) from the
+    /// first four affinely independent points of `order`; the points skipped
+    /// on the way are inserted afterwards. Returns how many of `order` were
+    /// consumed.
+    fn bootstrap(&mut self, order: &[u32], report: &mut InsertReport) -> Result<usize, Error> {
+        let pts = self.mesh.points();
+        let p = |i: u32| pts[i as usize].to_array();
+        let Some(&a) = order.first() else {
+            return Err(Error::TooFewPoints { distinct: 0 });
+        };
+        let mut distinct = 1;
+        let mut b = None;
+        let mut c = None;
+        let mut d = None;
+        for (k, &i) in order.iter().enumerate().skip(1) {
+            match (b, c) {
+                (None, _) => {
+                    if p(i) != p(a) {
+                        b = Some(i);
+                        distinct += 1;
+                    }
+                }
+                (Some(bb), None) => {
+                    if !collinear(&p(a), &p(bb), &p(i)) {
+                        c = Some(i);
+                        distinct += 1;
+                    } else if p(i) != p(a) && p(i) != p(bb) {
+                        distinct += 1;
+                    }
+                }
+                (Some(bb), Some(cc)) => {
+                    if orient3d(&p(a), &p(bb), &p(cc), &p(i)) != Sign::Zero {
+                        d = Some((k, i));
+                        break;
+                    }
+                    distinct += 1;
+                }
+            }
+        }
+        let Some((kd, dd)) = d else {
+            return Err(match (b, c) {
+                _ if distinct < 4 => Error::TooFewPoints { distinct },
+                (Some(_), None) => Error::Collinear,
+                _ => Error::Coplanar,
+            });
+        };
+        let (bb, cc) = (b.expect("set before d"), c.expect("set before d"));
+        let (a, bb, cc, dd) = (VertId(a), VertId(bb), VertId(cc), VertId(dd));
+        let mut t = [a, bb, cc, dd];
+        if orient3d(self.mesh.p(a), self.mesh.p(bb), self.mesh.p(cc), self.mesh.p(dd)) == Sign::Negative {
+            t.swap(0, 1);
+        }
+        let mesh = &mut self.mesh;
+        let inner = mesh.alloc_tet(t);
+        // Hull tetrahedron across face i: the inner tet with vertex i replaced
+        // by infinity, with one transposition so that the infinite side of
+        // the face is positive. Replacing v_i by a point beyond face i flips
+        // the orientation; swapping two finite vertices restores it.
+        let mut hull = [TetId::NONE; 4];
+        for i in 0..4 {
+            let mut h = t;
+            h[i] = VertId::INFINITE;
+            let f = FACE_VERTS[i];
+            h.swap(f[0], f[1]);
+            hull[i] = mesh.alloc_tet(h);
+        }
+        for i in 0..4 {
+            let li = mesh
+                .local_index(hull[i], VertId::INFINITE)
+                .expect("hull tet holds infinity");
+            mesh.link(TetFace::new(inner, i), TetFace::new(hull[i], li));
+        }
+        // Hull tets are adjacent to each other across faces containing infinity.
+        link_by_faces(mesh, &hull);
+        for v in t {
+            mesh.set_vert_tet(v, inner);
+        }
+        self.last = inner;
+        // Points skipped before d (duplicates or coplanar) are inserted later.
+        let skipped: Vec<u32> = order[1..kd]
+            .iter()
+            .copied()
+            .filter(|&i| VertId(i) != bb && VertId(i) != cc)
+            .collect();
+        report.inserted += 4;
+        for i in skipped {
+            match self.insert_vertex(VertId(i), self.last)? {
+                Inserted::New(_) => report.inserted += 1,
+                Inserted::Duplicate(v) => report.duplicates.push((i, v)),
+            }
+        }
+        Ok(kd + 1)
+    }
+}
+
+/// True when `a, b, c` are exactly collinear (every coordinate projection
+/// has zero orientation).
+pub fn collinear(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> bool {
+    use cvdt_predicates::orient2d;
+    (0..3).all(|k| {
+        let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+        orient2d(&[a[i], a[j]], &[b[i], b[j]], &[c[i], c[j]]) == Sign::Zero
+    })
+}
+
+/// Link the faces of a small set of tetrahedra that share vertex triples
+/// (quadratic; only for tiny sets).
+fn link_by_faces(mesh: &mut TetMesh, tets: &[TetId]) {
+    for (x, &s) in tets.iter().enumerate() {
+        for &t in &tets[x + 1..] {
+            for i in 0..4 {
+                let mut fi = mesh.face_verts(s, i);
+                fi.sort_unstable();
+                for j in 0..4 {
+                    let mut fj = mesh.face_verts(t, j);
+                    fj.sort_unstable();
+                    if fi == fj {
+                        mesh.link(TetFace::new(s, i), TetFace::new(t, j));
+                    }
+                }
+            }
+        }
+    }
+}

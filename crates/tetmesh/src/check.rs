@@ -122,7 +122,9 @@ pub enum InvariantError {
         vert: u32,
     },
     /// A non-constrained face whose opposite vertex is inside the circumsphere.
-    #[error("face {face} of tetrahedron {tet} is not locally Delaunay: vertex {vert} is inside its circumsphere")]
+    #[error(
+        "face {face} of tetrahedron {tet} is not locally Delaunay: vertex {vert} is inside its circumsphere"
+    )]
     NotDelaunay {
         /// The tetrahedron.
         tet: u32,
@@ -154,7 +156,8 @@ impl TetMesh {
                     });
                 }
             }
-            let distinct = v[0] != v[1] && v[0] != v[2] && v[0] != v[3] && v[1] != v[2] && v[1] != v[3] && v[2] != v[3];
+            let distinct =
+                v[0] != v[1] && v[0] != v[2] && v[0] != v[3] && v[1] != v[2] && v[1] != v[3] && v[2] != v[3];
             if !distinct || infinite > 1 {
                 return Err(InvariantError::RepeatedVertex {
                     tet: t.0,
@@ -211,9 +214,14 @@ impl TetMesh {
         for v in 0..npts {
             let t = self.vert_tet(VertId(v as u32));
             if t != TetId::NONE
-                && (t.idx() >= self.num_tet_slots() || !self.is_live(t) || !self.tet(t).contains(&VertId(v as u32)))
+                && (t.idx() >= self.num_tet_slots()
+                    || !self.is_live(t)
+                    || !self.tet(t).contains(&VertId(v as u32)))
             {
-                return Err(InvariantError::VertTet { vert: v as u32, tet: t.0 });
+                return Err(InvariantError::VertTet {
+                    vert: v as u32,
+                    tet: t.0,
+                });
             }
         }
         if opts.delaunay {

@@ -189,6 +189,15 @@ impl TetMesh {
         v
     }
 
+    /// Remove the last point, which must be in no tetrahedron (undo of
+    /// [`TetMesh::push_point`]).
+    pub fn pop_point(&mut self) {
+        debug_assert_eq!(self.vert_tet.last(), Some(&TetId::NONE));
+        self.points.pop();
+        self.vert_kind.pop();
+        self.vert_tet.pop();
+    }
+
     /// Move a vertex. The caller restores the orientation and Delaunay
     /// invariants (e.g. by checking every incident tetrahedron first).
     pub fn set_point(&mut self, v: VertId, p: DVec3) {

@@ -99,7 +99,11 @@ impl TetMesh {
         }
         let n = self.adj(t, i);
         let r = self.region(t);
-        let rn = if n == TetFace::NONE { EXTERIOR } else { self.region(n.tet()) };
+        let rn = if n == TetFace::NONE {
+            EXTERIOR
+        } else {
+            self.region(n.tet())
+        };
         r != rn
     }
 
@@ -114,7 +118,11 @@ impl TetMesh {
             }
             for i in 0..4 {
                 let n = self.adj(t, i);
-                let rn = if n == TetFace::NONE { EXTERIOR } else { self.region(n.tet()) };
+                let rn = if n == TetFace::NONE {
+                    EXTERIOR
+                } else {
+                    self.region(n.tet())
+                };
                 if rn != region {
                     out.push(TetFace::new(t, i));
                 }
@@ -135,7 +143,11 @@ impl TetMesh {
             }
             for i in 0..4 {
                 let n = self.adj(t, i);
-                let rn = if n == TetFace::NONE { EXTERIOR } else { self.region(n.tet()) };
+                let rn = if n == TetFace::NONE {
+                    EXTERIOR
+                } else {
+                    self.region(n.tet())
+                };
                 if rn == r {
                     continue;
                 }

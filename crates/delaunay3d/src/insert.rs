@@ -1,0 +1,362 @@
+//! Point location (stochastic visibility walk) and Bowyer–Watson insertion:
+//! conflict region by an explicit stack with exact, symbolically perturbed
+//! in-sphere tests; cavities stop at constrained faces and are shrunk until
+//! star-shaped from the new point; the cavity is re-triangulated as a star,
+//! reusing freed slots, with neighbours matched through a small stamped hash
+//! table (no allocation per insertion once warm).
+
+use crate::{Delaunay, Error, Inserted};
+use cvdt_predicates::{orient3d, Sign};
+use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, FACE_VERTS};
+use glam::DVec3;
+
+/// Where a point lies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Location {
+    /// A finite tetrahedron whose closure contains the point.
+    Inside(TetId),
+    /// A hull tetrahedron whose finite face has the point strictly beyond it
+    /// (the point is outside the convex hull).
+    Outside(TetId),
+}
+
+impl Location {
+    /// The tetrahedron, inside or outside.
+    pub fn tet(self) -> TetId {
+        match self {
+            Location::Inside(t) | Location::Outside(t) => t,
+        }
+    }
+}
+
+/// Locate `p` by a visibility walk from `hint` (any live tetrahedron; a dead
+/// or absent hint starts from the first live one). Each step crosses a face
+/// that has `p` strictly on its far side, decided by exact `orient3d`; the
+/// face tried first rotates with the step count (a deterministic form of
+/// the stochastic walk, which guarantees termination). Expected cost:
+/// O(n^(1/3)) steps from a random start, O(1) from a nearby hint.
+pub fn locate(mesh: &TetMesh, p: DVec3, hint: TetId) -> Location {
+    let pa = p.to_array();
+    let mut t = if hint != TetId::NONE && hint.idx() < mesh.num_tet_slots() && mesh.is_live(hint) {
+        hint
+    } else {
+        match mesh.live_tets().next() {
+            Some(t) => t,
+            None => return Location::Outside(TetId::NONE),
+        }
+    };
+    let mut prev = TetId::NONE;
+    let mut steps: u32 = 0;
+    let limit = 4 * mesh.num_tet_slots() as u32 + 64;
+    'walk: loop {
+        let v = mesh.tet(t);
+        if let Some(k) = v.iter().position(|w| w.is_infinite()) {
+            // Step from a hull tet to its finite neighbour unless p is beyond.
+            let f = FACE_VERTS[k];
+            if orient3d(mesh.p(v[f[0]]), mesh.p(v[f[1]]), mesh.p(v[f[2]]), &pa) == Sign::Positive {
+                return Location::Outside(t);
+            }
+            prev = t;
+            t = mesh.adj(t, k).tet();
+            continue;
+        }
+        steps += 1;
+        if steps > limit {
+            break 'walk;
+        }
+        let start = (steps as usize) & 3;
+        for s in 0..4 {
+            let i = (start + s) & 3;
+            let n = mesh.adj(t, i).tet();
+            if n == prev {
+                continue;
+            }
+            let f = FACE_VERTS[i];
+            // Face i is counter-clockwise seen from vertex i: p beyond it
+            // when the orientation with p is negative.
+            if orient3d(mesh.p(v[f[0]]), mesh.p(v[f[1]]), mesh.p(v[f[2]]), &pa) == Sign::Negative {
+                prev = t;
+                t = n;
+                continue 'walk;
+            }
+        }
+        // The face back to `prev` was skipped: p cannot be beyond it (we
+        // crossed it with p on this side), so t contains p.
+        return Location::Inside(t);
+    }
+    // Unreachable for a valid mesh; scan as a last resort.
+    for t in mesh.finite_tets() {
+        let v = mesh.tet(t);
+        let inside = (0..4).all(|i| {
+            let f = FACE_VERTS[i];
+            orient3d(mesh.p(v[f[0]]), mesh.p(v[f[1]]), mesh.p(v[f[2]]), &pa) != Sign::Negative
+        });
+        if inside {
+            return Location::Inside(t);
+        }
+    }
+    Location::Outside(mesh.live_tets().find(|&t| mesh.is_hull(t)).unwrap_or(TetId::NONE))
+}
+
+impl Delaunay {
+    fn grow_marks(&mut self) {
+        let n = self.mesh.num_tet_slots();
+        if self.mark.len() < n {
+            self.mark.resize(n.max(self.mark.len() * 2), 0);
+        }
+    }
+
+    /// Insert vertex `v` (already in the mesh's points, in no tetrahedron).
+    pub(crate) fn insert_vertex(&mut self, v: VertId, hint: TetId) -> Result<Inserted, Error> {
+        let p = self.mesh.point(v);
+        let hint = if hint == TetId::NONE { self.last } else { hint };
+        let loc = locate(&self.mesh, p, hint);
+        let t0 = loc.tet();
+        if let Location::Inside(t) = loc {
+            for w in self.mesh.tet(t) {
+                if self.mesh.point(w) == p {
+                    return Ok(Inserted::Duplicate(w));
+                }
+            }
+        }
+        self.next_stamp();
+        self.find_cavity(t0, v, p);
+        if self.has_constraints() && !self.make_star_shaped(t0, p)? {
+            return Err(Error::OnConstraint {
+                point: p.to_array(),
+                tet: t0.0,
+            });
+        }
+        self.fill_star(v);
+        Ok(Inserted::New(v))
+    }
+
+    fn next_stamp(&mut self) {
+        self.grow_marks();
+        if self.stamp >= u32::MAX / 2 - 1 {
+            self.mark.iter_mut().for_each(|m| *m = 0);
+            self.stamp = 0;
+        }
+        self.stamp += 1;
+    }
+
+    fn has_constraints(&self) -> bool {
+        // Cheap conservative test: any constrained face in the cavity.
+        self.cavity.iter().any(|&t| self.mesh.constraint_bits(t) != 0)
+    }
+
+    /// Grow the conflict region of `p` (to become vertex `v`) from `t0`.
+    fn find_cavity(&mut self, t0: TetId, v: VertId, p: DVec3) {
+        let pa = p.to_array();
+        self.cavity.clear();
+        self.stack.clear();
+        self.boundary.clear();
+        let cav = 2 * self.stamp;
+        self.mark[t0.idx()] = cav;
+        self.cavity.push(t0);
+        self.stack.push(t0);
+        while let Some(t) = self.stack.pop() {
+            let bits = self.mesh.constraint_bits(t);
+            for i in 0..4 {
+                let n = self.mesh.adj(t, i);
+                let nt = n.tet();
+                let m = self.mark[nt.idx()];
+                if m == cav {
+                    continue;
+                }
+                if bits & (1 << i) != 0 || m == cav + 1 {
+                    self.boundary.push(TetFace::new(t, i));
+                    continue;
+                }
+                if self.mesh.conflict_point(nt, &pa, u64::from(v.0)) == Sign::Positive {
+                    self.mark[nt.idx()] = cav;
+                    self.cavity.push(nt);
+                    self.stack.push(nt);
+                } else {
+                    self.mark[nt.idx()] = cav + 1;
+                    self.boundary.push(TetFace::new(t, i));
+                }
+            }
+        }
+    }
+
+    /// With constrained faces, the region reachable without crossing them
+    /// may hold both sides of a constrained face or faces that `p` does not
+    /// see: remove offending tetrahedra (never `t0`) until every boundary
+    /// face is strictly visible from `p`. Returns false if `t0` itself
+    /// cannot be kept (p lies on one of its constrained faces).
+    fn make_star_shaped(&mut self, t0: TetId, p: DVec3) -> Result<bool, Error> {
+        let pa = p.to_array();
+        let cav = 2 * self.stamp;
+        loop {
+            // Recompute the boundary from the cavity set.
+            self.boundary.clear();
+            let mut bad = Vec::new();
+            for &t in &self.cavity {
+                if self.mark[t.idx()] != cav {
+                    continue;
+                }
+                for i in 0..4 {
+                    let n = self.mesh.adj(t, i).tet();
+                    let inside = self.mark[n.idx()] == cav;
+                    if inside && !self.mesh.is_constrained(t, i) {
+                        continue;
+                    }
+                    if inside {
+                        // A constrained face inside the cavity: drop the side
+                        // that is not t0 (prefer the later one).
+                        bad.push(if n == t0 { t } else { n });
+                        continue;
+                    }
+                    self.boundary.push(TetFace::new(t, i));
+                    let verts = self.mesh.tet(t);
+                    let f = FACE_VERTS[i];
+                    let fv = [verts[f[0]], verts[f[1]], verts[f[2]]];
+                    if fv.iter().any(|w| w.is_infinite()) {
+                        continue;
+                    }
+                    if orient3d(self.mesh.p(fv[0]), self.mesh.p(fv[1]), self.mesh.p(fv[2]), &pa)
+                        != Sign::Positive
+                    {
+                        bad.push(t);
+                    }
+                }
+            }
+            if bad.is_empty() {
+                self.cavity.retain(|&t| self.mark[t.idx()] == cav);
+                return Ok(true);
+            }
+            for t in bad {
+                if t == t0 {
+                    return Ok(false);
+                }
+                self.mark[t.idx()] = cav + 1;
+            }
+        }
+    }
+
+    /// Replace the cavity by the star of `v` over its boundary faces.
+    fn fill_star(&mut self, v: VertId) {
+        // Snapshot each boundary face (new tet's vertices, outside
+        // neighbour, constraint bit, region) before the cavity slots are
+        // recycled for the new tetrahedra.
+        self.star.clear();
+        for &bf in &self.boundary {
+            let (t, i) = (bf.tet(), bf.local());
+            let mut verts = self.mesh.tet(t);
+            verts[i] = v;
+            self.star.push(StarFace {
+                verts,
+                local: i as u8,
+                constrained: self.mesh.is_constrained(t, i),
+                outside: self.mesh.adj(t, i),
+                region: self.mesh.region(t),
+            });
+        }
+        for &t in &self.cavity {
+            self.mesh.free_tet(t);
+        }
+        let nb = self.star.len();
+        self.new_tets.clear();
+        // Hash table linking new tets across faces through v: the key is the
+        // sorted edge opposite v in the shared face; every key occurs twice.
+        let need = ((nb * 3).next_power_of_two() * 2).max(64);
+        if self.edge_table.len() < need {
+            self.edge_table.resize(need, (0, 0, TetFace::NONE));
+        }
+        let mask = self.edge_table.len() - 1;
+        let stamp = self.stamp;
+        for k in 0..nb {
+            let sf = self.star[k];
+            let i = sf.local as usize;
+            let nt = self.mesh.alloc_tet(sf.verts);
+            self.mesh.set_region(nt, sf.region);
+            self.new_tets.push(nt);
+            self.mesh.link(TetFace::new(nt, i), sf.outside);
+            if sf.constrained {
+                self.mesh.set_constrained(nt, i, true);
+            }
+            for j in 0..4 {
+                if j == i {
+                    continue;
+                }
+                // Face j of the new tet holds v and the other two vertices.
+                let (l0, l1) = OTHER_TWO[i][j];
+                let (a, b) = (sf.verts[l0].0, sf.verts[l1].0);
+                let key = if a < b {
+                    (u64::from(a) << 32) | u64::from(b)
+                } else {
+                    (u64::from(b) << 32) | u64::from(a)
+                };
+                let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 32) as usize & mask;
+                loop {
+                    let slot = &mut self.edge_table[h];
+                    if slot.0 != stamp {
+                        *slot = (stamp, key, TetFace::new(nt, j));
+                        break;
+                    }
+                    if slot.1 == key {
+                        let other = slot.2;
+                        self.mesh.link(TetFace::new(nt, j), other);
+                        break;
+                    }
+                    h = (h + 1) & mask;
+                }
+            }
+        }
+        for &nt in &self.new_tets {
+            for w in self.mesh.tet(nt) {
+                if !w.is_infinite() {
+                    self.mesh.set_vert_tet(w, nt);
+                }
+            }
+        }
+        self.grow_marks();
+        if let Some(&t) = self.new_tets.iter().find(|&&t| !self.mesh.is_hull(t)) {
+            self.last = t;
+        } else if let Some(&t) = self.new_tets.first() {
+            self.last = t;
+        }
+    }
+}
+
+/// A cavity boundary face, saved before the cavity is freed.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StarFace {
+    verts: [VertId; 4],
+    local: u8,
+    constrained: bool,
+    outside: TetFace,
+    region: u32,
+}
+
+/// For local vertex `i` (the new point) and face `j != i`: the two local
+/// vertices other than `i` and `j`.
+const OTHER_TWO: [[(usize, usize); 4]; 4] = {
+    let mut t = [[(0, 0); 4]; 4];
+    let mut i = 0;
+    while i < 4 {
+        let mut j = 0;
+        while j < 4 {
+            let mut a = 4;
+            let mut b = 4;
+            let mut l = 0;
+            while l < 4 {
+                if l != i && l != j {
+                    if a == 4 {
+                        a = l;
+                    } else {
+                        b = l;
+                    }
+                }
+                l += 1;
+            }
+            if i != j {
+                t[i][j] = (a, b);
+            }
+            j += 1;
+        }
+        i += 1;
+    }
+    t
+};

@@ -1,0 +1,180 @@
+//! Insertion order: Biased Randomized Insertion Order (Amenta–Choi–Rote
+//! 2003) with every round sorted along a 3D Hilbert curve, the order used by
+//! CGAL's `spatial_sort`, Geogram and Gmsh HXT. Points close in the order are
+//! close in space, so the walk from the previous insertion is short, while
+//! the randomised rounds keep the expected cost of Bowyer–Watson optimal.
+
+use glam::DVec3;
+
+/// Bits per axis of the Hilbert key (3 × 21 = 63 bits).
+const BITS: u32 = 21;
+
+/// Hilbert index of a point quantised to `BITS` bits per axis (Skilling's
+/// transpose algorithm, "Programming the Hilbert curve", 2004).
+fn hilbert_key(q: [u32; 3]) -> u64 {
+    let mut x = q;
+    let m = 1u32 << (BITS - 1);
+    // Inverse undo excess work.
+    let mut bit = m;
+    while bit > 1 {
+        let p = bit - 1;
+        for i in 0..3 {
+            if x[i] & bit != 0 {
+                x[0] ^= p;
+            } else {
+                let t = (x[0] ^ x[i]) & p;
+                x[0] ^= t;
+                x[i] ^= t;
+            }
+        }
+        bit >>= 1;
+    }
+    // Gray encode.
+    for i in 1..3 {
+        x[i] ^= x[i - 1];
+    }
+    let mut t = 0;
+    let mut bit = m;
+    while bit > 1 {
+        if x[2] & bit != 0 {
+            t ^= bit - 1;
+        }
+        bit >>= 1;
+    }
+    for v in &mut x {
+        *v ^= t;
+    }
+    // Interleave the transposed bits, most significant first.
+    let mut key = 0u64;
+    for b in (0..BITS).rev() {
+        for v in &x {
+            key = (key << 1) | u64::from((v >> b) & 1);
+        }
+    }
+    key
+}
+
+/// A small deterministic generator (SplitMix64) for the BRIO shuffle.
+#[derive(Clone, Debug)]
+pub(crate) struct SplitMix(pub u64);
+
+impl SplitMix {
+    pub(crate) fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `0..n` (n > 0), slightly biased for huge n, which is fine
+    /// for a shuffle.
+    pub(crate) fn below(&mut self, n: usize) -> usize {
+        ((self.next_u64() >> 11) as u128 * n as u128 >> 53) as usize
+    }
+}
+
+/// Sort `order` (indices into `points`) along the Hilbert curve of the
+/// bounding box of those points.
+pub fn hilbert_sort(points: &[DVec3], order: &mut [u32]) {
+    if order.len() < 2 {
+        return;
+    }
+    let mut lo = DVec3::splat(f64::INFINITY);
+    let mut hi = DVec3::splat(f64::NEG_INFINITY);
+    for &i in order.iter() {
+        lo = lo.min(points[i as usize]);
+        hi = hi.max(points[i as usize]);
+    }
+    let ext = (hi - lo).max_element().max(f64::MIN_POSITIVE);
+    let scale = ((1u64 << BITS) - 1) as f64 / ext;
+    let mut keyed: Vec<(u64, u32)> = order
+        .iter()
+        .map(|&i| {
+            let d = (points[i as usize] - lo) * scale;
+            let q = [d.x as u32, d.y as u32, d.z as u32];
+            (hilbert_key(q), i)
+        })
+        .collect();
+    keyed.sort_unstable();
+    for (o, (_, i)) in order.iter_mut().zip(keyed) {
+        *o = i;
+    }
+}
+
+/// The BRIO order of `points`: a seeded shuffle split into rounds growing
+/// by a factor of 8, each round Hilbert-sorted. Deterministic.
+pub fn brio_order(points: &[DVec3], seed: u64) -> Vec<u32> {
+    let n = points.len();
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    let mut rng = SplitMix(seed);
+    for i in (1..n).rev() {
+        let j = rng.below(i + 1);
+        order.swap(i, j);
+    }
+    // Round boundaries from the end: the last round holds 7/8 of the points.
+    let mut ends = vec![n];
+    let mut m = n;
+    while m > 2000 {
+        m /= 8;
+        ends.push(m);
+    }
+    ends.push(0);
+    ends.reverse();
+    for w in ends.windows(2) {
+        hilbert_sort(points, &mut order[w[0]..w[1]]);
+    }
+    order
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hilbert_key_is_a_bijection_on_a_small_grid_with_unit_steps() {
+        // On a 2^k grid (top bits only) consecutive keys are face-adjacent cells.
+        let shift = BITS - 3;
+        let mut cells: Vec<(u64, [u32; 3])> = Vec::new();
+        for x in 0..8u32 {
+            for y in 0..8u32 {
+                for z in 0..8u32 {
+                    let q = [x << shift, y << shift, z << shift];
+                    cells.push((hilbert_key(q) >> (3 * shift), [x, y, z]));
+                }
+            }
+        }
+        cells.sort_unstable();
+        for (k, c) in cells.iter().enumerate() {
+            assert_eq!(c.0, k as u64, "keys are 0..512 without gaps");
+        }
+        for w in cells.windows(2) {
+            let d: u32 = (0..3).map(|i| w[0].1[i].abs_diff(w[1].1[i])).sum();
+            assert_eq!(
+                d, 1,
+                "consecutive Hilbert cells are neighbours: {:?} {:?}",
+                w[0].1, w[1].1
+            );
+        }
+    }
+
+    #[test]
+    fn brio_is_a_deterministic_permutation() {
+        let mut rng = SplitMix(7);
+        let pts: Vec<DVec3> = (0..10_000)
+            .map(|_| {
+                DVec3::new(
+                    rng.next_u64() as f64,
+                    rng.next_u64() as f64,
+                    rng.next_u64() as f64,
+                )
+            })
+            .collect();
+        let a = brio_order(&pts, 1);
+        let b = brio_order(&pts, 1);
+        assert_eq!(a, b);
+        let mut s = a.clone();
+        s.sort_unstable();
+        assert!(s.iter().enumerate().all(|(i, &v)| v == i as u32));
+    }
+}

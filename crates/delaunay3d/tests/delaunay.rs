@@ -1,0 +1,260 @@
+//! End-to-end tests of the Delaunay kernel: exact local Delaunay property
+//! through `TetMesh::check`, hull and Euler relations, uniqueness against a
+//! brute-force oracle, the degenerate classes of the issue, determinism.
+
+use cvdt_delaunay3d::{Delaunay, Error};
+use cvdt_predicates::{insphere, orient3d, Sign};
+use cvdt_tetmesh::{CheckOptions, TetMesh, VertId};
+use glam::DVec3;
+use proptest::prelude::*;
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn point(&mut self) -> DVec3 {
+        DVec3::new(self.next(), self.next(), self.next())
+    }
+}
+
+/// Build, check exactly, and verify hull/Euler relations; returns the mesh.
+fn build_and_check(points: &[DVec3]) -> TetMesh {
+    let (mesh, report) = Delaunay::from_points(points).expect("tetrahedralization");
+    mesh.check(CheckOptions::delaunay()).expect("valid Delaunay mesh");
+    let n = report.inserted;
+    assert_eq!(n + report.duplicates.len(), points.len());
+    // Every inserted vertex is in a tetrahedron; duplicates in none.
+    let used = (0..points.len() as u32).filter(|&v| mesh.vert_tet(VertId(v)) != cvdt_tetmesh::TetId::NONE);
+    assert_eq!(used.count(), n);
+    // Euler relation of the closed 3-sphere triangulation (with infinity):
+    // V - E + F - T = 0, with F = 2T; count edges combinatorially.
+    let t = mesh.num_live_tets();
+    let mut edges = std::collections::HashSet::new();
+    for tt in mesh.live_tets() {
+        let v = mesh.tet(tt);
+        for a in 0..4 {
+            for b in a + 1..4 {
+                edges.insert((v[a].min(v[b]), v[a].max(v[b])));
+            }
+        }
+    }
+    let vcount = n + 1;
+    assert_eq!(
+        vcount as i64 - edges.len() as i64 + 2 * t as i64 - t as i64,
+        0,
+        "Euler"
+    );
+    // Hull faces (finite faces of hull tets) are exactly those with all
+    // other points on their inner side.
+    for tt in mesh.live_tets().filter(|&tt| mesh.is_hull(tt)) {
+        let k = mesh.local_index(tt, VertId::INFINITE).unwrap();
+        let f = mesh.face_verts(tt, k);
+        for w in 0..points.len() as u32 {
+            if mesh.vert_tet(VertId(w)) == cvdt_tetmesh::TetId::NONE {
+                continue;
+            }
+            let s = orient3d(mesh.p(f[0]), mesh.p(f[1]), mesh.p(f[2]), mesh.p(VertId(w)));
+            assert_ne!(s, Sign::Positive, "point beyond a hull face");
+        }
+    }
+    mesh
+}
+
+fn sorted_tets(mesh: &TetMesh) -> Vec<[u32; 4]> {
+    let mut out: Vec<[u32; 4]> = mesh
+        .finite_tets()
+        .map(|t| {
+            let mut v = mesh.tet(t).map(|w| w.0);
+            v.sort_unstable();
+            v
+        })
+        .collect();
+    out.sort_unstable();
+    out
+}
+
+/// Brute force: every quadruple whose circumsphere is empty.
+fn brute_force(points: &[DVec3]) -> Vec<[u32; 4]> {
+    let n = points.len();
+    let p = |i: usize| points[i].to_array();
+    let mut out = Vec::new();
+    for a in 0..n {
+        for b in a + 1..n {
+            for c in b + 1..n {
+                for d in c + 1..n {
+                    let o = orient3d(&p(a), &p(b), &p(c), &p(d));
+                    if o == Sign::Zero {
+                        continue;
+                    }
+                    let empty = (0..n).filter(|&e| e != a && e != b && e != c && e != d).all(|e| {
+                        insphere(&p(a), &p(b), &p(c), &p(d), &p(e)).flip_if(o == Sign::Negative)
+                            == Sign::Negative
+                    });
+                    if empty {
+                        out.push([a as u32, b as u32, c as u32, d as u32]);
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn random_points_match_brute_force() {
+    for seed in 1..20u64 {
+        let mut rng = Rng(seed * 7919);
+        let pts: Vec<DVec3> = (0..25).map(|_| rng.point()).collect();
+        let mesh = build_and_check(&pts);
+        assert_eq!(sorted_tets(&mesh), brute_force(&pts), "seed {seed}");
+    }
+}
+
+#[test]
+fn uniform_random_cube() {
+    let mut rng = Rng(42);
+    let pts: Vec<DVec3> = (0..20_000).map(|_| rng.point()).collect();
+    let mesh = build_and_check(&pts);
+    // The finite tets fill the convex hull: volumes are positive and sum to
+    // the hull volume (close to 1 for many uniform points).
+    let vol: f64 = mesh.finite_tets().map(|t| mesh.volume(t)).sum();
+    assert!(vol > 0.99 && vol <= 1.0, "volume {vol}");
+}
+
+#[test]
+fn lattice_is_massively_cospherical() {
+    let n = 12;
+    let mut pts = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            for k in 0..n {
+                pts.push(DVec3::new(i as f64, j as f64, k as f64));
+            }
+        }
+    }
+    let mesh = build_and_check(&pts);
+    // Six times the volume is an exact integer per tet on a lattice.
+    let vol6: f64 = mesh
+        .finite_tets()
+        .map(|t| mesh.volume(t) * 6.0)
+        .map(f64::round)
+        .sum();
+    assert_eq!(vol6, 6.0 * ((n - 1) * (n - 1) * (n - 1)) as f64);
+}
+
+#[test]
+fn points_exactly_on_a_sphere() {
+    // Integer points with x^2 + y^2 + z^2 = 7^2 * 9 = 441 are exactly cospherical.
+    let r2 = 441i64;
+    let mut pts = Vec::new();
+    for x in -21i64..=21 {
+        for y in -21i64..=21 {
+            let z2 = r2 - x * x - y * y;
+            if z2 < 0 {
+                continue;
+            }
+            let z = (z2 as f64).sqrt() as i64;
+            if z * z == z2 {
+                pts.push(DVec3::new(x as f64, y as f64, z as f64));
+                if z != 0 {
+                    pts.push(DVec3::new(x as f64, y as f64, -z as f64));
+                }
+            }
+        }
+    }
+    assert!(pts.len() > 100);
+    build_and_check(&pts);
+}
+
+#[test]
+fn duplicates_are_merged_and_reported() {
+    let mut rng = Rng(3);
+    let mut pts: Vec<DVec3> = (0..200).map(|_| rng.point()).collect();
+    pts.push(pts[10]);
+    pts.push(pts[77]);
+    pts.push(pts[10]);
+    let (mesh, report) = Delaunay::from_points(&pts).unwrap();
+    mesh.check(CheckOptions::delaunay()).unwrap();
+    assert_eq!(report.inserted, 200);
+    assert_eq!(
+        report.duplicates,
+        vec![(200, VertId(10)), (201, VertId(77)), (202, VertId(10))]
+    );
+}
+
+#[test]
+fn many_coplanar_points_and_clusters() {
+    let mut rng = Rng(5);
+    let mut pts = Vec::new();
+    // A plane of 400 grid points plus points above and below.
+    for i in 0..20 {
+        for j in 0..20 {
+            pts.push(DVec3::new(i as f64 * 0.05, j as f64 * 0.05, 0.5));
+        }
+    }
+    for _ in 0..50 {
+        pts.push(rng.point());
+    }
+    // A tight cluster.
+    for _ in 0..200 {
+        pts.push(DVec3::splat(0.3) + rng.point() * 1e-6);
+    }
+    build_and_check(&pts);
+}
+
+#[test]
+fn coordinates_spanning_twelve_orders_of_magnitude() {
+    let mut rng = Rng(11);
+    let mut pts = Vec::new();
+    for _ in 0..300 {
+        pts.push(rng.point() * 1e-6);
+    }
+    for _ in 0..300 {
+        pts.push(rng.point() * 1e6);
+    }
+    build_and_check(&pts);
+}
+
+#[test]
+fn degenerate_input_gives_typed_errors() {
+    let flat: Vec<DVec3> = (0..30)
+        .map(|i| DVec3::new(i as f64, (i * i % 7) as f64, 0.0))
+        .collect();
+    assert_eq!(Delaunay::from_points(&flat).unwrap_err(), Error::Coplanar);
+    let line: Vec<DVec3> = (0..30).map(|i| DVec3::splat(i as f64)).collect();
+    assert_eq!(Delaunay::from_points(&line).unwrap_err(), Error::Collinear);
+    let few = vec![DVec3::ZERO, DVec3::X, DVec3::X];
+    assert_eq!(
+        Delaunay::from_points(&few).unwrap_err(),
+        Error::TooFewPoints { distinct: 2 }
+    );
+    let nan = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(f64::NAN, 0.0, 1.0)];
+    assert!(matches!(Delaunay::from_points(&nan), Err(Error::Coordinate(_))));
+}
+
+#[test]
+fn deterministic_tet_list() {
+    let mut rng = Rng(9);
+    let pts: Vec<DVec3> = (0..5000).map(|_| rng.point()).collect();
+    let (a, _) = Delaunay::from_points(&pts).unwrap();
+    let (b, _) = Delaunay::from_points(&pts).unwrap();
+    assert_eq!(a.tet_verts(), b.tet_verts());
+    assert_eq!(a.tet_adjs(), b.tet_adjs());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    #[test]
+    fn small_integer_sets_are_delaunay(pts in proptest::collection::vec((0i32..6, 0i32..6, 0i32..6), 5..60)) {
+        let pts: Vec<DVec3> = pts.iter().map(|&(x, y, z)| DVec3::new(x as f64, y as f64, z as f64)).collect();
+        match Delaunay::from_points(&pts) {
+            Ok((mesh, _)) => { mesh.check(CheckOptions::delaunay()).unwrap(); }
+            Err(Error::Coplanar | Error::Collinear | Error::TooFewPoints { .. }) => {}
+            Err(e) => panic!("{e}"),
+        }
+    }
+}

@@ -1,0 +1,143 @@
+//! `cargo xtask bench delaunay`: throughput and memory of the Delaunay
+//! kernel on the issue's point sets, timed in release with a plain timer,
+//! and side by side with scipy's Qhull when a Python with scipy is on the
+//! PATH (same points, same invocation; the `tetgen` Python wrapper meshes
+//! surfaces, not point sets, so it is not used here).
+
+use anyhow::{bail, Result};
+use cvdt_delaunay3d::Delaunay;
+use glam::DVec3;
+use std::io::Write;
+use std::time::Instant;
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn cube(n: usize, seed: u64) -> Vec<DVec3> {
+    let mut r = Rng(seed);
+    (0..n).map(|_| DVec3::new(r.next(), r.next(), r.next())).collect()
+}
+
+fn sphere(n: usize, seed: u64) -> Vec<DVec3> {
+    let mut r = Rng(seed);
+    (0..n)
+        .map(|_| loop {
+            let p = DVec3::new(r.next(), r.next(), r.next()) * 2.0 - 1.0;
+            let l = p.length();
+            if l > 0.1 && l <= 1.0 {
+                break p / l;
+            }
+        })
+        .collect()
+}
+
+fn lattice(n: usize) -> Vec<DVec3> {
+    let mut v = Vec::with_capacity(n * n * n);
+    for i in 0..n {
+        for j in 0..n {
+            for k in 0..n {
+                v.push(DVec3::new(i as f64, j as f64, k as f64));
+            }
+        }
+    }
+    v
+}
+
+/// Peak resident memory of this process in bytes (Linux `VmHWM`).
+fn peak_rss() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+fn python_ratio(name: &str, pts: &[DVec3], ours: f64) -> Result<()> {
+    let dir = std::env::temp_dir().join("cvdt-bench");
+    std::fs::create_dir_all(&dir)?;
+    let path = dir.join(format!("{name}.bin"));
+    let mut f = std::io::BufWriter::new(std::fs::File::create(&path)?);
+    for p in pts {
+        for c in p.to_array() {
+            f.write_all(&c.to_le_bytes())?;
+        }
+    }
+    drop(f);
+    let script = r#"
+import sys, time, numpy as np
+pts = np.fromfile(sys.argv[1], dtype='<f8').reshape(-1, 3)
+try:
+    from scipy.spatial import Delaunay
+    t = time.perf_counter(); d = Delaunay(pts); s = time.perf_counter() - t
+    print(f"qhull {s:.4f} {len(d.simplices)}")
+except Exception as e:
+    print("qhull none", e)
+"#;
+    let out = std::process::Command::new("python3").arg("-c").arg(script).arg(&path).output();
+    let _ = std::fs::remove_file(&path);
+    match out {
+        Ok(o) if o.status.success() => {
+            for line in String::from_utf8_lossy(&o.stdout).lines() {
+                let mut w = line.split_whitespace();
+                match (w.next(), w.next()) {
+                    (Some(tool), Some("none")) => println!("    {tool}: not available"),
+                    (Some(tool), Some(secs)) => {
+                        let s: f64 = secs.parse().unwrap_or(f64::NAN);
+                        println!("    {tool}: {s:.3} s  -> cvdt is {:.2}x faster", s / ours);
+                    }
+                    _ => {}
+                }
+            }
+        }
+        _ => println!("    python3 with numpy/scipy not available: no comparison"),
+    }
+    Ok(())
+}
+
+fn run_case(name: &str, pts: Vec<DVec3>, compare: bool) -> Result<()> {
+    let t = Instant::now();
+    let (mesh, report) = Delaunay::from_points(&pts)?;
+    let secs = t.elapsed().as_secs_f64();
+    let tets = mesh.finite_tets().count();
+    let bytes = mesh.heap_bytes();
+    println!(
+        "{name:>16}: {:>9} pts {:>10} tets {:7.3} s  {:6.3} M pts/s  {:6.3} M tets/s  mesh {:5.1} B/tet  peak RSS {:.0} MB",
+        report.inserted,
+        tets,
+        secs,
+        report.inserted as f64 / secs / 1e6,
+        tets as f64 / secs / 1e6,
+        bytes as f64 / mesh.num_live_tets() as f64,
+        peak_rss().unwrap_or(0) as f64 / 1e6
+    );
+    if compare {
+        python_ratio(name, &pts, secs)?;
+    }
+    Ok(())
+}
+
+/// Entry point: `cargo xtask bench delaunay [--quick] [--no-compare]`.
+pub fn run(args: &[String]) -> Result<()> {
+    match args.first().map(String::as_str) {
+        Some("delaunay") | None => {}
+        Some(other) => bail!("unknown bench `{other}` (known: delaunay)"),
+    }
+    let quick = args.iter().any(|a| a == "--quick");
+    let compare = !args.iter().any(|a| a == "--no-compare");
+    println!("Delaunay kernel, single thread (cargo xtask bench delaunay):");
+    run_case("cube 1e5", cube(100_000, 1), compare)?;
+    if quick {
+        return Ok(());
+    }
+    run_case("cube 1e6", cube(1_000_000, 2), compare)?;
+    run_case("cube 4e6", cube(4_000_000, 3), false)?;
+    run_case("sphere 1e6", sphere(1_000_000, 4), compare)?;
+    run_case("lattice 100^3", lattice(100), compare)?;
+    Ok(())
+}

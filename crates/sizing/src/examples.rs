@@ -121,6 +121,41 @@ mod tests {
         assert_eq!(f.eval(DVec3::new(0.0, 0.5, 0.0)), 0.1);
     }
 
+    /// Vertices of a Medit `.mesh` and values of its `.sol`, read plainly.
+    fn fixture(name: &str) -> (Vec<DVec3>, Vec<f64>) {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/");
+        let mesh = std::fs::read_to_string(format!("{dir}{name}.mesh")).unwrap();
+        let sol = std::fs::read_to_string(format!("{dir}{name}.sol")).unwrap();
+        let after = |text: &str, key: &str| -> Vec<f64> {
+            let mut it = text.split_whitespace().skip_while(|w| *w != key).skip(1);
+            let n: usize = it.next().unwrap().parse().unwrap();
+            let per = if key == "Vertices" { 4 } else { 1 };
+            let skip = if key == "Vertices" { 0 } else { 2 }; // "1 1": one scalar
+            it.skip(skip).take(n * per).map(|w| w.parse().unwrap()).collect()
+        };
+        let xyz = after(&mesh, "Vertices");
+        let pts = xyz.chunks(4).map(|c| DVec3::new(c[0], c[1], c[2])).collect();
+        (pts, after(&sol, "SolAtVertices"))
+    }
+
+    #[test]
+    fn fixture_sizes_are_these_fields_at_the_surface_vertices() {
+        for (name, text) in [
+            ("paper1_cube", PAPER1_CUBE),
+            ("paper2_cylinders", PAPER2_CYLINDERS),
+            ("paper3_inclusions", PAPER3_INCLUSIONS),
+        ] {
+            let (pts, sol) = fixture(name);
+            assert_eq!(pts.len(), sol.len(), "{name}");
+            let f = Field::from_ron(text).unwrap();
+            for (p, h) in pts.iter().zip(&sol) {
+                // The .sol files are written with limited precision.
+                let e = (f.eval(*p) - h).abs();
+                assert!(e <= 1e-6 * h, "{name} at {p}: {} vs {h}", f.eval(*p));
+            }
+        }
+    }
+
     #[test]
     fn crate_docs_show_these_exact_texts() {
         let lib = include_str!("lib.rs");

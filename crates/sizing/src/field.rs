@@ -222,7 +222,9 @@ pub enum Field {
     /// `H = min(h_max, h_min + slope * min(d, d_max))`, `d` the distance from
     /// `p` to `from`: `h_min` on the primitive, growing linearly, capped by
     /// `h_max` and/or by stopping the growth at distance `d_max` (both
-    /// default to infinity and may be omitted).
+    /// default to infinity and may be omitted). A geometric growth of ratio
+    /// `q` between neighbouring element sizes (`h, qh, q²h, ...` laid end to
+    /// end) is the linear ramp `slope = q - 1`.
     Ramp {
         /// The primitive the distance is measured to.
         from: Primitive,

@@ -378,6 +378,32 @@ mod tests {
     }
 
     #[test]
+    fn every_variant_answers_through_sizing_field() {
+        let f = Field::from_ron(examples::PAPER2_CYLINDERS).unwrap();
+        let p = DVec3::new(0.3, -0.2, 0.1);
+        let analytic = SizingField::from(f.clone());
+        assert_eq!(analytic.eval(p), f.eval(p));
+        assert_eq!(analytic.gradient(p), f.gradient(p));
+        // A control space sampled from a linear field reproduces it.
+        let pts: Vec<DVec3> = (0..8)
+            .map(|i| DVec3::new((i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2 & 1) as f64))
+            .collect();
+        let (mesh, _) = cvdt_delaunay3d::Delaunay::from_points(&pts).unwrap();
+        let lin = Field::Linear {
+            at: [0.0; 3],
+            value: 1.0,
+            gradient: [0.1, 0.2, 0.3],
+        };
+        let cs = ControlSpace::sample(mesh, |q| lin.eval(q)).unwrap();
+        let control = SizingField::from(cs);
+        let mut hint = TetId::NONE;
+        let q = DVec3::new(0.2, 0.7, 0.4);
+        assert!((control.eval_hinted(q, &mut hint) - lin.eval(q)).abs() < 1e-14);
+        assert_ne!(hint, TetId::NONE);
+        assert!((control.gradient(q) - DVec3::new(0.1, 0.2, 0.3)).length() < 1e-12);
+    }
+
+    #[test]
     fn constant_field_has_zero_gradient() {
         let f = SizingField::Constant(0.2);
         assert_eq!(f.eval(DVec3::new(1.0, 2.0, 3.0)), 0.2);

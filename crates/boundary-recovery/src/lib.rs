@@ -1,3 +1,10 @@
-//! Surface validation (closed, manifold, oriented, no self-intersection), boundary recovery by flips and Steiner points (Du–Wang 2003 §2.1), region classification.
+//! Surface validation (closed, manifold, oriented, no self-intersection),
+//! boundary recovery by Steiner points on the surface (Du–Wang 2003 §2.1),
+//! and region classification.
 
+pub mod recover;
+pub mod regions;
 pub mod surface;
+
+pub use recover::{recover, OnSurface, Recovered, RecoveryError, RecoveryOptions};
+pub use regions::{classify_regions, RegionReport};

@@ -1,2 +1,189 @@
-//! The `cvdt` command-line mesher (contract in DESIGN.md).
-fn main() {}
+//! The `cvdt` command-line mesher (contract in DESIGN.md): `cvdt mesh`,
+//! `cvdt quality`, `cvdt delaunay`, and `cvdt` alone for the built-in cube
+//! case of Du–Wang 2003 Example 1.
+//!
+//! Each subcommand lives in its own `cmd_*.rs` module with a clap `Args`
+//! struct and a `run(&Args) -> Result<(), CliError>` handler; `main` parses,
+//! dispatches and turns the error into the exit status (0 success, 1 bad
+//! input, 2 usage, 3 internal). To add a subcommand: write `cmd_name.rs`
+//! with `NameArgs` and `run`, add a variant to [`Command`] and an arm to
+//! [`dispatch`].
+
+mod cmd_delaunay;
+mod cmd_mesh;
+mod cmd_quality;
+mod error;
+mod input;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use crate::error::{CliError, EXIT_USAGE};
+
+/// cvdt: high-quality tetrahedral meshes by constrained centroidal
+/// Voronoi–Delaunay triangulation (Du & Wang 2003). With no subcommand,
+/// meshes the built-in cube case and prints its table.
+#[derive(Debug, Parser)]
+#[command(name = "cvdt", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Mesh a closed surface (or a .ron case) through the Du–Wang pipeline.
+    Mesh(cmd_mesh::MeshArgs),
+    /// Print the paper's table rows for an existing tetrahedral mesh.
+    Quality(cmd_quality::QualityArgs),
+    /// Delaunay tetrahedralization of a point set.
+    Delaunay(cmd_delaunay::DelaunayArgs),
+}
+
+fn dispatch(command: Option<Command>) -> Result<(), CliError> {
+    match command {
+        None => cmd_mesh::run_builtin(),
+        Some(Command::Mesh(args)) => cmd_mesh::run(&args),
+        Some(Command::Quality(args)) => cmd_quality::run(&args),
+        Some(Command::Delaunay(args)) => cmd_delaunay::run(&args),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // --help and --version land here too, with status 0; every real
+            // parse error is a usage error, status 2.
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(EXIT_USAGE)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    match dispatch(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("cvdt: error: {e}");
+            e.exit_code()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+        Cli::try_parse_from(std::iter::once("cvdt").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn clap_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn no_arguments_means_builtin_case() {
+        assert!(parse(&[]).unwrap().command.is_none());
+    }
+
+    #[test]
+    fn mesh_accepts_the_full_contract() {
+        let cli = parse(&[
+            "mesh",
+            "cube.stl",
+            "-o",
+            "out.vtu",
+            "--size",
+            "0.05",
+            "--until",
+            "ccvdt",
+            "--baseline",
+            "--lloyd-iters",
+            "200",
+            "--lloyd-tol",
+            "1e-4",
+            "--density-exponent",
+            "5",
+            "--stats-json",
+            "s.json",
+            "--threads",
+            "2",
+            "--quiet",
+        ])
+        .unwrap();
+        let Some(Command::Mesh(m)) = cli.command else {
+            panic!("not mesh: {cli:?}")
+        };
+        assert_eq!(m.input.to_str(), Some("cube.stl"));
+        assert_eq!(m.output.as_deref().and_then(|p| p.to_str()), Some("out.vtu"));
+        assert_eq!(m.size, Some(0.05));
+        assert_eq!(m.until, cmd_mesh::Until::Ccvdt);
+        assert!(m.baseline && m.quiet);
+        assert_eq!(m.lloyd_iters, Some(200));
+        assert_eq!(m.lloyd_tol, Some(1e-4));
+        assert_eq!(m.density_exponent, Some(5.0));
+        assert_eq!(m.threads, Some(2));
+        assert!(m.sizing.is_none());
+    }
+
+    #[test]
+    fn mesh_defaults_to_local_stage() {
+        let Some(Command::Mesh(m)) = parse(&["mesh", "a.stl"]).unwrap().command else {
+            panic!("not mesh")
+        };
+        assert_eq!(m.until, cmd_mesh::Until::Local);
+        assert!(!m.baseline);
+    }
+
+    #[test]
+    fn usage_errors_are_clap_errors() {
+        for args in [
+            &["mesh", "a.stl", "--size", "0.1", "--sizing", "h.sol"][..],
+            &["mesh", "a.stl", "--size", "-1"],
+            &["mesh", "a.stl", "--until", "never"],
+            &["mesh", "a.stl", "--threads", "0"],
+            &["mesh"],
+            &["quality"],
+            &["quality", "a.mesh", "--json", "--markdown"],
+            &["quality", "a.mesh", "--bogus"],
+            &["delaunay"],
+            &["frobnicate"],
+        ] {
+            let e = parse(args).unwrap_err();
+            assert!(e.use_stderr(), "{args:?}");
+            assert_eq!(e.exit_code(), i32::from(EXIT_USAGE), "{args:?}");
+        }
+    }
+
+    #[test]
+    fn delaunay_and_quality_parse() {
+        let Some(Command::Delaunay(d)) =
+            parse(&["delaunay", "p.xyz", "-o", "t.mesh", "--stats-json", "s.json"])
+                .unwrap()
+                .command
+        else {
+            panic!("not delaunay")
+        };
+        assert_eq!(d.points.to_str(), Some("p.xyz"));
+        assert!(d.output.is_some() && d.stats_json.is_some());
+        let Some(Command::Quality(q)) = parse(&["quality", "m.mesh", "--json"]).unwrap().command else {
+            panic!("not quality")
+        };
+        assert!(q.json && !q.markdown);
+    }
+
+    #[test]
+    fn unbuilt_subcommands_are_internal_errors() {
+        for args in [&["mesh", "a.stl"][..], &["delaunay", "p.xyz"], &[]] {
+            let e = dispatch(parse(args).unwrap().command).unwrap_err();
+            assert_eq!(e.exit_status(), error::EXIT_INTERNAL, "{args:?}");
+            assert!(e.to_string().contains("not implemented yet"), "{e}");
+        }
+    }
+}

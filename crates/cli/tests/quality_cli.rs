@@ -1,0 +1,244 @@
+//! End-to-end tests of `cvdt quality` through the built binary: JSON agrees
+//! with an independent computation (own .mesh parser, Q from
+//! inradius = 3V / total face area), and bad input / usage map to exit
+//! statuses 1 and 2.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use glam::DVec3;
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures")
+        .join(name)
+}
+
+fn cvdt(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cvdt"))
+        .args(args)
+        .output()
+        .expect("run cvdt")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A deliberately tiny Medit reader: whitespace tokens, `#` comments,
+/// only the Vertices and Tetrahedra sections (1-based indices).
+fn parse_medit(text: &str) -> (Vec<DVec3>, Vec<[usize; 4]>) {
+    let tokens: Vec<&str> = text
+        .lines()
+        .map(|l| l.split('#').next().unwrap())
+        .flat_map(str::split_whitespace)
+        .collect();
+    let section = |name: &str| -> (usize, usize) {
+        let k = tokens
+            .iter()
+            .position(|t| t.eq_ignore_ascii_case(name))
+            .unwrap_or_else(|| panic!("no {name}"));
+        (tokens[k + 1].parse().unwrap(), k + 2)
+    };
+    let (nv, mut at) = section("Vertices");
+    let mut points = Vec::with_capacity(nv);
+    for _ in 0..nv {
+        let c: Vec<f64> = tokens[at..at + 3].iter().map(|t| t.parse().unwrap()).collect();
+        points.push(DVec3::new(c[0], c[1], c[2]));
+        at += 4;
+    }
+    let (nt, mut at) = section("Tetrahedra");
+    let mut tets = Vec::with_capacity(nt);
+    for _ in 0..nt {
+        let v: Vec<usize> = tokens[at..at + 4]
+            .iter()
+            .map(|t| t.parse::<usize>().unwrap() - 1)
+            .collect();
+        tets.push([v[0], v[1], v[2], v[3]]);
+        at += 5;
+    }
+    (points, tets)
+}
+
+/// Q = 2√6 · (3|V| / Σ face areas) / longest edge.
+fn q_by_face_areas(p: [DVec3; 4]) -> f64 {
+    let vol = ((p[1] - p[0]).dot((p[2] - p[0]).cross(p[3] - p[0])) / 6.0).abs();
+    let area = |a: DVec3, b: DVec3, c: DVec3| 0.5 * (b - a).cross(c - a).length();
+    let total =
+        area(p[1], p[2], p[3]) + area(p[0], p[2], p[3]) + area(p[0], p[1], p[3]) + area(p[0], p[1], p[2]);
+    let mut h: f64 = 0.0;
+    for i in 0..4 {
+        for j in i + 1..4 {
+            h = h.max(p[i].distance(p[j]));
+        }
+    }
+    2.0 * 6f64.sqrt() * (3.0 * vol / total) / h
+}
+
+#[test]
+fn quality_json_matches_independent_computation() {
+    let path = fixture("paper1_cube_gmsh_volume.mesh");
+    let out = cvdt(&["quality", path.to_str().unwrap(), "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+
+    let (points, tets) = parse_medit(&std::fs::read_to_string(&path).unwrap());
+    let qs: Vec<f64> = tets
+        .iter()
+        .map(|t| q_by_face_areas(t.map(|v| points[v])))
+        .collect();
+    let q_min = qs.iter().copied().fold(f64::INFINITY, f64::min);
+    let q_avg = qs.iter().sum::<f64>() / qs.len() as f64;
+
+    assert_eq!(json["elements"].as_u64(), Some(tets.len() as u64));
+    let got_min = json["q_min"].as_f64().unwrap();
+    let got_avg = json["q_avg"].as_f64().unwrap();
+    assert!((got_min - q_min).abs() < 1e-9, "q_min {got_min} vs {q_min}");
+    assert!((got_avg - q_avg).abs() < 1e-9, "q_avg {got_avg} vs {q_avg}");
+
+    // The bins partition the elements, with the paper's boundaries.
+    let bins = json["bins"].as_object().unwrap();
+    let count = |lo: f64, hi: f64| qs.iter().filter(|&&q| q > lo && q <= hi).count() as u64;
+    assert_eq!(bins["q_0.7_1.0"].as_u64(), Some(count(0.7, f64::INFINITY)));
+    assert_eq!(bins["q_0.4_0.7"].as_u64(), Some(count(0.4, 0.7)));
+    assert_eq!(bins["q_0.1_0.4"].as_u64(), Some(count(0.1, 0.4)));
+    assert_eq!(bins["q_0.0_0.1"].as_u64(), Some(count(f64::NEG_INFINITY, 0.1)));
+    let good = 100.0 * qs.iter().filter(|&&q| q > 0.4).count() as f64 / qs.len() as f64;
+    assert!((json["good_pct"].as_f64().unwrap() - good).abs() < 1e-9);
+
+    let mut used: Vec<usize> = tets.iter().flatten().copied().collect();
+    used.sort_unstable();
+    used.dedup();
+    assert_eq!(json["vertices"].as_u64(), Some(used.len() as u64));
+    let dmin = json["dihedral_min_deg"].as_f64().unwrap();
+    let dmax = json["dihedral_max_deg"].as_f64().unwrap();
+    assert!(
+        0.0 < dmin && dmin < 70.53 && 70.53 < dmax && dmax < 180.0,
+        "{dmin} {dmax}"
+    );
+}
+
+#[test]
+fn quality_table_has_the_paper_rows() {
+    let path = fixture("paper1_cube_gmsh_volume.mesh");
+    let out = cvdt(&["quality", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let (_, tets) = parse_medit(&std::fs::read_to_string(&path).unwrap());
+    let labels = [
+        "Elements number",
+        "0.7 < Q <= 1.0",
+        "0.4 < Q <= 0.7",
+        "0.1 < Q <= 0.4",
+        "0.0 <= Q <= 0.1",
+        "Q_min",
+        "Bad elements (%)",
+        "Good elements (%)",
+        "Average quality",
+    ];
+    let rows: Vec<&str> = text.lines().skip(2).collect();
+    for (row, label) in rows.iter().zip(labels) {
+        assert!(row.starts_with(label), "{row:?} should be {label:?} in\n{text}");
+    }
+    assert!(rows[0].ends_with(&format!(" {}", tets.len())), "{text}");
+
+    let md = cvdt(&["quality", path.to_str().unwrap(), "--markdown"]);
+    assert_eq!(md.status.code(), Some(0));
+    let md = String::from_utf8(md.stdout).unwrap();
+    assert!(md.starts_with("|  | paper1_cube_gmsh_volume.mesh |"), "{md}");
+    assert!(
+        md.contains(&format!("| Elements number | {} |", tets.len())),
+        "{md}"
+    );
+}
+
+#[test]
+fn missing_file_is_bad_input_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("does-not-exist.mesh");
+    let out = cvdt(&["quality", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("does-not-exist.mesh"), "{}", stderr(&out));
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn malformed_file_is_bad_input_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("broken.mesh");
+    // Announces 3 vertices, gives 2 and a word.
+    std::fs::write(
+        &path,
+        "MeshVersionFormatted 2\nDimension 3\nVertices\n3\n0 0 0 0\n1 0 0 0\nbanana\nEnd\n",
+    )
+    .unwrap();
+    let out = cvdt(&["quality", path.to_str().unwrap(), "--json"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = stderr(&out);
+    assert!(err.contains("broken.mesh"), "{err}");
+    assert!(err.contains("line"), "the message says where: {err}");
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn surface_mesh_is_bad_input() {
+    let path = fixture("paper1_cube.mesh");
+    let out = cvdt(&["quality", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = stderr(&out);
+    assert!(
+        err.contains("paper1_cube.mesh") && err.contains("no tetrahedra"),
+        "{err}"
+    );
+}
+
+#[test]
+fn negatively_oriented_tets_measure_the_same() {
+    let dir = tempfile::tempdir().unwrap();
+    let body = |tets: &str| {
+        format!(
+            "MeshVersionFormatted 2\nDimension 3\nVertices\n5\n0 0 0 0\n1 0 0 0\n0 1 0 0\n0 0 1 0\n1 1 1 0\nTetrahedra\n2\n{tets}End\n"
+        )
+    };
+    let pos = dir.path().join("pos.mesh");
+    let neg = dir.path().join("neg.mesh");
+    std::fs::write(&pos, body("1 2 3 4 1\n2 3 4 5 1\n")).unwrap();
+    std::fs::write(&neg, body("2 1 3 4 1\n3 2 4 5 1\n")).unwrap();
+    let run = |p: &Path| {
+        let o = cvdt(&["quality", p.to_str().unwrap(), "--json"]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let (a, b) = (run(&pos), run(&neg));
+    assert_eq!(a, b);
+    assert_eq!(a["elements"], 2);
+    assert_eq!(a["vertices"], 5);
+}
+
+#[test]
+fn bad_flag_and_missing_argument_exit_2() {
+    let path = fixture("paper1_cube_gmsh_volume.mesh");
+    let out = cvdt(&["quality", path.to_str().unwrap(), "--bogus"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--bogus"), "{}", stderr(&out));
+    assert_eq!(cvdt(&["quality"]).status.code(), Some(2));
+    assert_eq!(cvdt(&["no-such-command"]).status.code(), Some(2));
+    assert_eq!(cvdt(&["--help"]).status.code(), Some(0));
+}
+
+#[test]
+fn unbuilt_subcommands_exit_3() {
+    let out = cvdt(&["mesh", "cube.stl"]);
+    assert_eq!(out.status.code(), Some(3));
+    assert!(stderr(&out).contains("not implemented yet"), "{}", stderr(&out));
+    assert_eq!(cvdt(&["delaunay", "p.xyz"]).status.code(), Some(3));
+}
+
+#[test]
+fn inconsistent_outputs_exit_2() {
+    let out = cvdt(&["mesh", "cube.stl", "-o", "x.mesh", "--stats-json", "x.mesh"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let out = cvdt(&["delaunay", "p.xyz", "-o", "x.txt"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("x.txt"), "{}", stderr(&out));
+}

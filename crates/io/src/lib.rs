@@ -1,1 +1,254 @@
-//! Mesh readers and writers: Medit .mesh/.sol, STL, VTK .vtu, TetGen .node/.ele, Gmsh .msh.
+//! Mesh readers and writers for cvdt: Medit `.mesh`/`.sol`, STL, VTK `.vtu`, TetGen
+//! `.node`/`.ele`/`.face`, plain `.xyz`, Gmsh `.msh` 4.1, OFF and OBJ.
+//!
+//! The data types are plain arrays (0-based `u32` indices, `glam::DVec3` points), independent of
+//! the mesher's `TetMesh`. Readers never panic on malformed input: every defect is an
+//! [`Error`] naming the file, the line (or byte offset) and what was expected. Writers stage
+//! their output in a temporary file beside the destination and rename it on success, so a failed
+//! run leaves no partial file. Floats are written in Rust's shortest round-trip form, so a text
+//! round trip is exact.
+
+mod atomic;
+mod error;
+pub mod medit;
+pub mod msh;
+pub mod obj;
+pub mod off;
+pub mod sol;
+pub mod stl;
+pub mod tetgen;
+mod text;
+pub mod vtu;
+pub mod xyz;
+
+use std::path::Path;
+
+pub use error::{Error, Location, Result};
+pub use glam::DVec3;
+
+/// A triangulated surface: points, 0-based triangles and one surface id per triangle.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SurfaceMesh {
+    pub points: Vec<DVec3>,
+    pub triangles: Vec<[u32; 3]>,
+    pub tri_refs: Vec<i32>,
+}
+
+/// A tetrahedral mesh: points with references, tets with region ids, and boundary triangles
+/// with surface ids (all indices 0-based). A surface mesh is a `VolumeMesh` without tets.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct VolumeMesh {
+    pub points: Vec<DVec3>,
+    pub point_refs: Vec<i32>,
+    pub tets: Vec<[u32; 4]>,
+    pub tet_refs: Vec<i32>,
+    pub triangles: Vec<[u32; 3]>,
+    pub tri_refs: Vec<i32>,
+}
+
+/// A point set (input of `cvdt delaunay`) with optional TetGen attributes and markers.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PointSet {
+    pub points: Vec<DVec3>,
+    /// Attributes per point (may be 0).
+    pub num_attributes: usize,
+    /// `points.len() * num_attributes` values, point-major.
+    pub attributes: Vec<f64>,
+    /// One boundary marker per point, when the file has them.
+    pub markers: Option<Vec<i32>>,
+}
+
+/// Values of one named data array, one per cell (or point).
+#[derive(Debug, Clone, Copy)]
+pub enum Values<'a> {
+    F64(&'a [f64]),
+    I32(&'a [i32]),
+}
+
+impl Values<'_> {
+    pub fn len(&self) -> usize {
+        match self {
+            Values::F64(v) => v.len(),
+            Values::I32(v) => v.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// A named data array.
+#[derive(Debug, Clone, Copy)]
+pub struct Field<'a> {
+    pub name: &'a str,
+    pub values: Values<'a>,
+}
+
+/// Optional data arrays for writers that store them (`.vtu`): per cell (tet, or triangle for a
+/// mesh without tets) and per point. Other formats ignore them.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Fields<'a> {
+    pub cells: &'a [Field<'a>],
+    pub points: &'a [Field<'a>],
+}
+
+impl SurfaceMesh {
+    /// Checks array lengths, index ranges and finite coordinates.
+    pub fn validate(&self) -> Result<(), String> {
+        check_points(&self.points)?;
+        check_cells("triangle", &self.triangles, &self.tri_refs, self.points.len())
+    }
+}
+
+impl VolumeMesh {
+    /// Checks array lengths, index ranges and finite coordinates.
+    pub fn validate(&self) -> Result<(), String> {
+        check_points(&self.points)?;
+        if self.point_refs.len() != self.points.len() {
+            return Err(format!(
+                "{} point refs for {} points",
+                self.point_refs.len(),
+                self.points.len()
+            ));
+        }
+        check_cells("tetrahedron", &self.tets, &self.tet_refs, self.points.len())?;
+        check_cells("triangle", &self.triangles, &self.tri_refs, self.points.len())
+    }
+
+    /// The boundary triangles as a surface (all points kept).
+    pub fn surface(&self) -> SurfaceMesh {
+        SurfaceMesh {
+            points: self.points.clone(),
+            triangles: self.triangles.clone(),
+            tri_refs: self.tri_refs.clone(),
+        }
+    }
+}
+
+impl From<SurfaceMesh> for VolumeMesh {
+    fn from(s: SurfaceMesh) -> Self {
+        VolumeMesh {
+            point_refs: vec![0; s.points.len()],
+            points: s.points,
+            triangles: s.triangles,
+            tri_refs: s.tri_refs,
+            ..Default::default()
+        }
+    }
+}
+
+fn check_points(points: &[DVec3]) -> Result<(), String> {
+    match points.iter().position(|p| !p.is_finite()) {
+        Some(i) => Err(format!("point {i} is not finite: {}", points[i])),
+        None => Ok(()),
+    }
+}
+
+fn check_cells<const N: usize>(what: &str, cells: &[[u32; N]], refs: &[i32], n: usize) -> Result<(), String> {
+    if refs.len() != cells.len() {
+        return Err(format!("{} refs for {} {what}s", refs.len(), cells.len()));
+    }
+    for (i, c) in cells.iter().enumerate() {
+        if let Some(v) = c.iter().find(|&&v| v as usize >= n) {
+            return Err(format!("{what} {i} uses vertex {v} of {n}"));
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn check_fields(path: &Path, fields: &[Field<'_>], n: usize, what: &str) -> Result<()> {
+    for f in fields {
+        if f.values.len() != n {
+            return Err(Error::InvalidData {
+                path: path.to_path_buf(),
+                what: format!(
+                    "{what} field `{}` has {} values for {n} {what}s",
+                    f.name,
+                    f.values.len()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn invalid(path: &Path, r: Result<(), String>) -> Result<()> {
+    r.map_err(|what| Error::InvalidData {
+        path: path.to_path_buf(),
+        what,
+    })
+}
+
+fn extension(path: &Path) -> String {
+    path.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default()
+}
+
+/// Writes a volume mesh in the format named by the extension: `.mesh` (Medit), `.msh` (Gmsh 4.1),
+/// `.vtu` (VTK, with `fields`), `.node` (TetGen `.node` + `.ele` + `.face` beside it).
+pub fn write_volume(path: &Path, mesh: &VolumeMesh, fields: &Fields<'_>) -> Result<()> {
+    match extension(path).as_str() {
+        "mesh" => medit::write_mesh(path, mesh),
+        "msh" => msh::write_msh(path, mesh),
+        "vtu" => vtu::write_vtu(path, mesh, fields),
+        "node" => tetgen::write_tetgen(path, mesh),
+        _ => Err(Error::UnsupportedExtension {
+            path: path.to_path_buf(),
+            supported: ".mesh .msh .vtu .node",
+        }),
+    }
+}
+
+/// Reads a volume mesh: `.mesh` (Medit) or `.node` (TetGen, with `.ele`/`.face` beside it).
+pub fn read_volume(path: &Path) -> Result<VolumeMesh> {
+    match extension(path).as_str() {
+        "mesh" => medit::read_mesh(path),
+        "node" => tetgen::read_tetgen(path),
+        _ => Err(Error::UnsupportedExtension {
+            path: path.to_path_buf(),
+            supported: ".mesh .node",
+        }),
+    }
+}
+
+/// Reads a triangulated surface: `.stl`, `.mesh` (its Triangles), `.off`, `.obj`.
+pub fn read_surface(path: &Path) -> Result<SurfaceMesh> {
+    match extension(path).as_str() {
+        "stl" => stl::read_stl(path),
+        "mesh" => medit::read_mesh(path).map(|m| m.surface()),
+        "off" => off::read_off(path),
+        "obj" => obj::read_obj(path),
+        _ => Err(Error::UnsupportedExtension {
+            path: path.to_path_buf(),
+            supported: ".stl .mesh .off .obj",
+        }),
+    }
+}
+
+/// Writes a triangulated surface: `.stl` (binary), `.mesh`, `.off`, `.obj`.
+pub fn write_surface(path: &Path, mesh: &SurfaceMesh) -> Result<()> {
+    match extension(path).as_str() {
+        "stl" => stl::write_stl(path, mesh),
+        "mesh" => medit::write_mesh(path, &VolumeMesh::from(mesh.clone())),
+        "off" => off::write_off(path, mesh),
+        "obj" => obj::write_obj(path, mesh),
+        _ => Err(Error::UnsupportedExtension {
+            path: path.to_path_buf(),
+            supported: ".stl .mesh .off .obj",
+        }),
+    }
+}
+
+/// Reads a point set: `.node` (TetGen) or `.xyz`.
+pub fn read_points(path: &Path) -> Result<PointSet> {
+    match extension(path).as_str() {
+        "node" => tetgen::read_node(path),
+        "xyz" => xyz::read_xyz(path),
+        _ => Err(Error::UnsupportedExtension {
+            path: path.to_path_buf(),
+            supported: ".node .xyz",
+        }),
+    }
+}

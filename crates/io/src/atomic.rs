@@ -1,0 +1,131 @@
+//! Atomic file output: data goes to a temporary file in the destination's folder, which is
+//! renamed over the destination only when every byte was written and flushed. A failed write
+//! removes the temporary file, so a failed run leaves nothing behind.
+
+use std::fs::{File, OpenOptions};
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use crate::error::{Error, Result};
+
+static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// A temporary file that is deleted on drop unless [`Staged::commit`] renamed it.
+#[derive(Debug)]
+pub(crate) struct Staged {
+    tmp: PathBuf,
+    dest: PathBuf,
+    done: bool,
+}
+
+impl Staged {
+    /// Renames the temporary file onto its destination.
+    pub(crate) fn commit(mut self) -> Result<()> {
+        std::fs::rename(&self.tmp, &self.dest).map_err(|source| Error::Io {
+            path: self.dest.clone(),
+            source,
+        })?;
+        self.done = true;
+        Ok(())
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+fn io_err(path: &Path) -> impl FnOnce(io::Error) -> Error + '_ {
+    move |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Writes `body` into a fresh temporary file beside `dest`; returns it unrenamed.
+pub(crate) fn stage(dest: &Path, body: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> Result<Staged> {
+    let dir = match dest.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = dest
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let (tmp, file) = loop {
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let tmp = dir.join(format!(".{name}.{}.{n}.tmp", std::process::id()));
+        match OpenOptions::new().write(true).create_new(true).open(&tmp) {
+            Ok(f) => break (tmp, f),
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
+            Err(source) => {
+                return Err(Error::Io {
+                    path: dest.to_path_buf(),
+                    source,
+                })
+            }
+        }
+    };
+    let staged = Staged {
+        tmp,
+        dest: dest.to_path_buf(),
+        done: false,
+    };
+    let mut w = BufWriter::new(file);
+    body(&mut w).map_err(io_err(dest))?;
+    let file: File = w.into_inner().map_err(|e| Error::Io {
+        path: dest.to_path_buf(),
+        source: e.into_error(),
+    })?;
+    file.sync_all().map_err(io_err(dest))?;
+    Ok(staged)
+}
+
+/// Writes one file atomically.
+pub(crate) fn write_atomic(dest: &Path, body: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> Result<()> {
+    stage(dest, body)?.commit()
+}
+
+/// Reads a whole file, mapping the error to [`Error::Io`].
+pub(crate) fn read_all(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(io_err(path))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn failed_write_leaves_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("out.mesh");
+        let r = write_atomic(&dest, |w| {
+            w.write_all(b"partial")?;
+            Err(io::Error::other("boom"))
+        });
+        assert!(matches!(r, Err(Error::Io { .. })));
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn successful_write_replaces_destination() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("out.txt");
+        std::fs::write(&dest, "old").unwrap();
+        write_atomic(&dest, |w| w.write_all(b"new")).unwrap();
+        assert_eq!(std::fs::read_to_string(&dest).unwrap(), "new");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn missing_folder_is_an_io_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("no/such/dir/out.txt");
+        let r = write_atomic(&dest, |w| w.write_all(b"x"));
+        assert!(matches!(r, Err(Error::Io { path, .. }) if path == dest));
+    }
+}

@@ -1,0 +1,340 @@
+//! Gmsh `.msh` 4.1 ASCII writer (Gmsh reference manual, "MSH file format", version 4.1):
+//! `$MeshFormat`, `$PhysicalNames` (regions as 3D and boundary surfaces as 2D physical groups),
+//! `$Entities` (one discrete volume per region id, one discrete surface per surface id),
+//! `$Nodes` (one block on the first volume), `$Elements` (type 2 triangles and type 4 tets, one
+//! block per entity).
+
+use std::io::{self, Write};
+use std::path::Path;
+
+use glam::DVec3;
+
+use crate::error::Result;
+use crate::text::F;
+use crate::VolumeMesh;
+
+/// Elements of one entity: its ref, the entity tag, the physical tag and member indices.
+struct Group {
+    reference: i32,
+    physical: i32,
+    members: Vec<usize>,
+}
+
+/// Groups cells by ref (sorted); physical tag = ref when all refs are positive, else rank + 1.
+fn groups(refs: &[i32]) -> Vec<Group> {
+    let mut ids: Vec<i32> = refs.to_vec();
+    ids.sort_unstable();
+    ids.dedup();
+    let positive = ids.iter().all(|&r| r > 0);
+    let mut out: Vec<Group> = ids
+        .iter()
+        .enumerate()
+        .map(|(k, &r)| Group {
+            reference: r,
+            physical: if positive { r } else { k as i32 + 1 },
+            members: vec![],
+        })
+        .collect();
+    for (i, r) in refs.iter().enumerate() {
+        if let Ok(k) = ids.binary_search(r) {
+            out[k].members.push(i);
+        }
+    }
+    out
+}
+
+fn bbox<const N: usize>(points: &[DVec3], cells: &[[u32; N]], members: &[usize]) -> (DVec3, DVec3) {
+    let mut lo = DVec3::INFINITY;
+    let mut hi = DVec3::NEG_INFINITY;
+    for &c in members {
+        for &v in &cells[c] {
+            lo = lo.min(points[v as usize]);
+            hi = hi.max(points[v as usize]);
+        }
+    }
+    (lo, hi)
+}
+
+/// Writes a Gmsh 4.1 ASCII `.msh` file atomically.
+pub fn write_msh(path: &Path, mesh: &VolumeMesh) -> Result<()> {
+    crate::invalid(path, mesh.validate())?;
+    crate::atomic::write_atomic(path, |w| write_msh_to(w, mesh))
+}
+
+/// Writes `.msh` 4.1 text (the mesh must pass [`VolumeMesh::validate`]).
+pub fn write_msh_to(w: &mut dyn Write, mesh: &VolumeMesh) -> io::Result<()> {
+    let surfaces = groups(&mesh.tri_refs);
+    let mut volumes = groups(&mesh.tet_refs);
+    let n = mesh.points.len();
+    // Nodes must sit on an entity: a mesh without any element gets one bare volume.
+    let bare = surfaces.is_empty() && volumes.is_empty() && n > 0;
+    if bare {
+        volumes.push(Group {
+            reference: 0,
+            physical: 0,
+            members: vec![],
+        });
+    }
+    writeln!(w, "$MeshFormat\n4.1 0 8\n$EndMeshFormat")?;
+
+    let named = surfaces.len() + if bare { 0 } else { volumes.len() };
+    writeln!(w, "$PhysicalNames\n{named}")?;
+    for g in &surfaces {
+        writeln!(w, "2 {} \"surface_{}\"", g.physical, g.reference)?;
+    }
+    for g in volumes.iter().filter(|_| !bare) {
+        writeln!(w, "3 {} \"region_{}\"", g.physical, g.reference)?;
+    }
+    writeln!(w, "$EndPhysicalNames")?;
+
+    writeln!(w, "$Entities\n0 0 {} {}", surfaces.len(), volumes.len())?;
+    for (k, g) in surfaces.iter().enumerate() {
+        let (lo, hi) = bbox(&mesh.points, &mesh.triangles, &g.members);
+        writeln!(w, "{} {} 1 {} 0", k + 1, boxed(lo, hi), g.physical)?;
+    }
+    for (k, g) in volumes.iter().enumerate() {
+        if bare {
+            let (lo, hi) = mesh
+                .points
+                .iter()
+                .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), p| {
+                    (l.min(*p), h.max(*p))
+                });
+            writeln!(w, "{} {} 0 0", k + 1, boxed(lo, hi))?;
+        } else {
+            let (lo, hi) = bbox(&mesh.points, &mesh.tets, &g.members);
+            writeln!(w, "{} {} 1 {} 0", k + 1, boxed(lo, hi), g.physical)?;
+        }
+    }
+    writeln!(w, "$EndEntities")?;
+
+    writeln!(w, "$Nodes")?;
+    if n == 0 {
+        writeln!(w, "0 0 0 0")?;
+    } else {
+        let dim = if volumes.is_empty() { 2 } else { 3 };
+        writeln!(w, "1 {n} 1 {n}\n{dim} 1 0 {n}")?;
+        for i in 1..=n {
+            writeln!(w, "{i}")?;
+        }
+        for p in &mesh.points {
+            writeln!(w, "{} {} {}", F(p.x), F(p.y), F(p.z))?;
+        }
+    }
+    writeln!(w, "$EndNodes")?;
+
+    let ne = mesh.triangles.len() + mesh.tets.len();
+    let blocks = surfaces.len() + volumes.iter().filter(|g| !g.members.is_empty()).count();
+    writeln!(w, "$Elements\n{blocks} {ne} {} {ne}", ne.min(1))?;
+    let mut tag = 0usize;
+    for (k, g) in surfaces.iter().enumerate() {
+        writeln!(w, "2 {} 2 {}", k + 1, g.members.len())?;
+        for &c in &g.members {
+            tag += 1;
+            let t = mesh.triangles[c];
+            writeln!(w, "{tag} {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1)?;
+        }
+    }
+    for (k, g) in volumes.iter().enumerate().filter(|(_, g)| !g.members.is_empty()) {
+        writeln!(w, "3 {} 4 {}", k + 1, g.members.len())?;
+        for &c in &g.members {
+            tag += 1;
+            let t = mesh.tets[c];
+            writeln!(w, "{tag} {} {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1, t[3] + 1)?;
+        }
+    }
+    writeln!(w, "$EndElements")
+}
+
+fn boxed(lo: DVec3, hi: DVec3) -> String {
+    format!(
+        "{} {} {} {} {} {}",
+        F(lo.x),
+        F(lo.y),
+        F(lo.z),
+        F(hi.x),
+        F(hi.y),
+        F(hi.z)
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeMap;
+
+    /// A small independent MSH 4.1 parser: sections in order and their token lines.
+    fn sections(text: &str) -> Vec<(String, Vec<Vec<String>>)> {
+        let mut out = Vec::new();
+        let mut lines = text.lines();
+        while let Some(l) = lines.next() {
+            let name = l.strip_prefix('$').expect("section start").to_string();
+            let mut body = Vec::new();
+            for l in lines.by_ref() {
+                if l == format!("$End{name}") {
+                    break;
+                }
+                body.push(l.split_whitespace().map(str::to_string).collect());
+            }
+            out.push((name, body));
+        }
+        out
+    }
+
+    fn nums(v: &[String]) -> Vec<i64> {
+        v.iter().map(|s| s.parse().unwrap()).collect()
+    }
+
+    /// Parses the written file back and checks structure, counts and contents.
+    fn check(mesh: &VolumeMesh) {
+        let mut bytes = Vec::new();
+        write_msh_to(&mut bytes, mesh).unwrap();
+        let text = String::from_utf8(bytes).unwrap();
+        let secs = sections(&text);
+        let names: Vec<&str> = secs.iter().map(|s| s.0.as_str()).collect();
+        assert_eq!(
+            names,
+            ["MeshFormat", "PhysicalNames", "Entities", "Nodes", "Elements"]
+        );
+        assert_eq!(secs[0].1, vec![vec!["4.1", "0", "8"]]);
+
+        let pn = &secs[1].1;
+        let n_phys = nums(&pn[0])[0] as usize;
+        assert_eq!(pn.len(), n_phys + 1);
+        let phys: Vec<(i64, i64)> = pn[1..]
+            .iter()
+            .map(|l| (l[0].parse().unwrap(), l[1].parse().unwrap()))
+            .collect();
+        assert!(pn[1..]
+            .iter()
+            .all(|l| l[2].starts_with('"') && l[2].ends_with('"')));
+
+        let en = &secs[2].1;
+        let c = nums(&en[0]);
+        assert_eq!(&c[..2], &[0, 0]);
+        assert_eq!(en.len() as i64, 1 + c[2] + c[3]);
+        let mut entity_phys = BTreeMap::new();
+        for (k, l) in en[1..].iter().enumerate() {
+            let dim = if (k as i64) < c[2] { 2 } else { 3 };
+            let tag: i64 = l[0].parse().unwrap();
+            let np: usize = l[7].parse().unwrap();
+            let tags = nums(&l[8..8 + np]);
+            assert!(
+                tags.iter().all(|t| phys.contains(&(dim, *t))),
+                "entity {dim} {tag}"
+            );
+            assert_eq!(l.len(), 8 + np + 1);
+            entity_phys.insert((dim, tag), tags);
+        }
+        assert_eq!(phys.len(), entity_phys.values().filter(|t| !t.is_empty()).count());
+
+        let nd = &secs[3].1;
+        let h = nums(&nd[0]);
+        let n = mesh.points.len();
+        assert_eq!(h[1] as usize, n);
+        let mut row = 1;
+        let mut points = vec![DVec3::NAN; n];
+        for _ in 0..h[0] {
+            let b = nums(&nd[row]);
+            assert!(entity_phys.contains_key(&(b[0], b[1])));
+            let k = b[3] as usize;
+            for j in 0..k {
+                let tag = nums(&nd[row + 1 + j])[0] as usize;
+                let xyz: Vec<f64> = nd[row + 1 + k + j].iter().map(|s| s.parse().unwrap()).collect();
+                points[tag - 1] = DVec3::new(xyz[0], xyz[1], xyz[2]);
+            }
+            row += 1 + 2 * k;
+        }
+        assert_eq!(row, nd.len());
+        assert_eq!(points, mesh.points);
+
+        let el = &secs[4].1;
+        let h = nums(&el[0]);
+        assert_eq!(h[1] as usize, mesh.tets.len() + mesh.triangles.len());
+        let (mut tris, mut tets) = (Vec::new(), Vec::new());
+        let mut row = 1;
+        let mut next_tag = 1;
+        for _ in 0..h[0] {
+            let b = nums(&el[row]);
+            let phys = &entity_phys[&(b[0], b[1])];
+            assert_eq!(phys.len(), 1);
+            for j in 0..b[3] as usize {
+                let e = nums(&el[row + 1 + j]);
+                assert_eq!(e[0], next_tag);
+                next_tag += 1;
+                let v: Vec<u32> = e[1..].iter().map(|&x| x as u32 - 1).collect();
+                match (b[0], b[2]) {
+                    (2, 2) => tris.push(([v[0], v[1], v[2]], phys[0])),
+                    (3, 4) => tets.push(([v[0], v[1], v[2], v[3]], phys[0])),
+                    other => panic!("block {other:?}"),
+                }
+            }
+            row += 1 + b[3] as usize;
+        }
+        assert_eq!(row, el.len());
+        let mut want_tris: Vec<_> = mesh
+            .triangles
+            .iter()
+            .copied()
+            .zip(mesh.tri_refs.iter().map(|&r| r as i64))
+            .collect();
+        let mut want_tets: Vec<_> = mesh
+            .tets
+            .iter()
+            .copied()
+            .zip(mesh.tet_refs.iter().map(|&r| r as i64))
+            .collect();
+        for v in [&mut tris, &mut want_tris] {
+            v.sort();
+        }
+        for v in [&mut tets, &mut want_tets] {
+            v.sort();
+        }
+        assert_eq!(tris, want_tris);
+        assert_eq!(tets, want_tets);
+    }
+
+    #[test]
+    fn volume_structure() {
+        check(&crate::medit::tests::sample());
+    }
+
+    #[test]
+    fn surface_only_structure() {
+        check(&VolumeMesh {
+            tets: vec![],
+            tet_refs: vec![],
+            ..crate::medit::tests::sample()
+        });
+    }
+
+    #[test]
+    fn gmsh_fixture_structure() {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/paper1_cube_gmsh_volume.mesh");
+        check(&crate::medit::read_mesh(&p).unwrap());
+    }
+
+    #[test]
+    fn non_positive_refs_get_fresh_physical_tags() {
+        let g = groups(&[0, -2, 0, 5]);
+        let got: Vec<(i32, i32, Vec<usize>)> = g
+            .into_iter()
+            .map(|g| (g.reference, g.physical, g.members))
+            .collect();
+        assert_eq!(got, vec![(-2, 1, vec![1]), (0, 2, vec![0, 2]), (5, 3, vec![3])]);
+    }
+
+    #[test]
+    fn points_only() {
+        let m = VolumeMesh {
+            points: vec![DVec3::ZERO, DVec3::ONE],
+            point_refs: vec![0, 0],
+            ..Default::default()
+        };
+        let mut bytes = Vec::new();
+        write_msh_to(&mut bytes, &m).unwrap();
+        let secs = sections(&String::from_utf8(bytes).unwrap());
+        assert_eq!(secs[2].1[0], vec!["0", "0", "0", "1"]);
+        assert_eq!(secs[3].1[1], vec!["3", "1", "0", "2"]);
+    }
+}

@@ -1,0 +1,322 @@
+//! STL reader (ASCII and binary) and binary writer. Binary is recognised by its exact size
+//! (84 + 50 n bytes), since binary files may also start with `solid`; vertices are welded by
+//! exact coordinate equality (hash on the bit patterns of the `f64` coordinates, `-0` = `0`).
+
+use std::collections::HashMap;
+use std::io::{self, Write};
+use std::path::Path;
+
+use glam::DVec3;
+
+use crate::error::{Error, Location, Result};
+use crate::text::{parse_f64, Lexer};
+use crate::SurfaceMesh;
+
+/// Reads an ASCII or binary STL file. Triangle refs are the 0-based solid index (ASCII, one per
+/// `solid ... endsolid` block) or 0 (binary).
+pub fn read_stl(path: &Path) -> Result<SurfaceMesh> {
+    parse_stl(&crate::atomic::read_all(path)?, path)
+}
+
+/// Parses STL bytes; `path` only names the file in errors.
+pub fn parse_stl(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
+    if src.iter().all(|c| c.is_ascii_whitespace()) {
+        return Err(Error::Empty {
+            path: path.to_path_buf(),
+            expected: "an STL solid".into(),
+        });
+    }
+    let declared = src
+        .get(80..84)
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as u64);
+    if let Some(n) = declared {
+        if src.len() as u64 == 84 + 50 * n {
+            return parse_binary(src, n as usize, path);
+        }
+    }
+    let trimmed = src
+        .iter()
+        .position(|c| !c.is_ascii_whitespace())
+        .and_then(|i| src.get(i..i + 5));
+    if trimmed.is_some_and(|s| s.eq_ignore_ascii_case(b"solid")) && std::str::from_utf8(src).is_ok() {
+        return parse_ascii(src, path);
+    }
+    match declared {
+        None => Err(Error::Truncated {
+            path: path.to_path_buf(),
+            at: Location::Byte(src.len() as u64),
+            expected: "an 84-byte binary STL header".into(),
+        }),
+        Some(n) if (src.len() as u64) < 84 + 50 * n => Err(Error::Truncated {
+            path: path.to_path_buf(),
+            at: Location::Byte(src.len() as u64),
+            expected: format!("{n} triangles ({} bytes)", 84 + 50 * n),
+        }),
+        Some(n) => Err(Error::Count {
+            path: path.to_path_buf(),
+            at: Location::Byte(84 + 50 * n),
+            what: format!(
+                "header declares {n} triangles but {} bytes follow them",
+                src.len() as u64 - 84 - 50 * n
+            ),
+        }),
+    }
+}
+
+/// Welds points by exact equality.
+#[derive(Default)]
+struct Welder {
+    map: HashMap<[u64; 3], u32>,
+    points: Vec<DVec3>,
+}
+
+impl Welder {
+    fn add(&mut self, p: DVec3) -> u32 {
+        let p = p + DVec3::ZERO; // -0.0 + 0.0 = +0.0
+        let key = [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+        let next = self.points.len() as u32;
+        *self.map.entry(key).or_insert_with(|| {
+            self.points.push(p);
+            next
+        })
+    }
+}
+
+fn parse_binary(src: &[u8], n: usize, path: &Path) -> Result<SurfaceMesh> {
+    let mut weld = Welder::default();
+    let mut mesh = SurfaceMesh::default();
+    for rec in src.get(84..).unwrap_or_default().chunks_exact(50).take(n) {
+        let f = |k: usize| {
+            let b = rec.get(k * 4..k * 4 + 4).unwrap_or(&[0; 4]);
+            f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64
+        };
+        let mut tri = [0u32; 3];
+        for (j, t) in tri.iter_mut().enumerate() {
+            let p = DVec3::new(f(3 + 3 * j), f(4 + 3 * j), f(5 + 3 * j));
+            if !p.is_finite() {
+                let offset = 84 + 50 * mesh.triangles.len() + 12 + 12 * j;
+                return Err(Error::NonFinite {
+                    path: path.to_path_buf(),
+                    at: Location::Byte(offset as u64),
+                    found: format!("{p}"),
+                });
+            }
+            *t = weld.add(p);
+        }
+        mesh.triangles.push(tri);
+        mesh.tri_refs.push(0);
+    }
+    mesh.points = weld.points;
+    Ok(mesh)
+}
+
+fn parse_ascii(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
+    let mut lx = Lexer::new(src, path);
+    let mut weld = Welder::default();
+    let mut mesh = SurfaceMesh::default();
+    let mut solid = -1;
+    let kw = |lx: &mut Lexer<'_>, k: &str| -> Result<()> {
+        let t = lx.expect(k)?;
+        if t.text.eq_ignore_ascii_case(k) {
+            Ok(())
+        } else {
+            Err(lx.syntax(t, &format!("`{k}`")))
+        }
+    };
+    while let Some(t) = lx.next()? {
+        if !t.text.eq_ignore_ascii_case("solid") {
+            return Err(lx.syntax(t, "`solid`"));
+        }
+        solid += 1;
+        skip_rest_of_line(&mut lx, t.line)?;
+        loop {
+            let t = lx.expect("`facet` or `endsolid`")?;
+            if t.text.eq_ignore_ascii_case("endsolid") {
+                skip_rest_of_line(&mut lx, t.line)?;
+                break;
+            }
+            if !t.text.eq_ignore_ascii_case("facet") {
+                return Err(lx.syntax(t, "`facet` or `endsolid`"));
+            }
+            kw(&mut lx, "normal")?;
+            for _ in 0..3 {
+                lx.f64("a normal component")?;
+            }
+            kw(&mut lx, "outer")?;
+            kw(&mut lx, "loop")?;
+            let mut tri = [0u32; 3];
+            for v in tri.iter_mut() {
+                kw(&mut lx, "vertex")?;
+                let mut c = [0.0; 3];
+                for x in c.iter_mut() {
+                    let t = lx.expect("a coordinate")?;
+                    *x = parse_f64(t, path, "a coordinate")?;
+                }
+                *v = weld.add(DVec3::from_array(c));
+            }
+            kw(&mut lx, "endloop")?;
+            kw(&mut lx, "endfacet")?;
+            mesh.triangles.push(tri);
+            mesh.tri_refs.push(solid);
+        }
+    }
+    mesh.points = weld.points;
+    Ok(mesh)
+}
+
+/// Skips the solid's name: the tokens left on `line`.
+fn skip_rest_of_line(lx: &mut Lexer<'_>, line: usize) -> Result<()> {
+    while lx.peek()?.is_some_and(|t| t.line == line) {
+        lx.next()?;
+    }
+    Ok(())
+}
+
+/// Writes a binary STL file atomically (coordinates rounded to `f32`, refs not stored).
+pub fn write_stl(path: &Path, mesh: &SurfaceMesh) -> Result<()> {
+    crate::invalid(path, mesh.validate())?;
+    if mesh.triangles.len() > u32::MAX as usize {
+        return Err(Error::InvalidData {
+            path: path.to_path_buf(),
+            what: "too many triangles for STL".into(),
+        });
+    }
+    crate::atomic::write_atomic(path, |w| write_stl_to(w, mesh))
+}
+
+/// Writes binary STL bytes (the mesh must pass [`SurfaceMesh::validate`]).
+pub fn write_stl_to(w: &mut dyn Write, mesh: &SurfaceMesh) -> io::Result<()> {
+    let mut header = [b' '; 80];
+    let title = b"binary STL written by cvdt";
+    header[..title.len()].copy_from_slice(title);
+    w.write_all(&header)?;
+    w.write_all(&(mesh.triangles.len() as u32).to_le_bytes())?;
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| mesh.points[i as usize]);
+        let n = (b - a).cross(c - a).normalize_or_zero().as_vec3();
+        let mut rec = [0u8; 50];
+        for (k, v) in [n, a.as_vec3(), b.as_vec3(), c.as_vec3()].iter().enumerate() {
+            for (j, x) in v.to_array().iter().enumerate() {
+                let o = 12 * k + 4 * j;
+                rec[o..o + 4].copy_from_slice(&x.to_le_bytes());
+            }
+        }
+        w.write_all(&rec)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn check_err(src: &[u8], pred: impl Fn(&Error) -> bool) {
+        let e = parse_stl(src, Path::new("bad.stl")).unwrap_err();
+        assert!(pred(&e), "unexpected error: {e:?}");
+    }
+
+    fn tetra_surface() -> SurfaceMesh {
+        SurfaceMesh {
+            points: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(0.25, 0.5, 1.5)],
+            triangles: vec![[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]],
+            tri_refs: vec![0; 4],
+        }
+    }
+
+    const ASCII: &str =
+        "solid cube part\n facet normal 0 0 -1\n  outer loop\n   vertex 0 0 0\n   vertex 0 1 0\n\
+        vertex 1 0 0\n  endloop\n endfacet\n FACET NORMAL 0 0 0\n outer loop\n vertex -0 0 0\n vertex 1 0 0\n\
+        vertex 0 0 1\n endloop\n endfacet\nendsolid cube part\nsolid two\nendsolid\n";
+
+    #[test]
+    fn binary_round_trip_welds_vertices() {
+        let m = tetra_surface();
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.stl");
+        write_stl(&p, &m).unwrap();
+        assert_eq!(std::fs::metadata(&p).unwrap().len(), 84 + 50 * 4);
+        assert_eq!(read_stl(&p).unwrap(), m);
+    }
+
+    #[test]
+    fn binary_starting_with_solid_is_binary() {
+        let mut bytes = Vec::new();
+        write_stl_to(&mut bytes, &tetra_surface()).unwrap();
+        bytes[..6].copy_from_slice(b"solid ");
+        assert_eq!(parse_stl(&bytes, Path::new("x.stl")).unwrap(), tetra_surface());
+    }
+
+    #[test]
+    fn ascii_reads_and_welds() {
+        let m = parse_stl(ASCII.as_bytes(), Path::new("a.stl")).unwrap();
+        assert_eq!(m.points.len(), 4);
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+        assert_eq!(m.tri_refs, vec![0, 0]);
+    }
+
+    #[test]
+    fn malformed_ascii() {
+        check_err(b"  \n", |e| matches!(e, Error::Empty { .. }));
+        check_err(ASCII.replacen("vertex 1 0 0\n", "", 1).as_bytes(), |e| {
+            matches!(
+                e,
+                Error::Syntax {
+                    at: Location::Line(6),
+                    ..
+                }
+            )
+        });
+        check_err(&ASCII.as_bytes()[..60], |e| matches!(e, Error::Truncated { .. }));
+        check_err(
+            ASCII.replacen("vertex 0 1 0", "vertex 0 nan 0", 1).as_bytes(),
+            |e| {
+                matches!(
+                    e,
+                    Error::NonFinite {
+                        at: Location::Line(5),
+                        ..
+                    }
+                )
+            },
+        );
+        check_err(ASCII.replacen("outer loop", "outer lop", 1).as_bytes(), |e| {
+            matches!(
+                e,
+                Error::Syntax {
+                    at: Location::Line(3),
+                    ..
+                }
+            )
+        });
+    }
+
+    #[test]
+    fn malformed_binary() {
+        let mut bytes = Vec::new();
+        write_stl_to(&mut bytes, &tetra_surface()).unwrap();
+        check_err(&bytes[..50], |e| matches!(e, Error::Truncated { .. }));
+        check_err(&bytes[..bytes.len() - 7], |e| {
+            matches!(
+                e,
+                Error::Truncated {
+                    at: Location::Byte(277),
+                    ..
+                }
+            )
+        });
+        let mut longer = bytes.clone();
+        longer.extend_from_slice(&[0; 10]);
+        check_err(&longer, |e| matches!(e, Error::Count { .. }));
+        let mut nan = bytes.clone();
+        nan[84 + 50 + 16..84 + 50 + 20].copy_from_slice(&f32::NAN.to_le_bytes());
+        check_err(&nan, |e| {
+            matches!(
+                e,
+                Error::NonFinite {
+                    at: Location::Byte(146),
+                    ..
+                }
+            )
+        });
+    }
+}

@@ -1,0 +1,388 @@
+//! TetGen `.node` / `.ele` / `.face` files (TetGen 1.6 manual, file formats): `#` comments,
+//! 0- or 1-based numbering fixed by the first `.node` entry, optional attributes and boundary
+//! markers. `.ele` region ids are the first tet attribute.
+
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+
+use crate::error::{Error, Location, Result};
+use crate::text::{capacity, Lexer, Token, F};
+use crate::{PointSet, VolumeMesh};
+
+/// Reads a `.node` file.
+pub fn read_node(path: &Path) -> Result<PointSet> {
+    parse_node(&crate::atomic::read_all(path)?, path).map(|(p, _)| p)
+}
+
+/// Parses `.node` text; returns the points and the first index (0 or 1).
+pub fn parse_node(src: &[u8], path: &Path) -> Result<(PointSet, i64)> {
+    let mut lx = Lexer::new(src, path);
+    if lx.peek()?.is_none() {
+        return Err(Error::Empty {
+            path: path.to_path_buf(),
+            expected: "a .node header".into(),
+        });
+    }
+    let n = lx.count("the number of points")?;
+    let dim = lx.int("the dimension 3")?;
+    if dim != 3 {
+        return Err(Error::WrongFormat {
+            path: path.to_path_buf(),
+            format: "TetGen .node",
+            why: format!("dimension {dim}, expected 3"),
+        });
+    }
+    let nattr = lx.count("the number of attributes")?;
+    let markers = flag(&mut lx, "the boundary marker flag (0 or 1)")?;
+    let mut set = PointSet {
+        points: Vec::with_capacity(capacity(n, src.len())),
+        num_attributes: nattr,
+        attributes: Vec::new(),
+        markers: markers.then(Vec::new),
+    };
+    let mut base = 0;
+    let mut numbering = Numbering::default();
+    for i in 0..n {
+        let k = numbering.read(&mut lx)?;
+        if i == 0 {
+            base = k;
+        }
+        set.points
+            .push(DVec3::new(lx.f64("x")?, lx.f64("y")?, lx.f64("z")?));
+        for _ in 0..nattr {
+            set.attributes.push(lx.f64("a point attribute")?);
+        }
+        if let Some(m) = set.markers.as_mut() {
+            m.push(lx.i32("a boundary marker")?);
+        }
+    }
+    no_trailing(&mut lx, n)?;
+    Ok((set, base))
+}
+
+/// A 0/1 flag.
+fn flag(lx: &mut Lexer<'_>, what: &str) -> Result<bool> {
+    let t = lx.expect(what)?;
+    match t.text {
+        "0" => Ok(false),
+        "1" => Ok(true),
+        _ => Err(lx.syntax(t, what)),
+    }
+}
+
+/// Entry numbers: the first is 0 or 1, each next one follows on.
+#[derive(Default)]
+struct Numbering {
+    next: Option<i64>,
+}
+
+impl Numbering {
+    /// Reads one entry number and returns the first number of the file (the base).
+    fn read(&mut self, lx: &mut Lexer<'_>) -> Result<i64> {
+        let t = lx.expect("an entry number")?;
+        let k = t
+            .text
+            .parse::<i64>()
+            .map_err(|_| lx.syntax(t, "an entry number"))?;
+        match self.next {
+            None if k == 0 || k == 1 => self.next = Some(k),
+            None => return Err(lx.syntax(t, "first entry number 0 or 1")),
+            Some(n) if n == k => {}
+            Some(n) => return Err(lx.syntax(t, &format!("entry number {n}"))),
+        }
+        let n = self.next.unwrap_or(k);
+        self.next = Some(n + 1);
+        Ok(k)
+    }
+}
+
+fn no_trailing(lx: &mut Lexer<'_>, n: usize) -> Result<()> {
+    match lx.next()? {
+        Some(t) => Err(trailing(lx, t, n)),
+        None => Ok(()),
+    }
+}
+
+fn trailing(lx: &Lexer<'_>, t: Token<'_>, n: usize) -> Error {
+    Error::Count {
+        path: lx.path.to_path_buf(),
+        at: Location::Line(t.line),
+        what: format!("header declares {n} entries but `{}` follows them", t.text),
+    }
+}
+
+/// Parses `.ele` text against `n_points` points numbered from `base`: tets and region ids.
+pub fn parse_ele(src: &[u8], path: &Path, n_points: usize, base: i64) -> Result<(Vec<[u32; 4]>, Vec<i32>)> {
+    let mut lx = Lexer::new(src, path);
+    if lx.peek()?.is_none() {
+        return Err(Error::Empty {
+            path: path.to_path_buf(),
+            expected: "an .ele header".into(),
+        });
+    }
+    let n = lx.count("the number of tetrahedra")?;
+    let per = lx.count("nodes per tetrahedron (4 or 10)")?;
+    if per != 4 && per != 10 {
+        return Err(Error::WrongFormat {
+            path: path.to_path_buf(),
+            format: "TetGen .ele",
+            why: format!("{per} nodes per tetrahedron"),
+        });
+    }
+    let nattr = lx.count("the number of attributes")?;
+    let mut tets = Vec::with_capacity(capacity(n, src.len()));
+    let mut refs = Vec::with_capacity(capacity(n, src.len()));
+    let mut numbering = Numbering::default();
+    for _ in 0..n {
+        numbering.read(&mut lx)?;
+        let mut t = [0u32; 4];
+        for v in t.iter_mut() {
+            *v = lx.index(base, n_points)?;
+        }
+        for _ in 4..per {
+            lx.index(base, n_points)?;
+        }
+        let mut region = 0;
+        for a in 0..nattr {
+            let t = lx.expect("a tetrahedron attribute")?;
+            let v = crate::text::parse_f64(t, path, "a tetrahedron attribute")?;
+            if a == 0 {
+                if v.fract() != 0.0 || v.abs() > i32::MAX as f64 {
+                    return Err(lx.syntax(t, "an integer region attribute"));
+                }
+                region = v as i32;
+            }
+        }
+        tets.push(t);
+        refs.push(region);
+    }
+    no_trailing(&mut lx, n)?;
+    Ok((tets, refs))
+}
+
+/// Parses `.face` text: triangles and boundary markers (0 without markers).
+pub fn parse_face(src: &[u8], path: &Path, n_points: usize, base: i64) -> Result<(Vec<[u32; 3]>, Vec<i32>)> {
+    let mut lx = Lexer::new(src, path);
+    if lx.peek()?.is_none() {
+        return Err(Error::Empty {
+            path: path.to_path_buf(),
+            expected: "a .face header".into(),
+        });
+    }
+    let n = lx.count("the number of faces")?;
+    let markers = flag(&mut lx, "the boundary marker flag (0 or 1)")?;
+    let mut tris = Vec::with_capacity(capacity(n, src.len()));
+    let mut refs = Vec::with_capacity(capacity(n, src.len()));
+    let mut numbering = Numbering::default();
+    for _ in 0..n {
+        numbering.read(&mut lx)?;
+        tris.push([
+            lx.index(base, n_points)?,
+            lx.index(base, n_points)?,
+            lx.index(base, n_points)?,
+        ]);
+        refs.push(if markers { lx.i32("a boundary marker")? } else { 0 });
+    }
+    no_trailing(&mut lx, n)?;
+    Ok((tris, refs))
+}
+
+fn sibling(path: &Path, ext: &str) -> PathBuf {
+    path.with_extension(ext)
+}
+
+/// Reads `NAME.node` and, when present beside it, `NAME.ele` and `NAME.face`.
+pub fn read_tetgen(node_path: &Path) -> Result<VolumeMesh> {
+    let (set, base) = parse_node(&crate::atomic::read_all(node_path)?, node_path)?;
+    let n = set.points.len();
+    let mut mesh = VolumeMesh {
+        point_refs: set.markers.unwrap_or_else(|| vec![0; n]),
+        points: set.points,
+        ..Default::default()
+    };
+    let ele = sibling(node_path, "ele");
+    if ele.exists() {
+        (mesh.tets, mesh.tet_refs) = parse_ele(&crate::atomic::read_all(&ele)?, &ele, n, base)?;
+    }
+    let face = sibling(node_path, "face");
+    if face.exists() {
+        (mesh.triangles, mesh.tri_refs) = parse_face(&crate::atomic::read_all(&face)?, &face, n, base)?;
+    }
+    Ok(mesh)
+}
+
+/// Writes `NAME.node`, `NAME.ele` and `NAME.face` (1-based, markers = refs, region attribute);
+/// all three or none appear.
+pub fn write_tetgen(node_path: &Path, mesh: &VolumeMesh) -> Result<()> {
+    crate::invalid(node_path, mesh.validate())?;
+    let node = crate::atomic::stage(node_path, |w| write_node_to(w, &mesh.points, &mesh.point_refs))?;
+    let ele = crate::atomic::stage(&sibling(node_path, "ele"), |w| write_ele_to(w, mesh))?;
+    let face = crate::atomic::stage(&sibling(node_path, "face"), |w| write_face_to(w, mesh))?;
+    node.commit()?;
+    ele.commit()?;
+    face.commit()
+}
+
+/// Writes a `.node` file of a point set (attributes and markers kept).
+pub fn write_node(path: &Path, set: &PointSet) -> Result<()> {
+    crate::invalid(path, crate::check_points(&set.points))?;
+    let n = set.points.len();
+    let ok_markers = set.markers.as_ref().is_none_or(|m| m.len() == n);
+    if set.attributes.len() != n * set.num_attributes || !ok_markers {
+        return Err(Error::InvalidData {
+            path: path.to_path_buf(),
+            what: "attribute or marker count".into(),
+        });
+    }
+    crate::atomic::write_atomic(path, |w| {
+        let m = set.markers.is_some() as u8;
+        writeln!(w, "# written by cvdt\n{n} 3 {} {m}", set.num_attributes)?;
+        for (i, p) in set.points.iter().enumerate() {
+            write!(w, "{} {} {} {}", i + 1, F(p.x), F(p.y), F(p.z))?;
+            for a in set
+                .attributes
+                .get(i * set.num_attributes..(i + 1) * set.num_attributes)
+                .unwrap_or_default()
+            {
+                write!(w, " {}", F(*a))?;
+            }
+            match set.markers.as_ref().and_then(|m| m.get(i)) {
+                Some(m) => writeln!(w, " {m}")?,
+                None => writeln!(w)?,
+            }
+        }
+        Ok(())
+    })
+}
+
+fn write_node_to(w: &mut dyn Write, points: &[DVec3], refs: &[i32]) -> io::Result<()> {
+    writeln!(w, "# written by cvdt\n{} 3 0 1", points.len())?;
+    for (i, (p, r)) in points.iter().zip(refs).enumerate() {
+        writeln!(w, "{} {} {} {} {r}", i + 1, F(p.x), F(p.y), F(p.z))?;
+    }
+    Ok(())
+}
+
+fn write_ele_to(w: &mut dyn Write, mesh: &VolumeMesh) -> io::Result<()> {
+    writeln!(w, "# written by cvdt\n{} 4 1", mesh.tets.len())?;
+    for (i, (t, r)) in mesh.tets.iter().zip(&mesh.tet_refs).enumerate() {
+        writeln!(
+            w,
+            "{} {} {} {} {} {r}",
+            i + 1,
+            t[0] + 1,
+            t[1] + 1,
+            t[2] + 1,
+            t[3] + 1
+        )?;
+    }
+    Ok(())
+}
+
+fn write_face_to(w: &mut dyn Write, mesh: &VolumeMesh) -> io::Result<()> {
+    writeln!(w, "# written by cvdt\n{} 1", mesh.triangles.len())?;
+    for (i, (t, r)) in mesh.triangles.iter().zip(&mesh.tri_refs).enumerate() {
+        writeln!(w, "{} {} {} {} {r}", i + 1, t[0] + 1, t[1] + 1, t[2] + 1)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn node_err(src: &str, pred: impl Fn(&Error) -> bool) {
+        let e = parse_node(src.as_bytes(), Path::new("bad.node")).unwrap_err();
+        assert!(pred(&e), "unexpected error: {e:?}");
+    }
+
+    fn ele_err(src: &str, pred: impl Fn(&Error) -> bool) {
+        let e = parse_ele(src.as_bytes(), Path::new("bad.ele"), 4, 1).unwrap_err();
+        assert!(pred(&e), "unexpected error: {e:?}");
+    }
+
+    #[test]
+    fn volume_round_trip_is_exact() {
+        let m = crate::medit::tests::sample();
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("m.node");
+        write_tetgen(&p, &m).unwrap();
+        assert!(dir.path().join("m.ele").exists() && dir.path().join("m.face").exists());
+        assert_eq!(read_tetgen(&p).unwrap(), m);
+    }
+
+    #[test]
+    fn point_set_round_trip_with_attributes() {
+        let set = PointSet {
+            points: vec![DVec3::new(0.1, 0.2, 0.3), DVec3::new(1.0 / 3.0, -5.0, 1e-20)],
+            num_attributes: 2,
+            attributes: vec![1.0, 2.0, 3.5, -4.0],
+            markers: Some(vec![7, -1]),
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("p.node");
+        write_node(&p, &set).unwrap();
+        assert_eq!(read_node(&p).unwrap(), set);
+    }
+
+    #[test]
+    fn zero_based_with_comments() {
+        let src = "# c\n3 3 0 0 # header\n0 0 0 0\n1 1 0 0\n# mid\n2 0 1 0\n";
+        let (set, base) = parse_node(src.as_bytes(), Path::new("z.node")).unwrap();
+        assert_eq!((set.points.len(), base, set.markers), (3, 0, None));
+        let (t, r) = parse_ele(b"1 4 0\n0 0 1 2 3\n", Path::new("z.ele"), 4, 0).unwrap();
+        assert_eq!((t, r), (vec![[0, 1, 2, 3]], vec![0]));
+    }
+
+    #[test]
+    fn malformed_node() {
+        node_err("# only\n", |e| matches!(e, Error::Empty { .. }));
+        node_err("2 3 0 0\n1 0 0 0\n", |e| matches!(e, Error::Truncated { .. }));
+        node_err("1 3 0 0\n1 0 0 0\n2 1 1 1\n", |e| {
+            matches!(
+                e,
+                Error::Count {
+                    at: Location::Line(3),
+                    ..
+                }
+            )
+        });
+        node_err("1 3 0 0\n1 0 nan 0\n", |e| matches!(e, Error::NonFinite { .. }));
+        node_err("1 2 0 0\n1 0 0\n", |e| matches!(e, Error::WrongFormat { .. }));
+        node_err("2 3 0 0\n1 0 0 0\n3 0 0 0\n", |e| {
+            matches!(
+                e,
+                Error::Syntax {
+                    at: Location::Line(3),
+                    ..
+                }
+            )
+        });
+        node_err("1 3 0 2\n1 0 0 0\n", |e| matches!(e, Error::Syntax { .. }));
+    }
+
+    #[test]
+    fn malformed_ele() {
+        ele_err("", |e| matches!(e, Error::Empty { .. }));
+        ele_err("1 4 0\n1 1 2 3 5\n", |e| {
+            matches!(e, Error::IndexOutOfRange { index: 5, .. })
+        });
+        ele_err("1 4 0\n1 0 2 3 4\n", |e| {
+            matches!(e, Error::IndexOutOfRange { index: 0, .. })
+        });
+        ele_err("2 4 0\n1 1 2 3 4\n", |e| matches!(e, Error::Truncated { .. }));
+        ele_err("1 4 1\n1 1 2 3 4 0.5\n", |e| matches!(e, Error::Syntax { .. }));
+        ele_err("1 3 0\n1 1 2 3\n", |e| matches!(e, Error::WrongFormat { .. }));
+        ele_err("1 4 0\n1 1 2 3 4\n2 1 2 3 4\n", |e| {
+            matches!(e, Error::Count { .. })
+        });
+    }
+
+    #[test]
+    fn malformed_face() {
+        let e = parse_face(b"1 1\n1 1 2 9 0\n", Path::new("f.face"), 4, 1).unwrap_err();
+        assert!(matches!(e, Error::IndexOutOfRange { index: 9, .. }), "{e:?}");
+    }
+}

@@ -41,7 +41,7 @@ pub(crate) fn run() -> Result<()> {
         &ring,
         1000,
         2,
-        "rho = 1 + 99 exp(-(d/0.1)^2), d = distance to a circle (100:1)",
+        "rho = 1 + 99 exp(-(d/0.1)^2), d = distance to circle r = 0.3",
     )?;
     Ok(())
 }
@@ -122,7 +122,7 @@ fn svg(domain: &Domain, cvt: &PlanarCvt, cells: &[Vec<DVec2>], title: &str, summ
     let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
     let _ = writeln!(
         s,
-        r#"<text x="{PAD}" y="22" font-family="sans-serif" font-size="15">CVDT (Du-Wang 2003 Fig. 1, boundary projection): {}</text>"#,
+        r#"<text x="{PAD}" y="22" font-family="sans-serif" font-size="14">CVDT (Du-Wang 2003 Fig. 1, boundary projection): {}</text>"#,
         escape(title)
     );
     // The summary is long; split it at the semicolons over two lines.

@@ -171,24 +171,37 @@ fn uniform_jittered_lattice_start_is_hexagonal() {
     }
 }
 
-/// Local mean edge length against `ρ^(-1/4)`, generators at least 2h from the
-/// boundary, density `100^x` (100:1 over the square).
+/// The density of `cargo xtask fig1`: 100 on a circle, 1 far from it.
+fn ring(p: DVec2) -> f64 {
+    let d = (p.distance(DVec2::splat(0.5)) - 0.3).abs();
+    1.0 + 99.0 * (-(d / 0.1).powi(2)).exp()
+}
+
+fn check_spacing_law<D: Density>(name: &str, rho: &D, seed: u64, fixed: bool) {
+    let d = Domain::unit_square();
+    let cvt = if fixed {
+        fixed_run(&d, rho, 600, seed, 300)
+    } else {
+        project_run(&d, rho, 600, seed, 300)
+    };
+    let e = equidistribution(&cvt, &d, rho, 2.0 * spacing(&d, &cvt));
+    eprintln!("spacing law, {name}, fixed boundary {fixed}: {e:?}");
+    assert!(e.samples > 300);
+    assert!(e.density_ratio > 30.0, "{e:?}");
+    assert!(e.max_rel_error <= 0.15, "{e:?}");
+    assert!(e.binned_max_rel_error <= 0.15, "{e:?}");
+}
+
+/// Local mean edge length of every generator at least 2h from the boundary
+/// against `ρ^(-1/4)`, within 15% for each generator (and for each of 8 bins
+/// in `log ρ`), for a ramp `100^x` and the ring density of Figure 1 (both
+/// 100:1), in both boundary modes.
 #[test]
 fn nonuniform_spacing_follows_rho_to_the_minus_quarter() {
-    let d = Domain::unit_square();
-    for (seed, fixed) in [(31u64, false), (32, true)] {
-        let cvt = if fixed {
-            fixed_run(&d, &ramp, 600, seed, 300)
-        } else {
-            project_run(&d, &ramp, 600, seed, 300)
-        };
-        let e = equidistribution(&cvt, &d, &ramp, 2.0 * spacing(&d, &cvt));
-        eprintln!("spacing law, fixed boundary {fixed}: {e:?}");
-        assert!(e.samples > 300);
-        assert!(e.density_ratio > 30.0, "{e:?}");
-        assert!(e.max_rel_error <= 0.15, "{e:?}");
-        assert!(e.binned_max_rel_error <= 0.15, "{e:?}");
-    }
+    check_spacing_law("ramp", &ramp, 31, false);
+    check_spacing_law("ramp", &ramp, 32, true);
+    check_spacing_law("ring", &ring, 33, false);
+    check_spacing_law("ring", &ring, 34, true);
 }
 
 #[test]

@@ -16,7 +16,9 @@ pub mod stats;
 pub mod tet;
 
 pub use render::{render_markdown, render_text, Table};
-pub use stats::{bin_index, measure_tet, mesh_stats, tets_stats, Bins, QualityError, Stats, StatsBuilder};
+pub use stats::{
+    bin_index, measure_tet, mesh_stats, tets_qualities, tets_stats, Bins, QualityError, Stats, StatsBuilder,
+};
 pub use tet::{
     circumradius, dihedral_angles, inradius, longest_edge, measure, quality, radius_ratio, signed_volume,
     TetMeasures,

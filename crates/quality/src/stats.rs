@@ -162,7 +162,8 @@ impl Stats {
     pub fn extra(&self) -> &BTreeMap<String, f64> {
         &self.extra
     }
-    /// Set a named extra number (written as a top-level JSON key).
+    /// Set a named extra number (written as a top-level JSON key; a
+    /// non-finite value is written as `null` and does not read back).
     ///
     /// # Panics
     /// If `key` is one of [`RESERVED_KEYS`]: that is a programming error,
@@ -287,26 +288,41 @@ pub enum QualityError {
     },
 }
 
+/// The corner points of raw tetrahedron `k`, checked.
+fn corners(points: &[DVec3], k: usize, t: &[u32; 4]) -> Result<[DVec3; 4], QualityError> {
+    let mut p = [DVec3::ZERO; 4];
+    for (i, &v) in t.iter().enumerate() {
+        let Some(&x) = points.get(v as usize) else {
+            return Err(QualityError::VertexOutOfRange {
+                tet: k,
+                vertex: v,
+                num_points: points.len(),
+            });
+        };
+        if !x.is_finite() {
+            return Err(QualityError::NonFinitePoint { tet: k, vertex: v });
+        }
+        p[i] = x;
+    }
+    Ok(p)
+}
+
+/// Q of every tetrahedron given as raw arrays, in order (e.g. cell data
+/// for a `.vtu` file).
+pub fn tets_qualities(points: &[DVec3], tets: &[[u32; 4]]) -> Result<Vec<f64>, QualityError> {
+    tets.iter()
+        .enumerate()
+        .map(|(k, t)| corners(points, k, t).map(|p| crate::tet::quality(&p)))
+        .collect()
+}
+
 /// Statistics of tetrahedra given as raw arrays (0-based vertex indices).
 /// Orientation does not matter: a negatively oriented tetrahedron measures
 /// the same as its mirror image.
 pub fn tets_stats(points: &[DVec3], tets: &[[u32; 4]]) -> Result<Stats, QualityError> {
     let mut b = StatsBuilder::new();
     for (k, t) in tets.iter().enumerate() {
-        let mut p = [DVec3::ZERO; 4];
-        for (i, &v) in t.iter().enumerate() {
-            let Some(&x) = points.get(v as usize) else {
-                return Err(QualityError::VertexOutOfRange {
-                    tet: k,
-                    vertex: v,
-                    num_points: points.len(),
-                });
-            };
-            if !x.is_finite() {
-                return Err(QualityError::NonFinitePoint { tet: k, vertex: v });
-            }
-            p[i] = x;
-        }
+        let p = corners(points, k, t)?;
         b.add_tet(t.map(|v| v as usize), &measure(&p));
     }
     Ok(b.finish())
@@ -526,6 +542,9 @@ mod tests {
                 num_points: 6
             })
         );
+        let qs = tets_qualities(&points, &tets).unwrap();
+        assert_eq!(qs, [q0, q1, q1]);
+        assert!(tets_qualities(&points, &[[0, 1, 2, 6]]).is_err());
         let mut nan = points.clone();
         nan[2].y = f64::NAN;
         assert_eq!(

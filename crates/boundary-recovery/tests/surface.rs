@@ -2,7 +2,7 @@
 //! shells, patches, features and corners; one hand-made input per defect
 //! class returns its typed error; touching-but-not-crossing inputs pass.
 
-use cvdt_boundary_recovery::surface::{validate_surface, ShellKind, Surface, SurfaceError, SurfaceOptions};
+use cvdt_boundary_recovery::surface::{validate_surface, ShellKind, Surface, SurfaceOptions};
 use cvdt_tetmesh::VertKind;
 use glam::DVec3;
 use std::path::Path;
@@ -15,7 +15,7 @@ fn read_medit(name: &str) -> (Vec<DVec3>, Vec<[u32; 3]>, Vec<i32>) {
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let mut tok = text.split_whitespace();
     let (mut pts, mut tris, mut refs) = (Vec::new(), Vec::new(), Vec::new());
-    let mut num =
+    let num =
         |t: &mut std::str::SplitWhitespace<'_>| t.next().expect("token").parse::<f64>().expect("number");
     while let Some(kw) = tok.next() {
         match kw {
@@ -39,10 +39,6 @@ fn read_medit(name: &str) -> (Vec<DVec3>, Vec<[u32; 3]>, Vec<i32>) {
         }
     }
     (pts, tris, refs)
-}
-
-fn validate(p: &[DVec3], t: &[[u32; 3]]) -> Result<Surface, SurfaceError> {
-    validate_surface(p, t, &vec![1; t.len()], &SurfaceOptions::default())
 }
 
 fn fixture(name: &str) -> Surface {
@@ -99,7 +95,15 @@ fn paper3_has_nine_inclusions() {
         }
     }
     assert_eq!(s.num_regions(), 10);
-    assert_eq!(s.num_planar_patches() as usize >= 6, true);
+    // The cube's six faces are the outer shell's planar patches.
+    let mut outer_patches: Vec<u32> = s
+        .shell_triangles(outer)
+        .iter()
+        .map(|&t| s.tri_planar_patch()[t as usize])
+        .collect();
+    outer_patches.sort_unstable();
+    outer_patches.dedup();
+    assert_eq!(outer_patches.len(), 6);
     assert_eq!(s.corners().len(), 8);
 }
 

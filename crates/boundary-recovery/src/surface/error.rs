@@ -7,6 +7,17 @@ use cvdt_predicates::CoordinateError;
 /// A point, for messages.
 pub type Xyz = [f64; 3];
 
+/// A triangle named in an error: its id, vertices and their coordinates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrianglePlace {
+    /// The triangle id.
+    pub triangle: usize,
+    /// Its vertex ids.
+    pub verts: [u32; 3],
+    /// Their coordinates.
+    pub coords: [Xyz; 3],
+}
+
 /// Why an input surface was rejected.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SurfaceError {
@@ -99,25 +110,19 @@ pub enum SurfaceError {
         triangle: usize,
     },
     /// Two triangles of one shell meet away from their shared vertices.
-    #[error("triangles {first} {first_verts:?} and {second} {second_verts:?} of shell {shell} intersect (first at {first_coords:?}, second at {second_coords:?})")]
+    #[error("triangles {first} {:?} at {:?} and {second} {:?} at {:?} of shell {shell} intersect", at[0].verts, at[0].coords, at[1].verts, at[1].coords)]
     SelfIntersection {
         /// The shell.
         shell: u32,
         /// The first triangle.
         first: usize,
-        /// Its vertices.
-        first_verts: [u32; 3],
-        /// Their coordinates.
-        first_coords: [Xyz; 3],
         /// The second triangle.
         second: usize,
-        /// Its vertices.
-        second_verts: [u32; 3],
-        /// Their coordinates.
-        second_coords: [Xyz; 3],
+        /// Both triangles' vertices and coordinates.
+        at: Box<[TrianglePlace; 2]>,
     },
     /// Two different shells meet.
-    #[error("shells {first_shell} and {second_shell} intersect: triangle {first} {first_verts:?} at {first_coords:?} meets triangle {second} {second_verts:?} at {second_coords:?}")]
+    #[error("shells {first_shell} and {second_shell} intersect: triangle {first} {:?} at {:?} meets triangle {second} {:?} at {:?}", at[0].verts, at[0].coords, at[1].verts, at[1].coords)]
     ShellsIntersect {
         /// The first shell.
         first_shell: u32,
@@ -125,16 +130,10 @@ pub enum SurfaceError {
         second_shell: u32,
         /// A triangle of the first shell.
         first: usize,
-        /// Its vertices.
-        first_verts: [u32; 3],
-        /// Their coordinates.
-        first_coords: [Xyz; 3],
         /// A triangle of the second shell.
         second: usize,
-        /// Its vertices.
-        second_verts: [u32; 3],
-        /// Their coordinates.
-        second_coords: [Xyz; 3],
+        /// Both triangles' vertices and coordinates.
+        at: Box<[TrianglePlace; 2]>,
     },
     /// An outermost shell encloses negative volume: its normals point inwards.
     #[error("outermost shell {shell} (triangle {triangle} and {count} others) encloses negative volume {volume:e}: its triangles point inwards; reverse the orientation of all its triangles")]

@@ -3,7 +3,7 @@
 //! lower corner of the two boxes' overlap), then the exact tests of
 //! [`super::exact`] chosen by how many vertices the pair shares.
 
-use super::error::SurfaceError;
+use super::error::{SurfaceError, TrianglePlace};
 use super::exact::{improper_contact_edge, improper_contact_one_vertex, tri_tri};
 use glam::DVec3;
 
@@ -166,29 +166,31 @@ pub(super) fn check(points: &[DVec3], triangles: &[[u32; 3]], tri_shell: &[u32])
         start = end;
     }
     let Some((s, t)) = worst else { return Ok(()) };
-    let (ts, tt) = (triangles[s as usize], triangles[t as usize]);
-    let c = |tri: [u32; 3]| tri.map(|v| points[v as usize].to_array());
-    let (ss, st) = (tri_shell[s as usize], tri_shell[t as usize]);
+    let place = |t: u32| {
+        let verts = triangles[t as usize];
+        TrianglePlace {
+            triangle: t as usize,
+            verts,
+            coords: verts.map(|v| points[v as usize].to_array()),
+        }
+    };
+    let at = Box::new([place(s), place(t)]);
+    let (first, second) = (s as usize, t as usize);
+    let (ss, st) = (tri_shell[first], tri_shell[second]);
     Err(if ss == st {
         SurfaceError::SelfIntersection {
             shell: ss,
-            first: s as usize,
-            first_verts: ts,
-            first_coords: c(ts),
-            second: t as usize,
-            second_verts: tt,
-            second_coords: c(tt),
+            first,
+            second,
+            at,
         }
     } else {
         SurfaceError::ShellsIntersect {
             first_shell: ss,
             second_shell: st,
-            first: s as usize,
-            first_verts: ts,
-            first_coords: c(ts),
-            second: t as usize,
-            second_verts: tt,
-            second_coords: c(tt),
+            first,
+            second,
+            at,
         }
     })
 }

@@ -26,7 +26,7 @@ mod intersect;
 mod nesting;
 mod topology;
 
-pub use error::{SurfaceError, Xyz};
+pub use error::{SurfaceError, TrianglePlace, Xyz};
 pub use exact::collinear;
 pub use nesting::{ShellInfo, ShellKind};
 

@@ -242,3 +242,12 @@ fn inconsistent_outputs_exit_2() {
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(stderr(&out).contains("x.txt"), "{}", stderr(&out));
 }
+
+#[test]
+fn quality_output_is_deterministic() {
+    let path = fixture("paper1_cube_gmsh_volume.mesh");
+    let a = cvdt(&["quality", path.to_str().unwrap(), "--json"]);
+    let b = cvdt(&["quality", path.to_str().unwrap(), "--json"]);
+    assert_eq!(a.status.code(), Some(0));
+    assert_eq!(a.stdout, b.stdout);
+}

@@ -249,10 +249,7 @@ pub fn hull_conflict_sos(a: Indexed<'_>, b: Indexed<'_>, c: Indexed<'_>, e: Inde
     }
     // A finite witness point strictly on the infinite side of the plane.
     let s = beyond_point(a.p, b.p, c.p);
-    let sp = Indexed {
-        p: &s,
-        index: 0,
-    };
+    let sp = Indexed { p: &s, index: 0 };
     // Place the witness at the lowest priority: below every real index.
     let pts = [a, b, c, sp, e];
     let r = insphere(a.p, b.p, c.p, &s, e.p);
@@ -316,42 +313,116 @@ fn beyond_point(a: &P3, b: &P3, c: &P3) -> P3 {
 
 /// Orientation of `a, b, c, d` under symbolic perturbation of the
 /// coordinates (Edelsbrunner–Mücke), for point location on degenerate input:
-/// never Zero for four distinct points with distinct indices unless three
-/// are collinear after perturbation, which cannot happen.
+/// never Zero, whatever the four points (even collinear or coincident ones),
+/// as long as the four indices are distinct.
 ///
-/// The point of largest index is moved by `(ε, ε², ε³)`; the decision falls
-/// through the cofactors in a fixed order.
+/// Every point is moved by `(δ, δ², δ³)` with its own infinitesimal `δ`,
+/// and the point of larger index has the infinitely larger `δ`
+/// (`δ_big ≫ δ_small^k` for every `k`): the point of largest index is moved
+/// by `(ε, ε², ε³)` and dominates, the next one only matters when all of its
+/// terms vanish, and so on. The perturbed `det[1, x, y, z]` (rows `a..d`) is
+/// multilinear in the rows, so each monomial picks one perturbation axis in
+/// some rows (distinct axes); its coefficient is the determinant with those
+/// rows replaced by unit rows: an `orient2d` of the other three points
+/// projected on the two remaining axes (one perturbed point), a coordinate
+/// difference (two), or ±1 (three). The monomials are tried in decreasing
+/// order of magnitude: by the exponent of the smallest `δ` first.
+///
+/// Cost: one exact [`orient3d`]; only on exact coplanarity, a few
+/// `orient2d` calls and comparisons.
 pub fn orient3d_sos(a: Indexed<'_>, b: Indexed<'_>, c: Indexed<'_>, d: Indexed<'_>) -> Sign {
     let o = orient3d(a.p, b.p, c.p, d.p);
     if o != Sign::Zero {
         return o;
     }
-    let pts = [a, b, c, d];
-    let mut order = [0usize, 1, 2, 3];
-    order.sort_unstable_by(|&i, &j| pts[j].index.cmp(&pts[i].index));
-    // Perturb the point at position k by ε_x, ε_y, ε_z (ε_x ≫ ε_y ≫ ε_z): the
-    // determinant det[b-a, c-a, d-a] gains, for each axis, the 2D cofactor of
-    // the other three points projected on the remaining two axes.
-    for &k in &order {
-        let others: Vec<&P3> = (0..4).filter(|&i| i != k).map(|i| pts[i].p).collect();
-        // Sign of the permutation moving position k to the end.
-        let parity = (3 - k) % 2 == 1;
-        for axis in 0..3 {
-            let (i, j) = match axis {
-                0 => (1, 2),
-                1 => (2, 0),
-                _ => (0, 1),
-            };
-            let pa = [others[0][i], others[0][j]];
-            let pb = [others[1][i], others[1][j]];
-            let pc = [others[2][i], others[2][j]];
-            let s = orient2d(&pa, &pb, &pc);
-            if s != Sign::Zero {
-                return s.flip_if(parity);
+    let pts = [a.p, b.p, c.p, d.p];
+    let idx = [a.index, b.index, c.index, d.index];
+    // by_rank[r]: the argument position of the point with the r-th largest index.
+    let mut by_rank = [0usize, 1, 2, 3];
+    by_rank.sort_unstable_by(|&i, &j| idx[j].cmp(&idx[i]));
+    // e[r]: exponent of δ_r in the monomial, 0 (unperturbed) or the axis
+    // 1..=3 (x, y, z). Lexicographic order from the smallest δ (rank 3) is
+    // decreasing magnitude; the all-zero monomial was the exact test.
+    for e3 in 0..4 {
+        for e2 in 0..4 {
+            for e1 in 0..4 {
+                for e0 in 0..4 {
+                    let e = [e0, e1, e2, e3];
+                    let mut axis = [0usize; 4];
+                    for r in 0..4 {
+                        axis[by_rank[r]] = e[r];
+                    }
+                    let s = orient3d_monomial(&pts, axis);
+                    if s != Sign::Zero {
+                        return s;
+                    }
+                }
             }
         }
     }
     Sign::Zero
+}
+
+/// The sign of the coefficient of one perturbation monomial of
+/// `det[1, x, y, z]` (rows `pts`): `axis[row]` is 0 for an unperturbed row,
+/// else the perturbed column 1..=3. Zero when two rows perturb the same axis
+/// (no such monomial) or when no row is perturbed (the exact term, decided by
+/// the caller).
+fn orient3d_monomial(pts: &[&P3; 4], axis: [usize; 4]) -> Sign {
+    let mut rows_left = [true; 4];
+    let mut cols_left = [true; 4];
+    let mut negate = false;
+    let mut perturbed = 0;
+    for row in 0..4 {
+        let col = axis[row];
+        if col == 0 {
+            continue;
+        }
+        if !cols_left[col] {
+            return Sign::Zero;
+        }
+        // Laplace expansion along a unit row: (-1)^(row + col) in the
+        // current (already reduced) matrix.
+        let r = rows_left[..row].iter().filter(|&&x| x).count();
+        let c = cols_left[..col].iter().filter(|&&x| x).count();
+        negate ^= (r + c) % 2 == 1;
+        rows_left[row] = false;
+        cols_left[col] = false;
+        perturbed += 1;
+    }
+    let mut rows = [pts[0]; 4];
+    let mut nr = 0;
+    for row in 0..4 {
+        if rows_left[row] {
+            rows[nr] = pts[row];
+            nr += 1;
+        }
+    }
+    let mut axes = [0usize; 3];
+    let mut na = 0;
+    for col in 1..4 {
+        if cols_left[col] {
+            axes[na] = col - 1;
+            na += 1;
+        }
+    }
+    let s = match perturbed {
+        // det[1, u, v] of three rows: orient2d of the projection.
+        1 => orient2d(
+            &[rows[0][axes[0]], rows[0][axes[1]]],
+            &[rows[1][axes[0]], rows[1][axes[1]]],
+            &[rows[2][axes[0]], rows[2][axes[1]]],
+        ),
+        // det[1, u] of two rows: u1 - u0, whose sign is exact in floating point.
+        2 => match rows[1][axes[0]].partial_cmp(&rows[0][axes[0]]) {
+            Some(std::cmp::Ordering::Greater) => Sign::Positive,
+            Some(std::cmp::Ordering::Less) => Sign::Negative,
+            _ => Sign::Zero,
+        },
+        3 => Sign::Positive,
+        _ => return Sign::Zero,
+    };
+    s.flip_if(negate)
 }
 
 /// Why a coordinate cannot enter the exact predicates.
@@ -429,6 +500,9 @@ mod tests {
         let outside = [2.0, 2.0, 2.0];
         assert_eq!(insphere(&o, &x, &y, &z, &inside), Sign::Positive);
         assert_eq!(insphere(&o, &x, &y, &z, &outside), Sign::Negative);
-        assert_eq!(incircle(&[0.0, 0.0], &[1.0, 0.0], &[0.0, 1.0], &[0.3, 0.3]), Sign::Positive);
+        assert_eq!(
+            incircle(&[0.0, 0.0], &[1.0, 0.0], &[0.0, 1.0], &[0.3, 0.3]),
+            Sign::Positive
+        );
     }
 }

@@ -103,10 +103,12 @@ fn energy_rises_only_when_the_boundary_set_grows() {
 
 /// Gersho's conjecture (§3.6) from a random start, 400 generators, 400 moves,
 /// three seeds. The issue asks for >= 90% hexagons among interior generators;
-/// plain Lloyd from random points stalls in local minima with 5-7 defect pairs
-/// (grain boundaries) and measures 0.83, 0.83, 0.85 here, so the 90% bar is
-/// asserted on the lattice start below and this test guards the measured
-/// level (0.78) and the 30° angle bar, which is met with margin (>= 40°).
+/// plain Lloyd from random points converges to local minima with 5-7 defect
+/// pairs (grain boundaries) and measures 0.83, 0.83, 0.85 here; run to
+/// convergence (3000 moves, D/(n h²) ~ 1e-12) it is still 0.85, 0.85, 0.85.
+/// So the issue's 90% bar is NOT met from a random start: it is asserted on
+/// the lattice start below, and this test guards the measured level (0.78)
+/// and the 30° angle bar, which is met with margin (>= 40°).
 #[test]
 fn uniform_random_start_has_no_interior_angle_below_30() {
     let d = Domain::unit_square();

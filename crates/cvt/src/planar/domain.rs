@@ -199,7 +199,8 @@ mod tests {
             DVec2::new(1.0, 0.0),
         ])
         .unwrap();
-        assert_eq!(cw.vertices()[1], DVec2::new(1.0, 0.0));
+        let v = cw.vertices();
+        assert_eq!(orient2d(&p2(v[0]), &p2(v[1]), &p2(v[2])), Sign::Positive);
         assert!((cw.area() - 0.5).abs() < 1e-15);
         let collinear = Domain::new(vec![
             DVec2::new(0.0, 0.0),

@@ -115,8 +115,10 @@ pub enum BoundaryMode {
 pub struct LloydConfig {
     /// Maximum number of Lloyd moves. Default 500.
     pub max_iters: usize,
-    /// Stop when the normalised `D / (n h²)` falls below this. Default `1e-8`
-    /// (a root-mean-square move of `1e-4 h`).
+    /// Stop when the normalised `D / (n h²)` falls below this. Default `1e-6`
+    /// (a root-mean-square move of `1e-3 h`; Lloyd converges linearly and
+    /// slowly, a few hundred generators in the square reach `~5e-7` after 400
+    /// moves).
     pub tol: f64,
     /// Boundary handling. Default [`BoundaryMode::Project`].
     pub boundary: BoundaryMode,
@@ -126,7 +128,7 @@ impl Default for LloydConfig {
     fn default() -> Self {
         LloydConfig {
             max_iters: 500,
-            tol: 1e-8,
+            tol: 1e-6,
             boundary: BoundaryMode::Project,
         }
     }

@@ -252,3 +252,74 @@ pub fn read_points(path: &Path) -> Result<PointSet> {
         }),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn write_volume_dispatches_by_extension() {
+        let m = medit::tests::sample();
+        let dir = tempfile::tempdir().unwrap();
+        for ext in ["mesh", "MSH", "vtu", "node"] {
+            write_volume(&dir.path().join(format!("m.{ext}")), &m, &Fields::default()).unwrap();
+        }
+        let mut names: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["m.MSH", "m.ele", "m.face", "m.mesh", "m.node", "m.vtu"]);
+        assert_eq!(read_volume(&dir.path().join("m.mesh")).unwrap(), m);
+        assert_eq!(read_volume(&dir.path().join("m.node")).unwrap(), m);
+        assert_eq!(read_surface(&dir.path().join("m.mesh")).unwrap(), m.surface());
+    }
+
+    #[test]
+    fn unsupported_extensions() {
+        let m = VolumeMesh::default();
+        let p = Path::new("out.ply");
+        assert!(matches!(
+            write_volume(p, &m, &Fields::default()),
+            Err(Error::UnsupportedExtension { .. })
+        ));
+        assert!(matches!(read_surface(p), Err(Error::UnsupportedExtension { .. })));
+        assert!(matches!(
+            read_points(Path::new("noext")),
+            Err(Error::UnsupportedExtension { .. })
+        ));
+    }
+
+    #[test]
+    fn invalid_mesh_writes_nothing_in_any_format() {
+        let mut m = medit::tests::sample();
+        m.tri_refs.pop();
+        let dir = tempfile::tempdir().unwrap();
+        for ext in ["mesh", "msh", "vtu", "node"] {
+            let r = write_volume(&dir.path().join(format!("m.{ext}")), &m, &Fields::default());
+            assert!(matches!(r, Err(Error::InvalidData { .. })), "{ext}");
+        }
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn missing_file_names_the_path() {
+        let e = read_surface(Path::new("/nonexistent/x.stl")).unwrap_err();
+        assert!(matches!(&e, Error::Io { path, .. } if path == Path::new("/nonexistent/x.stl")));
+        assert!(e.to_string().starts_with("/nonexistent/x.stl"));
+    }
+
+    #[test]
+    fn points_from_node_and_xyz() {
+        let dir = tempfile::tempdir().unwrap();
+        let pts = vec![DVec3::new(0.5, 1.0, 2.0), DVec3::new(-1.0, 0.0, 1e-3)];
+        xyz::write_xyz(&dir.path().join("p.xyz"), &pts).unwrap();
+        assert_eq!(read_points(&dir.path().join("p.xyz")).unwrap().points, pts);
+        let set = PointSet {
+            points: pts.clone(),
+            ..Default::default()
+        };
+        tetgen::write_node(&dir.path().join("p.node"), &set).unwrap();
+        assert_eq!(read_points(&dir.path().join("p.node")).unwrap(), set);
+    }
+}

@@ -201,7 +201,8 @@ pub fn write_volume(path: &Path, mesh: &VolumeMesh, fields: &Fields<'_>) -> Resu
     }
 }
 
-/// Reads a volume mesh: `.mesh` (Medit) or `.node` (TetGen, with `.ele`/`.face` beside it).
+/// Reads a volume mesh: `.mesh` (Medit), `.node` (TetGen, with `.ele`/`.face` beside it) or
+/// `.msh` (Gmsh 4.1 ASCII).
 pub fn read_volume(path: &Path) -> Result<VolumeMesh> {
     match extension(path).as_str() {
         "mesh" => medit::read_mesh(path),
@@ -213,11 +214,12 @@ pub fn read_volume(path: &Path) -> Result<VolumeMesh> {
     }
 }
 
-/// Reads a triangulated surface: `.stl`, `.mesh` (its Triangles), `.off`, `.obj`.
+/// Reads a triangulated surface: `.stl`, `.mesh` / `.msh` (their triangles), `.off`, `.obj`.
 pub fn read_surface(path: &Path) -> Result<SurfaceMesh> {
     match extension(path).as_str() {
         "stl" => stl::read_stl(path),
         "mesh" => medit::read_mesh(path).map(|m| m.surface()),
+        "msh" => msh::read_msh(path).map(|m| m.surface()),
         "off" => off::read_off(path),
         "obj" => obj::read_obj(path),
         _ => Err(Error::UnsupportedExtension {

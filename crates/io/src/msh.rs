@@ -2,15 +2,16 @@
 //! `$MeshFormat`, `$PhysicalNames` (regions as 3D and boundary surfaces as 2D physical groups),
 //! `$Entities` (one discrete volume per region id, one discrete surface per surface id),
 //! `$Nodes` (one block on the first volume), `$Elements` (type 2 triangles and type 4 tets, one
-//! block per entity).
+//! block per entity). A 4.1 ASCII reader takes triangles and tets back with their physical tags.
 
+use std::collections::HashMap;
 use std::io::{self, Write};
 use std::path::Path;
 
 use glam::DVec3;
 
-use crate::error::Result;
-use crate::text::F;
+use crate::error::{Error, Location, Result};
+use crate::text::{Lexer, F};
 use crate::VolumeMesh;
 
 /// Elements of one entity: its ref, the entity tag, the physical tag and member indices.
@@ -144,6 +145,190 @@ pub fn write_msh_to(w: &mut dyn Write, mesh: &VolumeMesh) -> io::Result<()> {
         }
     }
     writeln!(w, "$EndElements")
+}
+
+/// Nodes per element of the Gmsh element types a reader may meet (index = type).
+const NODES_PER_TYPE: &[usize] = &[0, 2, 3, 4, 4, 8, 6, 5, 3, 6, 9, 10, 27, 18, 14, 1, 8, 20, 15, 13];
+
+/// Reads a Gmsh 4.1 ASCII `.msh` file: triangles (type 2) and tets (type 4) with the first
+/// physical tag of their entity as ref (the entity tag when it has none); other elements skipped.
+pub fn read_msh(path: &Path) -> Result<VolumeMesh> {
+    parse_msh(&crate::atomic::read_all(path)?, path)
+}
+
+/// Parses `.msh` 4.1 ASCII text; `path` only names the file in errors.
+pub fn parse_msh(src: &[u8], path: &Path) -> Result<VolumeMesh> {
+    let mut lx = Lexer::new(src, path);
+    let wrong = |why: String| Error::WrongFormat {
+        path: path.to_path_buf(),
+        format: "Gmsh .msh 4.1",
+        why,
+    };
+    match lx.peek()? {
+        None => {
+            return Err(Error::Empty {
+                path: path.to_path_buf(),
+                expected: "$MeshFormat".into(),
+            })
+        }
+        Some(t) if t.text != "$MeshFormat" => return Err(wrong(format!("line {} is `{}`", t.line, t.text))),
+        _ => {}
+    }
+    let mut mesh = VolumeMesh::default();
+    let mut physical: HashMap<(i64, i64), i32> = HashMap::new();
+    let mut node_index: HashMap<i64, u32> = HashMap::new();
+    let mut pending: Vec<(usize, Vec<i64>, usize, i32)> = Vec::new(); // (line, node tags, dim, ref)
+    while let Some(t) = lx.next()? {
+        let Some(name) = t.text.strip_prefix('$') else {
+            return Err(lx.syntax(t, "a $Section"));
+        };
+        match name {
+            "MeshFormat" => {
+                let v = lx.expect("the version 4.1")?;
+                let ty = lx.int("the file type (0 = ASCII)")?;
+                lx.int("the data size")?;
+                if v.text != "4.1" || ty != 0 {
+                    return Err(wrong(format!(
+                        "line {}: version {} file type {ty}, expected 4.1 ASCII",
+                        v.line, v.text
+                    )));
+                }
+            }
+            "Entities" => {
+                let counts = [
+                    lx.count("points")?,
+                    lx.count("curves")?,
+                    lx.count("surfaces")?,
+                    lx.count("volumes")?,
+                ];
+                for (dim, &n) in counts.iter().enumerate() {
+                    for _ in 0..n {
+                        let tag = lx.int("an entity tag")?;
+                        for _ in 0..if dim == 0 { 3 } else { 6 } {
+                            lx.f64("a coordinate")?;
+                        }
+                        let np = lx.count("the number of physical tags")?;
+                        for k in 0..np {
+                            let p = lx.i32("a physical tag")?;
+                            if k == 0 {
+                                physical.insert((dim as i64, tag), p);
+                            }
+                        }
+                        if dim > 0 {
+                            for _ in 0..lx.count("the number of bounding entities")? {
+                                lx.int("a bounding entity tag")?;
+                            }
+                        }
+                    }
+                }
+            }
+            "Nodes" => {
+                let blocks = lx.count("the number of node blocks")?;
+                let total = lx.count("the number of nodes")?;
+                lx.int("the minimum node tag")?;
+                lx.int("the maximum node tag")?;
+                mesh.points.reserve(crate::text::capacity(total, src.len()));
+                for _ in 0..blocks {
+                    let dim = lx.int("an entity dimension")?;
+                    lx.int("an entity tag")?;
+                    let parametric = lx.int("the parametric flag")? != 0;
+                    let n = lx.count("the number of nodes in the block")?;
+                    let mut tags = Vec::with_capacity(crate::text::capacity(n, src.len()));
+                    for _ in 0..n {
+                        let t = lx.expect("a node tag")?;
+                        let tag = t.text.parse::<i64>().map_err(|_| lx.syntax(t, "a node tag"))?;
+                        if node_index
+                            .insert(tag, mesh.points.len() as u32 + tags.len() as u32)
+                            .is_some()
+                        {
+                            return Err(lx.syntax(t, "a node tag not used before"));
+                        }
+                        tags.push(tag);
+                    }
+                    for _ in 0..n {
+                        mesh.points
+                            .push(DVec3::new(lx.f64("x")?, lx.f64("y")?, lx.f64("z")?));
+                        for _ in 0..if parametric { dim.clamp(0, 3) } else { 0 } {
+                            lx.f64("a parametric coordinate")?;
+                        }
+                    }
+                }
+                if mesh.points.len() != total {
+                    return Err(Error::Count {
+                        path: path.to_path_buf(),
+                        at: lx.at(),
+                        what: format!(
+                            "$Nodes declares {total} nodes, its blocks hold {}",
+                            mesh.points.len()
+                        ),
+                    });
+                }
+            }
+            "Elements" => {
+                let blocks = lx.count("the number of element blocks")?;
+                lx.count("the number of elements")?;
+                lx.int("the minimum element tag")?;
+                lx.int("the maximum element tag")?;
+                for _ in 0..blocks {
+                    let dim = lx.int("an entity dimension")?;
+                    let tag = lx.int("an entity tag")?;
+                    let t = lx.expect("an element type")?;
+                    let ty = t
+                        .text
+                        .parse::<usize>()
+                        .map_err(|_| lx.syntax(t, "an element type"))?;
+                    let per = *NODES_PER_TYPE
+                        .get(ty)
+                        .filter(|&&p| p > 0)
+                        .ok_or_else(|| lx.syntax(t, "a known element type"))?;
+                    let reference = physical.get(&(dim, tag)).copied().unwrap_or(tag as i32);
+                    for _ in 0..lx.count("the number of elements in the block")? {
+                        lx.int("an element tag")?;
+                        let line = lx.peek()?.map_or(0, |t| t.line);
+                        let nodes: Vec<i64> =
+                            (0..per).map(|_| lx.int("a node tag")).collect::<Result<_>>()?;
+                        if ty == 2 || ty == 4 {
+                            pending.push((line, nodes, ty, reference));
+                        }
+                    }
+                }
+            }
+            _ => {
+                let end = format!("$End{name}");
+                loop {
+                    if lx.expect(&end)?.text == end {
+                        break;
+                    }
+                }
+                continue;
+            }
+        }
+        let end = lx.expect(&format!("$End{name}"))?;
+        if end.text != format!("$End{name}") {
+            return Err(lx.syntax(end, &format!("$End{name}")));
+        }
+    }
+    for (line, nodes, ty, reference) in pending {
+        let mut v = [0u32; 4];
+        for (slot, tag) in v.iter_mut().zip(&nodes) {
+            *slot = *node_index.get(tag).ok_or(Error::IndexOutOfRange {
+                path: path.to_path_buf(),
+                at: Location::Line(line),
+                index: *tag,
+                min: 1,
+                max: mesh.points.len() as i64,
+            })?;
+        }
+        if ty == 2 {
+            mesh.triangles.push([v[0], v[1], v[2]]);
+            mesh.tri_refs.push(reference);
+        } else {
+            mesh.tets.push(v);
+            mesh.tet_refs.push(reference);
+        }
+    }
+    mesh.point_refs = vec![0; mesh.points.len()];
+    Ok(mesh)
 }
 
 fn boxed(lo: DVec3, hi: DVec3) -> String {
@@ -292,6 +477,61 @@ mod tests {
         }
         assert_eq!(tris, want_tris);
         assert_eq!(tets, want_tets);
+    }
+
+    fn read_err(src: &str, pred: impl Fn(&Error) -> bool) {
+        let e = parse_msh(src.as_bytes(), Path::new("bad.msh")).unwrap_err();
+        assert!(pred(&e), "unexpected error: {e:?}");
+    }
+
+    #[test]
+    fn round_trip_up_to_element_order() {
+        let m = crate::medit::tests::sample();
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("m.msh");
+        write_msh(&p, &m).unwrap();
+        let r = read_msh(&p).unwrap();
+        assert_eq!(r.points, m.points);
+        let sorted = |c: &[[u32; 4]], r: &[i32]| {
+            let mut v: Vec<_> = c.iter().copied().zip(r.iter().copied()).collect();
+            v.sort();
+            v
+        };
+        assert_eq!(sorted(&r.tets, &r.tet_refs), sorted(&m.tets, &m.tet_refs));
+        let mut a: Vec<_> = r.triangles.iter().zip(&r.tri_refs).collect();
+        let mut b: Vec<_> = m.triangles.iter().zip(&m.tri_refs).collect();
+        a.sort();
+        b.sort();
+        assert_eq!(a, b);
+    }
+
+    const OK: &str =
+        "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 3 1 3\n2 1 0 3\n1\n2\n3\n0 0 0\n1 0 0\n0 1 0\n\
+                      $EndNodes\n$Elements\n1 1 1 1\n2 1 2 1\n1 1 2 3\n$EndElements\n";
+
+    #[test]
+    fn reader_malformed() {
+        assert_eq!(
+            parse_msh(OK.as_bytes(), Path::new("ok.msh")).unwrap().triangles,
+            vec![[0, 1, 2]]
+        );
+        read_err("", |e| matches!(e, Error::Empty { .. }));
+        read_err(&OK.replace("4.1 0 8", "2.2 0 8"), |e| {
+            matches!(e, Error::WrongFormat { .. })
+        });
+        read_err(&OK[..OK.len() - 30], |e| matches!(e, Error::Truncated { .. }));
+        read_err(&OK.replace("1 1 2 3\n", "1 1 2 7\n"), |e| {
+            matches!(e, Error::IndexOutOfRange { index: 7, .. })
+        });
+        read_err(&OK.replace("1 0 0\n", "1 nan 0\n"), |e| {
+            matches!(e, Error::NonFinite { .. })
+        });
+        read_err(&OK.replace("1 3 1 3\n", "1 4 1 4\n"), |e| {
+            matches!(e, Error::Count { .. })
+        });
+        read_err(&OK.replace("2 1 2 1\n", "2 1 99 1\n"), |e| {
+            matches!(e, Error::Syntax { .. })
+        });
     }
 
     #[test]

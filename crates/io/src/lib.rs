@@ -324,4 +324,64 @@ mod tests {
         tetgen::write_node(&dir.path().join("p.node"), &set).unwrap();
         assert_eq!(read_points(&dir.path().join("p.node")).unwrap(), set);
     }
+
+    /// Deterministic byte mutations (xorshift) of valid files: every parser returns, never panics.
+    #[test]
+    fn mutated_inputs_never_panic() {
+        let m = medit::tests::sample();
+        let mut texts: Vec<(&str, Vec<u8>)> = Vec::new();
+        let mut buf = Vec::new();
+        medit::write_mesh_to(&mut buf, &m).unwrap();
+        texts.push(("mesh", std::mem::take(&mut buf)));
+        msh::write_msh_to(&mut buf, &m).unwrap();
+        texts.push(("msh", std::mem::take(&mut buf)));
+        stl::write_stl_to(&mut buf, &m.surface()).unwrap();
+        texts.push(("stl", std::mem::take(&mut buf)));
+        sol::write_sol_to(&mut buf, &[1.0, 2.0, 0.5]).unwrap();
+        texts.push(("sol", std::mem::take(&mut buf)));
+        texts.push((
+            "node",
+            b"3 3 1 1\n1 0 0 0 5 1\n2 1 0 0 5 1\n3 0 1 0 5 0\n".to_vec(),
+        ));
+        texts.push(("off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n".to_vec()));
+        texts.push(("obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n".to_vec()));
+        texts.push(("xyz", b"0 0 0\n1 2 3\n".to_vec()));
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut rand = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let alphabet = b"0123456789 \n#.-+eE$nafEndVertices\xff";
+        let p = Path::new("fuzz");
+        for (kind, good) in &texts {
+            for _ in 0..400 {
+                let mut b = good.clone();
+                for _ in 0..1 + rand() % 4 {
+                    let i = (rand() % b.len() as u64) as usize;
+                    match rand() % 3 {
+                        0 => b[i] = alphabet[(rand() % alphabet.len() as u64) as usize],
+                        1 => {
+                            b.remove(i);
+                        }
+                        _ => b.truncate(i),
+                    }
+                    if b.is_empty() {
+                        break;
+                    }
+                }
+                let _ = match *kind {
+                    "mesh" => medit::parse_mesh(&b, p).map(drop),
+                    "msh" => msh::parse_msh(&b, p).map(drop),
+                    "stl" => stl::parse_stl(&b, p).map(drop),
+                    "sol" => sol::parse_sol(&b, p).map(drop),
+                    "node" => tetgen::parse_node(&b, p).map(drop),
+                    "off" => off::parse_off(&b, p).map(drop),
+                    "obj" => obj::parse_obj(&b, p).map(drop),
+                    _ => xyz::parse_xyz(&b, p).map(drop),
+                };
+            }
+        }
+    }
 }

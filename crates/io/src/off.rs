@@ -76,7 +76,7 @@ pub fn parse_off(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
                 .parse::<usize>()
                 .map_err(|_| syntax(path, *t, "a face size"))
         })?;
-        if k < 3 || toks.len() < k + 1 {
+        if k < 3 || toks.len() <= k {
             return Err(Error::Count {
                 path: pb(),
                 at: Location::Line(line),

@@ -230,7 +230,7 @@ pub fn write_node(path: &Path, set: &PointSet) -> Result<()> {
     crate::invalid(path, crate::check_points(&set.points))?;
     let n = set.points.len();
     let ok_markers = set.markers.as_ref().is_none_or(|m| m.len() == n);
-    if set.attributes.len() != n * set.num_attributes || !ok_markers {
+    if Some(set.attributes.len()) != n.checked_mul(set.num_attributes) || !ok_markers {
         return Err(Error::InvalidData {
             path: path.to_path_buf(),
             what: "attribute or marker count".into(),

@@ -104,7 +104,7 @@ fn repeated_vertex() {
     assert_eq!(
         m.check(CheckOptions::closed()),
         Err(InvariantError::RepeatedVertex {
-            tet: 2,
+            tet: 0,
             verts: [2, u32::MAX, 3, u32::MAX]
         })
     );

@@ -6,6 +6,7 @@ use cvdt_test_support::{
     box_mesh, box_with_cavity, icosphere, merge, nested_spheres, plate_with_holes, random_points,
     slivery_box, thin_walled_box, torus, uv_sphere, TriSurface,
 };
+use cvdt_tetmesh::VertKind;
 use glam::DVec3;
 
 fn validate(s: &TriSurface) -> Result<Surface, SurfaceError> {
@@ -136,4 +137,60 @@ fn jittered_spheres_stay_valid() {
         }
         check(&(p, t), &[ShellKind::Outer], 2, 0);
     }
+}
+
+#[test]
+fn feature_options() {
+    let b = box_mesh(DVec3::ZERO, DVec3::ONE, 2);
+    let refs = vec![1; b.1.len()];
+    let blunt = SurfaceOptions {
+        feature_angle_deg: 100.0,
+        ref_boundaries_are_features: false,
+    };
+    let s = validate_surface(&b.0, &b.1, &refs, &blunt).expect("valid");
+    assert_eq!(s.feature_edges().len(), 0);
+    assert_eq!(s.num_smooth_patches(), 1);
+    assert_eq!(s.num_planar_patches(), 6);
+    assert!(s.vert_kinds().iter().all(|k| *k == VertKind::Surface(0)));
+    // A UV sphere with the two hemispheres as different surfaces: one
+    // closed feature curve on the equator, no corner.
+    let sp = uv_sphere(DVec3::ZERO, 1.0, 8, 16, true);
+    let refs: Vec<i32> =
+        sp.1.iter()
+            .map(|t| {
+                if t.iter().map(|&v| sp.0[v as usize].z).sum::<f64>() > 0.0 {
+                    1
+                } else {
+                    2
+                }
+            })
+            .collect();
+    let s = validate_surface(&sp.0, &sp.1, &refs, &SurfaceOptions::default()).expect("valid");
+    assert_eq!(s.feature_edges().len(), 16);
+    assert_eq!(s.feature_curves().len(), 1);
+    assert_eq!(s.feature_curves()[0].len(), 17);
+    assert_eq!(s.corners().len(), 0);
+    assert_eq!(s.num_smooth_patches(), 2);
+    assert_eq!(
+        s.vert_kinds()
+            .iter()
+            .filter(|k| **k == VertKind::FeatureEdge)
+            .count(),
+        16
+    );
+    // Without ref boundaries, the sphere is smooth.
+    let opts = SurfaceOptions {
+        ref_boundaries_are_features: false,
+        ..SurfaceOptions::default()
+    };
+    let s = validate_surface(&sp.0, &sp.1, &refs, &opts).expect("valid");
+    assert_eq!(s.feature_edges().len(), 0);
+}
+
+#[test]
+fn unused_points_are_interior() {
+    let (mut p, t) = box_mesh(DVec3::ZERO, DVec3::ONE, 1);
+    p.push(DVec3::splat(0.5));
+    let s = validate(&(p, t)).expect("valid");
+    assert_eq!(s.vert_kinds()[8], VertKind::Interior);
 }

@@ -269,4 +269,75 @@ mod tests {
         assert!(collinear(&O, &[1.0, 2.0, 3.0], &[2.0, 4.0, 6.0]));
         assert!(!collinear(&O, &[1.0, 2.0, 3.0], &[2.0, 4.0, 6.000000000000001]));
     }
+
+    /// Separating-axis reference for closed triangles with small integer
+    /// coordinates (all products exact in f64): the two normals, the nine
+    /// edge-edge cross products and the six in-plane edge normals.
+    fn sat_intersect(t: [P3; 3], u: [P3; 3]) -> bool {
+        use glam::DVec3;
+        let t = t.map(DVec3::from_array);
+        let u = u.map(DVec3::from_array);
+        let edges = |p: [DVec3; 3]| [p[1] - p[0], p[2] - p[1], p[0] - p[2]];
+        let (et, eu) = (edges(t), edges(u));
+        let (nt, nu) = (et[0].cross(et[1]), eu[0].cross(eu[1]));
+        let mut axes = vec![nt, nu];
+        for a in et {
+            for b in eu {
+                axes.push(a.cross(b));
+            }
+            axes.push(nt.cross(a));
+        }
+        for b in eu {
+            axes.push(nu.cross(b));
+        }
+        !axes.iter().filter(|a| **a != DVec3::ZERO).any(|a| {
+            let pt = t.map(|p| p.dot(*a));
+            let pu = u.map(|p| p.dot(*a));
+            let (lt, ht) = (
+                pt.iter().copied().fold(f64::INFINITY, f64::min),
+                pt.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            );
+            let (lu, hu) = (
+                pu.iter().copied().fold(f64::INFINITY, f64::min),
+                pu.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            );
+            ht < lu || hu < lt
+        })
+    }
+
+    #[test]
+    fn tri_tri_matches_separating_axes_on_a_lattice() {
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) % 4) as f64
+        };
+        let (mut hits, mut coplanar) = (0, 0);
+        let mut tested = 0;
+        while tested < 20000 {
+            let mut tri = || {
+                [
+                    [next(), next(), next()],
+                    [next(), next(), next()],
+                    [next(), next(), next()],
+                ]
+            };
+            let (t, u) = (tri(), tri());
+            if collinear(&t[0], &t[1], &t[2]) || collinear(&u[0], &u[1], &u[2]) {
+                continue;
+            }
+            tested += 1;
+            let want = sat_intersect(t, u);
+            let got = tri_tri([&t[0], &t[1], &t[2]], [&u[0], &u[1], &u[2]]);
+            assert_eq!(got, want, "{t:?} {u:?}");
+            // Symmetric, and invariant under vertex order.
+            assert_eq!(tri_tri([&u[1], &u[2], &u[0]], [&t[2], &t[1], &t[0]]), want);
+            hits += usize::from(want);
+            coplanar += usize::from((0..3).all(|k| orient3d(&t[0], &t[1], &t[2], &u[k]).is_zero()));
+        }
+        assert!(hits > 1000 && coplanar > 50, "{hits} hits, {coplanar} coplanar");
+    }
 }

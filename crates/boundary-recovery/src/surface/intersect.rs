@@ -118,15 +118,14 @@ fn pair_intersects(points: &[DVec3], s: &[u32; 3], t: &[u32; 3]) -> bool {
     }
 }
 
-/// Check that no two triangles meet except at shared vertices and edges.
-/// Returns the lexicographically first intersecting pair as an error.
-pub(super) fn check(points: &[DVec3], triangles: &[[u32; 3]], tri_shell: &[u32]) -> Result<(), SurfaceError> {
-    if triangles.len() < 2 {
-        return Ok(());
+/// Call `f(s, t)` with `s < t` once for every pair of triangles whose
+/// closed bounding boxes overlap.
+fn for_each_candidate(boxes: &[[DVec3; 2]], mut f: impl FnMut(u32, u32)) {
+    if boxes.len() < 2 {
+        return;
     }
-    let boxes = boxes(points, triangles);
-    let grid = make_grid(&boxes);
-    let mut entries: Vec<(u64, u32)> = Vec::with_capacity(triangles.len() * 4);
+    let grid = make_grid(boxes);
+    let mut entries: Vec<(u64, u32)> = Vec::with_capacity(boxes.len() * 4);
     for (t, b) in boxes.iter().enumerate() {
         let (c0, c1) = (grid.cell(b[0]), grid.cell(b[1]));
         for z in c0[2]..=c1[2] {
@@ -138,7 +137,6 @@ pub(super) fn check(points: &[DVec3], triangles: &[[u32; 3]], tri_shell: &[u32])
         }
     }
     entries.sort_unstable();
-    let mut worst: Option<(u32, u32)> = None;
     let mut start = 0;
     while start < entries.len() {
         let key = entries[start].0;
@@ -151,20 +149,29 @@ pub(super) fn check(points: &[DVec3], triangles: &[[u32; 3]], tri_shell: &[u32])
             let bs = &boxes[s as usize];
             for &(_, t) in &run[k + 1..] {
                 let bt = &boxes[t as usize];
-                if !overlap(bs, bt) || grid.key(grid.cell(bs[0].max(bt[0]))) != key {
-                    continue;
-                }
-                let (s, t) = (s.min(t), s.max(t));
-                if worst.is_some_and(|w| w <= (s, t)) {
-                    continue;
-                }
-                if pair_intersects(points, &triangles[s as usize], &triangles[t as usize]) {
-                    worst = Some((s, t));
+                // Test each pair once: in the cell of the overlap's low corner.
+                if overlap(bs, bt) && grid.key(grid.cell(bs[0].max(bt[0]))) == key {
+                    f(s.min(t), s.max(t));
                 }
             }
         }
         start = end;
     }
+}
+
+/// Check that no two triangles meet except at shared vertices and edges.
+/// Returns the lexicographically first intersecting pair as an error.
+pub(super) fn check(points: &[DVec3], triangles: &[[u32; 3]], tri_shell: &[u32]) -> Result<(), SurfaceError> {
+    let boxes = boxes(points, triangles);
+    let mut worst: Option<(u32, u32)> = None;
+    for_each_candidate(&boxes, |s, t| {
+        if worst.is_some_and(|w| w <= (s, t)) {
+            return;
+        }
+        if pair_intersects(points, &triangles[s as usize], &triangles[t as usize]) {
+            worst = Some((s, t));
+        }
+    });
     let Some((s, t)) = worst else { return Ok(()) };
     let place = |t: u32| {
         let verts = triangles[t as usize];
@@ -193,4 +200,66 @@ pub(super) fn check(points: &[DVec3], triangles: &[[u32; 3]], tri_shell: &[u32])
             at,
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Tiny deterministic generator (SplitMix64) for the tests.
+    fn rng(state: &mut u64) -> f64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn random_boxes(n: usize, seed: u64, spread: f64) -> Vec<[DVec3; 2]> {
+        let mut s = seed;
+        (0..n)
+            .map(|k| {
+                let lo = DVec3::new(rng(&mut s), rng(&mut s), rng(&mut s));
+                // A few long boxes, some flat (zero extent on an axis).
+                let size = if k % 17 == 0 { 0.5 } else { spread };
+                let mut ext = DVec3::new(rng(&mut s), rng(&mut s), rng(&mut s)) * size;
+                if k % 5 == 0 {
+                    ext.z = 0.0;
+                }
+                [lo, lo + ext]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn grid_candidates_are_exactly_the_overlapping_pairs() {
+        for (seed, spread) in [(1, 0.05), (2, 0.01), (3, 0.2)] {
+            let boxes = random_boxes(400, seed, spread);
+            let mut got = Vec::new();
+            for_each_candidate(&boxes, |s, t| got.push((s, t)));
+            got.sort_unstable();
+            let before = got.len();
+            got.dedup();
+            assert_eq!(before, got.len(), "a pair was reported twice");
+            let mut want = Vec::new();
+            for s in 0..boxes.len() {
+                for t in s + 1..boxes.len() {
+                    if overlap(&boxes[s], &boxes[t]) {
+                        want.push((s as u32, t as u32));
+                    }
+                }
+            }
+            assert_eq!(got, want);
+        }
+    }
+
+    #[test]
+    fn grid_handles_identical_and_degenerate_boxes() {
+        let b = [DVec3::ONE, DVec3::ONE];
+        let mut n = 0;
+        for_each_candidate(&[b, b, b], |_, _| n += 1);
+        assert_eq!(n, 3);
+        for_each_candidate(&[b], |_, _| n += 1);
+        assert_eq!(n, 3);
+    }
 }

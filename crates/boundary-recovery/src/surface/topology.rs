@@ -227,3 +227,56 @@ fn components(neighbours: &[[u32; 3]]) -> (Vec<u32>, Vec<Vec<u32>>) {
     }
     (tri_shell, shells)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tet(off: u32) -> Vec<[u32; 3]> {
+        [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]
+            .map(|t| t.map(|v| v + off))
+            .to_vec()
+    }
+
+    #[test]
+    fn adjacency_is_symmetric_and_shells_are_ordered() {
+        let points = vec![DVec3::ZERO; 8];
+        // Second tetrahedron listed first, interleaved.
+        let mut tris = tet(4);
+        tris.splice(1..1, tet(0));
+        let topo = build(&points, &tris).expect("valid");
+        for (t, nb) in topo.neighbours.iter().enumerate() {
+            for (i, &n) in nb.iter().enumerate() {
+                let (a, b) = (tris[t][i], tris[t][(i + 1) % 3]);
+                let j = local(&tris[n as usize], b);
+                assert_eq!(
+                    tris[n as usize][(j + 1) % 3],
+                    a,
+                    "neighbour traverses the edge backwards"
+                );
+                assert_eq!(topo.neighbours[n as usize][j], t as u32);
+            }
+        }
+        assert_eq!(topo.shells, vec![vec![0, 5, 6, 7], vec![1, 2, 3, 4]]);
+        assert_eq!(topo.tri_shell, vec![0, 1, 1, 1, 1, 0, 0, 0]);
+    }
+
+    #[test]
+    fn first_duplicate_is_reported() {
+        let mut tris = tet(0);
+        tris.push([3, 2, 1]);
+        tris.push([2, 0, 1]);
+        let e = check_duplicates(&tris).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                SurfaceError::DuplicateTriangle {
+                    first: 3,
+                    second: 4,
+                    verts: [1, 2, 3]
+                }
+            ),
+            "{e}"
+        );
+    }
+}

@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use cvdt_predicates::{orient3d, Sign};
-use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, EXTERIOR};
+use cvdt_tetmesh::{TetFace, TetMesh, VertId, EXTERIOR};
 use glam::DVec3;
 
 pub const INF: VertId = VertId::INFINITE;

@@ -340,4 +340,66 @@ mod tests {
         }
         assert!(hits > 1000 && coplanar > 50, "{hits} hits, {coplanar} coplanar");
     }
+
+    /// Separating-axis reference for a closed segment and a closed triangle
+    /// with small integer coordinates.
+    fn sat_seg_tri(p: P3, q: P3, u: [P3; 3]) -> bool {
+        use glam::DVec3;
+        let (p, q) = (DVec3::from_array(p), DVec3::from_array(q));
+        let u = u.map(DVec3::from_array);
+        let s = q - p;
+        let e = [u[1] - u[0], u[2] - u[1], u[0] - u[2]];
+        let n = e[0].cross(e[1]);
+        let mut axes = vec![n, n.cross(s)];
+        for k in e {
+            axes.push(s.cross(k));
+            axes.push(n.cross(k));
+        }
+        !axes.iter().filter(|a| **a != DVec3::ZERO).any(|a| {
+            let (x, y) = (p.dot(*a), q.dot(*a));
+            let pu = u.map(|w| w.dot(*a));
+            let (lu, hu) = (
+                pu.iter().copied().fold(f64::INFINITY, f64::min),
+                pu.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            );
+            x.max(y) < lu || hu < x.min(y)
+        })
+    }
+
+    #[test]
+    fn seg_tri_and_shared_vertex_match_separating_axes() {
+        let mut state = 777u64;
+        let mut next = || {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) % 4) as f64
+        };
+        let (mut seg_hits, mut fan_hits, mut tested) = (0, 0, 0);
+        while tested < 20000 {
+            let mut pt = || [next(), next(), next()];
+            let (v, a, b, c, d) = (pt(), pt(), pt(), pt(), pt());
+            if collinear(&v, &a, &b) || collinear(&v, &c, &d) || a == b {
+                continue;
+            }
+            tested += 1;
+            let want = sat_seg_tri(a, b, [v, c, d]);
+            assert_eq!(
+                seg_tri(&a, &b, &v, &c, &d),
+                want,
+                "{a:?}-{b:?} vs {v:?} {c:?} {d:?}"
+            );
+            seg_hits += usize::from(want);
+            // Fans sharing v (distinct other vertices): the ray argument
+            // reduces them to two segment tests, checked here by SAT.
+            if [a, b].iter().any(|p| *p == c || *p == d) {
+                continue;
+            }
+            let want = want || sat_seg_tri(c, d, [v, a, b]);
+            assert_eq!(improper_contact_one_vertex(&v, &a, &b, &c, &d), want);
+            fan_hits += usize::from(want);
+        }
+        assert!(seg_hits > 1000 && fan_hits > 1000, "{seg_hits} {fan_hits}");
+    }
 }

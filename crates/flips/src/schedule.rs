@@ -1,0 +1,251 @@
+//! The flip schedule of Du–Wang 2003 §5: (1) find the badly shaped elements
+//! (Q below a threshold) and their surrounding elements; (2) try face flips
+//! (Flip2-3) on their faces; (3) try edge flips (Flip3-2, Flip4-4, after
+//! Joe 1995 and Freitag–Ollivier-Gooch 1997) on their edges; (4) repeat
+//! until no operation can be performed.
+//!
+//! A flip is performed only when the worst Q of the new tetrahedra is
+//! strictly higher than the worst Q of the old ones, so every flip that can
+//! help a bad element involves that element: the candidates of a pass are the
+//! faces and edges of the bad elements. One full scan finds the initial bad
+//! elements; after that a work queue holds only the bad elements around the
+//! vertices of the tetrahedra created in the previous pass, so the cost is
+//! proportional to the bad elements and the flips, not to the mesh.
+//!
+//! Determinism: the queue is a `Vec` in insertion order (initially by
+//! tetrahedron id), deduplicated by stamps; no hash-order iteration.
+//! Termination: each flip raises the sorted vector of qualities
+//! lexicographically, so no configuration repeats; `max_passes` bounds the
+//! passes anyway.
+
+use crate::flip::{apply, plan_edge_flip, plan_flip23, FlipKind, FlipPlan, TET_EDGES};
+use crate::tet_quality;
+use cvdt_tetmesh::{TetFace, TetId, TetMesh, EXTERIOR};
+
+/// Options of [`optimise`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlipConfig {
+    /// Elements with Q below this are "bad" and get their faces and edges
+    /// tried. Default 0.4: the paper's well-shaped bound (§6), so the flips
+    /// work on both the bad bin (Q < 0.1, the paper's criterion) and the
+    /// 0.1–0.4 bin, which the paper's CCVDT + Local column also shrinks.
+    pub bad_quality: f64,
+    /// A flip is performed only when the new worst Q exceeds the old worst Q
+    /// by more than this. Default 0.0 (strictly higher).
+    pub min_gain: f64,
+    /// Upper bound on the passes (steps 1–4). Default 100.
+    pub max_passes: usize,
+    /// Try the face flips (Flip2-3). Default true.
+    pub face_flips: bool,
+    /// Try the edge flips (Flip3-2, Flip4-4). Default true.
+    pub edge_flips: bool,
+}
+
+impl Default for FlipConfig {
+    fn default() -> Self {
+        FlipConfig {
+            bad_quality: 0.4,
+            min_gain: 0.0,
+            max_passes: 100,
+            face_flips: true,
+            edge_flips: true,
+        }
+    }
+}
+
+/// What [`optimise`] did. Time is measured by the caller.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FlipReport {
+    /// Flip2-3 performed.
+    pub flips23: usize,
+    /// Flip3-2 performed.
+    pub flips32: usize,
+    /// Flip4-4 performed.
+    pub flips44: usize,
+    /// Passes of the schedule (each: face flips then edge flips).
+    pub passes: usize,
+    /// Flip plans evaluated (legal or not).
+    pub candidates: usize,
+    /// Domain elements with Q below [`FlipConfig::bad_quality`] before.
+    pub bad_before: usize,
+    /// Domain elements with Q below [`FlipConfig::bad_quality`] after.
+    pub bad_after: usize,
+    /// Worst Q over domain elements before (1 for an empty domain).
+    pub min_q_before: f64,
+    /// Worst Q over domain elements after (1 for an empty domain).
+    pub min_q_after: f64,
+}
+
+impl FlipReport {
+    /// Total flips of every kind.
+    pub fn flips(&self) -> usize {
+        self.flips23 + self.flips32 + self.flips44
+    }
+
+    /// Add the counts of another run (passes and candidates add up; the
+    /// before figures are kept, the after figures taken from `other`).
+    pub fn accumulate(&mut self, other: &FlipReport) {
+        self.flips23 += other.flips23;
+        self.flips32 += other.flips32;
+        self.flips44 += other.flips44;
+        self.passes += other.passes;
+        self.candidates += other.candidates;
+        self.bad_after = other.bad_after;
+        self.min_q_after = other.min_q_after;
+    }
+}
+
+/// A finite domain tetrahedron's quality, or `None` for deleted, hull and
+/// exterior slots.
+fn domain_q(mesh: &TetMesh, t: TetId) -> Option<f64> {
+    if !mesh.is_live(t) || mesh.is_hull(t) || mesh.region(t) == EXTERIOR {
+        return None;
+    }
+    Some(tet_quality(mesh, &mesh.tet(t)))
+}
+
+/// Count of domain elements below `bad` and the worst Q.
+fn scan(mesh: &TetMesh, bad: f64, out: Option<&mut Vec<TetId>>) -> (usize, f64) {
+    let mut n = 0;
+    let mut q_min: f64 = 1.0;
+    let mut out = out;
+    for t in mesh.live_tets() {
+        if let Some(q) = domain_q(mesh, t) {
+            q_min = q_min.min(q);
+            if q < bad {
+                n += 1;
+                if let Some(o) = out.as_deref_mut() {
+                    o.push(t);
+                }
+            }
+        }
+    }
+    (n, q_min)
+}
+
+struct Queue {
+    stamp: Vec<u32>,
+    current: u32,
+    items: Vec<TetId>,
+    scratch: Vec<TetId>,
+}
+
+impl Queue {
+    fn push(&mut self, t: TetId) {
+        let i = t.idx();
+        if i >= self.stamp.len() {
+            self.stamp.resize(i + 1, 0);
+        }
+        if self.stamp[i] != self.current {
+            self.stamp[i] = self.current;
+            self.items.push(t);
+        }
+    }
+
+    /// Queue the bad domain elements around the vertices of `tets`.
+    fn push_around(&mut self, mesh: &TetMesh, tets: &[TetId], bad: f64) {
+        for &t in tets {
+            for v in mesh.tet(t) {
+                if v.is_infinite() {
+                    continue;
+                }
+                let mut scratch = std::mem::take(&mut self.scratch);
+                mesh.tets_around_vertex(v, &mut scratch);
+                for &s in &scratch {
+                    if domain_q(mesh, s).is_some_and(|q| q < bad) {
+                        self.push(s);
+                    }
+                }
+                self.scratch = scratch;
+            }
+        }
+    }
+}
+
+fn keep_best(best: &mut Option<FlipPlan>, plan: FlipPlan, min_gain: f64) {
+    if !plan.improves(min_gain) {
+        return;
+    }
+    let better = match best {
+        Some(b) => plan.new_min_q() > b.new_min_q(),
+        None => true,
+    };
+    if better {
+        *best = Some(plan);
+    }
+}
+
+/// Improve the mesh by quality-driven flips, following the schedule of
+/// Du–Wang 2003 §5 (see the module documentation).
+///
+/// Only finite tetrahedra of one non-exterior region are flipped together;
+/// constrained faces and surface edges are never removed. The mesh stays
+/// valid (`check(CheckOptions::closed())`), region volumes and boundaries
+/// are unchanged, and the worst Q of the domain never drops.
+///
+/// Cost: one O(tets) scan, then O(candidates + flips × star size).
+pub fn optimise(mesh: &mut TetMesh, cfg: &FlipConfig) -> FlipReport {
+    let mut report = FlipReport::default();
+    let mut queue = Queue {
+        stamp: vec![0; mesh.num_tet_slots()],
+        current: 1,
+        items: Vec::new(),
+        scratch: Vec::new(),
+    };
+    let mut work = Vec::new();
+    let (bad, q_min) = scan(mesh, cfg.bad_quality, Some(&mut work));
+    report.bad_before = bad;
+    report.min_q_before = q_min;
+
+    while !work.is_empty() && report.passes < cfg.max_passes {
+        report.passes += 1;
+        queue.current += 1;
+        queue.items.clear();
+        let mut flipped = false;
+        let phases = [(cfg.face_flips, true), (cfg.edge_flips, false)];
+        for (enabled, faces) in phases {
+            if !enabled {
+                continue;
+            }
+            for &t in &work {
+                if !domain_q(mesh, t).is_some_and(|q| q < cfg.bad_quality) {
+                    continue;
+                }
+                let mut best = None;
+                if faces {
+                    for i in 0..4 {
+                        report.candidates += 1;
+                        if let Ok(plan) = plan_flip23(mesh, TetFace::new(t, i)) {
+                            keep_best(&mut best, plan, cfg.min_gain);
+                        }
+                    }
+                } else {
+                    let v = mesh.tet(t);
+                    for [i, j] in TET_EDGES {
+                        report.candidates += 1;
+                        if let Ok(plan) = plan_edge_flip(mesh, t, v[i], v[j]) {
+                            keep_best(&mut best, plan, cfg.min_gain);
+                        }
+                    }
+                }
+                let Some(plan) = best else { continue };
+                match plan.kind() {
+                    FlipKind::TwoThree => report.flips23 += 1,
+                    FlipKind::ThreeTwo => report.flips32 += 1,
+                    FlipKind::FourFour => report.flips44 += 1,
+                }
+                let made = apply(mesh, &plan);
+                queue.push_around(mesh, made.as_slice(), cfg.bad_quality);
+                flipped = true;
+            }
+        }
+        if !flipped {
+            break;
+        }
+        std::mem::swap(&mut work, &mut queue.items);
+    }
+    let (bad, q_min) = scan(mesh, cfg.bad_quality, None);
+    report.bad_after = bad;
+    report.min_q_after = q_min;
+    report
+}

@@ -1,12 +1,18 @@
 //! `cvdt mesh INPUT ...` (and `cvdt` with no arguments, which meshes the
 //! built-in cube case): the full Du–Wang 2003 pipeline — initial
 //! constrained Delaunay mesh, CCVDT by Lloyd's iteration, local flips —
-//! with the arguments of DESIGN.md's command-line contract. The handler is
-//! not built yet: it fails with exit status 3.
+//! with the arguments of DESIGN.md's command-line contract. Nothing is
+//! written to OUT or the stats file unless the whole run succeeded.
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
+use cvdt_pipeline::{
+    self as pipeline, case, to_volume_mesh, Config, Error as PipelineError, Input, Outcome, Progress, Stage,
+};
+use cvdt_quality::Table;
+use cvdt_sizing::SizingSpec;
 
 use crate::error::CliError;
 
@@ -109,16 +115,229 @@ pub fn check_outputs(output: Option<&Path>, stats_json: Option<&Path>) -> Result
     Ok(())
 }
 
+/// The built-in cube case (paper Example 1), embedded in the binary.
+const BUILTIN_SURFACE: &[u8] = include_bytes!("../../../fixtures/paper1_cube.mesh");
+const BUILTIN_CASE: &str = include_str!("../../../fixtures/paper1_cube.ron");
+
+/// Read the input: a `.ron` case, or a surface file; then apply the
+/// command-line overrides.
+fn load(args: &MeshArgs) -> Result<(Input, Config), CliError> {
+    let ext = args
+        .input
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    let (mut input, mut config) = if ext == "ron" {
+        case::load(&args.input).map_err(|e| match e {
+            case::CaseError::Io(e) => CliError::from(e),
+            other => CliError::BadInput(other.to_string()),
+        })?
+    } else {
+        let s = cvdt_io::read_surface(&args.input)?;
+        (
+            Input {
+                points: s.points,
+                triangles: s.triangles,
+                tri_refs: s.tri_refs,
+                point_sizes: None,
+            },
+            Config::default(),
+        )
+    };
+    if let Some(h) = args.size {
+        config.sizing = Some(SizingSpec::Constant(h));
+        input.point_sizes = None;
+    }
+    if let Some(sol) = &args.sizing {
+        input.point_sizes = Some(cvdt_io::sol::read_sol_for(sol, input.points.len())?);
+        config.sizing = None;
+    }
+    apply_overrides(args, &mut config);
+    Ok((input, config))
+}
+
+fn apply_overrides(args: &MeshArgs, config: &mut Config) {
+    config.until = match args.until {
+        Until::Initial => Stage::Initial,
+        Until::Ccvdt => Stage::Ccvdt,
+        Until::Local => Stage::Local,
+    };
+    config.baseline |= args.baseline;
+    if let Some(n) = args.lloyd_iters {
+        config.lloyd.max_iters = n as usize;
+    }
+    if let Some(t) = args.lloyd_tol {
+        config.lloyd.tol = t;
+    }
+    if let Some(e) = args.density_exponent {
+        config.lloyd.density_exponent = e;
+    }
+}
+
+/// Map a pipeline failure to the CLI's error classes: a bad surface or
+/// sizing is bad input (exit 1), an invalid mesh is internal (exit 3).
+fn pipeline_error(input: &Path, e: PipelineError) -> CliError {
+    match e {
+        PipelineError::Invalid { .. } => CliError::Internal(e.to_string()),
+        other => CliError::bad_input(input, other),
+    }
+}
+
+/// Run the pipeline and write the outputs (all or nothing).
+fn mesh(input_path: &Path, input: &Input, config: &Config, args: &MeshArgs) -> Result<Outcome, CliError> {
+    let quiet = args.quiet || !std::io::stderr().is_terminal();
+    let mut progress = |p: Progress| {
+        if !quiet {
+            match p {
+                Progress::Stage(s) => eprintln!("cvdt: {s}..."),
+                Progress::Refine { inserted } => eprintln!("cvdt: {inserted} interior points"),
+                Progress::Lloyd { iteration, d, f } => {
+                    eprint!("\rcvdt: Lloyd iteration {iteration:4}  D = {d:.3e}  F = {f:.6e}   ");
+                }
+            }
+        }
+    };
+    let outcome = pipeline::run(input, config, &mut progress).map_err(|e| pipeline_error(input_path, e))?;
+    if !quiet {
+        eprintln!();
+    }
+    let mut json = serde_json::Map::new();
+    json.insert(
+        "initial".into(),
+        serde_json::to_value(&outcome.initial.stats).map_err(internal)?,
+    );
+    for (k, s) in &outcome.stages {
+        json.insert((*k).into(), serde_json::to_value(&s.stats).map_err(internal)?);
+    }
+    // Write the mesh first (atomically), then the statistics.
+    if let Some(out) = &args.output {
+        let (_, last) = outcome.final_stage();
+        let vm = to_volume_mesh(&last.mesh, &outcome.face_refs);
+        let q = cvdt_quality::tets_qualities(&vm.points, &vm.tets).map_err(internal)?;
+        let region: Vec<i32> = vm.tet_refs.clone();
+        let cells = [
+            cvdt_io::Field {
+                name: "quality",
+                values: cvdt_io::Values::F64(&q),
+            },
+            cvdt_io::Field {
+                name: "region",
+                values: cvdt_io::Values::I32(&region),
+            },
+        ];
+        cvdt_io::write_volume(
+            out,
+            &vm,
+            &cvdt_io::Fields {
+                cells: &cells,
+                points: &[],
+            },
+        )?;
+    }
+    if let Some(path) = &args.stats_json {
+        let text = serde_json::to_string_pretty(&serde_json::Value::Object(json)).map_err(internal)?;
+        write_atomic(path, text.as_bytes())?;
+    }
+    Ok(outcome)
+}
+
+fn internal(e: impl std::fmt::Display) -> CliError {
+    CliError::Internal(e.to_string())
+}
+
+/// Write a small file atomically (temporary file in the same folder, then rename).
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.cvdt-tmp"));
+    std::fs::write(&tmp, bytes)
+        .and_then(|_| std::fs::rename(&tmp, path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            CliError::BadInput(format!("{}: cannot write: {e}", path.display()))
+        })
+}
+
+/// The table of every stage run, in the paper's layout.
+fn table(outcome: &Outcome, reference: Option<usize>) -> String {
+    let mut t = Table::new().stage("Initial mesh", &outcome.initial.stats);
+    for (k, s) in &outcome.stages {
+        t = t.stage(cvdt_quality::paper::stage_name(k).unwrap_or(k), &s.stats);
+    }
+    if let Some(cols) = reference.and_then(cvdt_quality::paper::table) {
+        for c in cols.iter() {
+            t = t.reference(&format!("paper: {}", c.name), c);
+        }
+    }
+    t.to_text()
+}
+
 /// Run `cvdt mesh`.
 pub fn run(args: &MeshArgs) -> Result<(), CliError> {
     check_outputs(args.output.as_deref(), args.stats_json.as_deref())?;
-    Err(CliError::not_implemented("`cvdt mesh`"))
+    with_threads(args.threads, || {
+        let (input, config) = load(args)?;
+        let outcome = mesh(&args.input, &input, &config, args)?;
+        if !args.quiet {
+            print!("{}", table(&outcome, None));
+        }
+        Ok(())
+    })
+}
+
+/// Run `f` in a rayon pool of `threads` threads (default: all cores).
+fn with_threads<T>(threads: Option<u32>, f: impl FnOnce() -> T + Send) -> T
+where
+    T: Send,
+{
+    match threads {
+        Some(n) => match rayon::ThreadPoolBuilder::new().num_threads(n as usize).build() {
+            Ok(pool) => pool.install(f),
+            Err(_) => f(),
+        },
+        None => f(),
+    }
 }
 
 /// Run `cvdt` without arguments: mesh the built-in cube case (paper
-/// Example 1) and print its table.
+/// Example 1) and print its table beside the paper's Table I.
 pub fn run_builtin() -> Result<(), CliError> {
-    Err(CliError::not_implemented("`cvdt` (built-in cube case)"))
+    let builtin = Path::new("<built-in paper1_cube.mesh>");
+    let s = cvdt_io::medit::parse_mesh(BUILTIN_SURFACE, builtin)?;
+    let case = case::parse(BUILTIN_CASE, Path::new("<built-in paper1_cube.ron>"))
+        .map_err(|e| CliError::Internal(e.to_string()))?;
+    let input = Input {
+        points: s.points,
+        triangles: s.triangles,
+        tri_refs: s.tri_refs,
+        point_sizes: None,
+    };
+    let mut config = case.config;
+    config.baseline = true;
+    let args = MeshArgs {
+        input: builtin.to_path_buf(),
+        output: None,
+        size: None,
+        sizing: None,
+        until: Until::Local,
+        baseline: true,
+        lloyd_iters: None,
+        lloyd_tol: None,
+        density_exponent: None,
+        stats_json: None,
+        threads: None,
+        quiet: false,
+    };
+    println!("cvdt: meshing the built-in case (Du & Wang 2003, Example 1: graded unit cube)");
+    let outcome = mesh(builtin, &input, &config, &args)?;
+    print!("{}", table(&outcome, Some(1)));
+    Ok(())
 }
 
 #[cfg(test)]

@@ -1,1 +1,365 @@
-//! The cvdt pipeline: composes the stages (initial mesh, CCVDT, local flips, LOCAL baseline) from a serde/RON `Config`.
+//! The cvdt pipeline (Du–Wang 2003): composes the stages from a serde/RON
+//! [`Config`]:
+//!
+//! 1. surface validation and classification (`cvdt-boundary-recovery`);
+//! 2. conforming boundary tetrahedralization and regions (§2.1);
+//! 3. the sizing field H (§2.1: given, or interpolated from the surface
+//!    sizes over the boundary tetrahedralization — the control space);
+//! 4. interior refinement (§2.2) → the **initial** mesh;
+//! 5. constrained Lloyd iteration with rho = H^-5 (§3–4) → **ccvdt**;
+//! 6. 2-3 / 3-2 / 4-4 flips (§5) → **ccvdt_local**;
+//! 7. optionally the LOCAL baseline on the initial mesh → **local**.
+//!
+//! The library prints nothing: progress goes through a callback.
+
+pub mod case;
+mod output;
+pub mod refine;
+
+pub use output::{boundary_face_refs, to_volume_mesh};
+pub use refine::{refine_interior, RefineConfig, RefineReport};
+
+use cvdt_boundary_recovery::surface::{validate_surface, Surface, SurfaceError, SurfaceOptions};
+use cvdt_boundary_recovery::{classify_regions, recover, OnSurface, RecoveryError, RecoveryOptions};
+use cvdt_delaunay3d::Delaunay;
+use cvdt_quality::{mesh_stats, Stats};
+use cvdt_sizing::{
+    interpolate_on_segment, interpolate_on_triangle, ControlSpace, SizingError, SizingField, SizingSpec,
+};
+use cvdt_tetmesh::{CheckOptions, InvariantError, TetId, TetMesh, VertId};
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// The last stage to run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Stage {
+    /// Stop after the initial mesh.
+    Initial,
+    /// Stop after the CCVDT (Lloyd).
+    Ccvdt,
+    /// CCVDT followed by the local flips (the default).
+    #[default]
+    Local,
+}
+
+/// Every option of the pipeline, with documented defaults.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// The sizing field. `None`: per-vertex sizes from the surface itself
+    /// (the mean length of the edges at each surface vertex), interpolated
+    /// over the boundary tetrahedralization.
+    pub sizing: Option<SizingSpec>,
+    /// Last stage to run (default: `local`).
+    pub until: Stage,
+    /// Also run the LOCAL baseline on the initial mesh.
+    pub baseline: bool,
+    /// Surface classification options.
+    pub feature_angle_deg: f64,
+    /// Interior refinement.
+    pub refine: RefineConfig,
+    /// Lloyd iteration (CCVDT).
+    pub lloyd: LloydOptions,
+    /// Verify every stage's mesh with the exact checker (default true).
+    pub verify: bool,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            sizing: None,
+            until: Stage::Local,
+            baseline: false,
+            feature_angle_deg: 60.0,
+            refine: RefineConfig::default(),
+            lloyd: LloydOptions::default(),
+            verify: true,
+        }
+    }
+}
+
+/// Options of the Lloyd iteration (CCVDT, Du–Wang 2003 §4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LloydOptions {
+    /// Maximum number of iterations (default 200; the paper needed < 200
+    /// for Examples 1 and 3).
+    pub max_iters: usize,
+    /// Stop when the normalised displacement D falls below this.
+    pub tol: f64,
+    /// Density rho = H^-exponent (default 5, paper §4.1).
+    pub density_exponent: f64,
+}
+
+impl Default for LloydOptions {
+    fn default() -> Self {
+        LloydOptions {
+            max_iters: 200,
+            tol: 1e-4,
+            density_exponent: cvdt_sizing::DEFAULT_DENSITY_EXPONENT,
+        }
+    }
+}
+
+/// The input surface: points, 0-based triangles, a surface id per triangle,
+/// and optionally a size per point (H_B, e.g. from a `.sol` file).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Input {
+    /// Points.
+    pub points: Vec<DVec3>,
+    /// Triangles (0-based).
+    pub triangles: Vec<[u32; 3]>,
+    /// Surface id per triangle.
+    pub tri_refs: Vec<i32>,
+    /// Per-point sizes, overriding `Config::sizing` when present.
+    pub point_sizes: Option<Vec<f64>>,
+}
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The surface is not a valid closed surface.
+    #[error("invalid surface: {0}")]
+    Surface(#[from] SurfaceError),
+    /// Boundary recovery failed.
+    #[error("boundary recovery failed: {0}")]
+    Recovery(#[from] RecoveryError),
+    /// The sizing field is invalid.
+    #[error("invalid sizing field: {0}")]
+    Sizing(#[from] SizingError),
+    /// A per-point size array of the wrong length.
+    #[error("{got} sizes given for {expected} surface points")]
+    SizeCount {
+        /// Points.
+        expected: usize,
+        /// Sizes.
+        got: usize,
+    },
+    /// A stage produced an invalid mesh (a bug).
+    #[error("internal error: the {stage} mesh is invalid: {source}")]
+    Invalid {
+        /// The stage.
+        stage: &'static str,
+        /// The violated invariant.
+        source: InvariantError,
+    },
+}
+
+/// Progress events.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Progress {
+    /// A stage started.
+    Stage(&'static str),
+    /// A round of interior refinement finished.
+    Refine {
+        /// Points inserted so far.
+        inserted: usize,
+    },
+    /// A Lloyd iteration finished.
+    Lloyd {
+        /// Iteration number (1-based).
+        iteration: usize,
+        /// Normalised displacement D.
+        d: f64,
+        /// Energy F.
+        f: f64,
+    },
+}
+
+/// One stage's result.
+#[derive(Clone, Debug)]
+pub struct StageResult {
+    /// The mesh (with exterior and hull tetrahedra kept; see
+    /// [`to_volume_mesh`] for export).
+    pub mesh: TetMesh,
+    /// The paper's statistics.
+    pub stats: Stats,
+}
+
+/// Everything a run produced.
+#[derive(Debug)]
+pub struct Outcome {
+    /// The validated surface.
+    pub surface: Surface,
+    /// The conforming boundary tetrahedralization (surface and Steiner
+    /// points only, constrained faces marked, regions set).
+    pub boundary: TetMesh,
+    /// The sizing field used.
+    pub sizing: SizingField,
+    /// Surface id of every boundary face (sorted vertex triple).
+    pub face_refs: HashMap<[VertId; 3], i32>,
+    /// Steiner points inserted by the recovery.
+    pub steiner_points: usize,
+    /// The initial mesh.
+    pub initial: StageResult,
+    /// Stage results after the initial one, in order, keyed
+    /// `ccvdt`, `ccvdt_local`, `local`.
+    pub stages: Vec<(&'static str, StageResult)>,
+}
+
+impl Outcome {
+    /// The last mesh produced.
+    pub fn final_stage(&self) -> (&'static str, &StageResult) {
+        match self.stages.iter().rev().find(|(k, _)| *k != "local") {
+            Some((k, s)) => (k, s),
+            None => ("initial", &self.initial),
+        }
+    }
+}
+
+fn verify(stage: &'static str, mesh: &TetMesh, on: bool) -> Result<(), Error> {
+    if on {
+        mesh.check(CheckOptions::delaunay())
+            .map_err(|source| Error::Invalid { stage, source })?;
+    }
+    Ok(())
+}
+
+/// Run the pipeline.
+pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -> Result<Outcome, Error> {
+    progress(Progress::Stage("surface"));
+    let opts = SurfaceOptions {
+        feature_angle_deg: config.feature_angle_deg,
+        ..SurfaceOptions::default()
+    };
+    let surface = validate_surface(&input.points, &input.triangles, &input.tri_refs, &opts)?;
+    if let Some(s) = &input.point_sizes {
+        if s.len() != input.points.len() {
+            return Err(Error::SizeCount {
+                expected: input.points.len(),
+                got: s.len(),
+            });
+        }
+    }
+
+    progress(Progress::Stage("initial"));
+    let t0 = Instant::now();
+    let mut rec = recover(&surface, &RecoveryOptions::default())?;
+    classify_regions(&mut rec, &surface);
+    let steiner_points = rec.steiner_edge + rec.steiner_face;
+    let mut face_refs = HashMap::new();
+    for (t, faces) in rec.subfaces.iter().enumerate() {
+        for f in faces {
+            let mut k = *f;
+            k.sort_unstable();
+            face_refs.insert(k, input.tri_refs[t]);
+        }
+    }
+    let boundary = rec.delaunay.mesh().clone();
+    verify("boundary", &boundary, config.verify)?;
+
+    // Sizing: given in closed form, or per-vertex values interpolated over
+    // the boundary tetrahedralization.
+    let sizing = match (
+        &input.point_sizes,
+        config.sizing.as_ref().and_then(SizingSpec::closed_form),
+    ) {
+        (None, Some(field)) => field,
+        (given, _) => {
+            let surface_sizes = match (given, &config.sizing) {
+                (Some(s), _) => s.clone(),
+                (None, Some(SizingSpec::Values(v))) => v.clone(),
+                _ => mean_edge_lengths(&input.points, &input.triangles),
+            };
+            if surface_sizes.len() != input.points.len() {
+                return Err(Error::SizeCount {
+                    expected: input.points.len(),
+                    got: surface_sizes.len(),
+                });
+            }
+            let values = steiner_sizes(&boundary, &surface, &rec.edges, &rec.on_surface, &surface_sizes);
+            SizingField::Control(ControlSpace::new(boundary.clone(), values)?)
+        }
+    };
+
+    let mut d = Delaunay::from_mesh(boundary.clone());
+    let h = |p: DVec3| sizing.eval(p);
+    let report = refine_interior(&mut d, &h, &config.refine);
+    progress(Progress::Refine {
+        inserted: report.inserted,
+    });
+    let initial_mesh = d.into_mesh();
+    verify("initial", &initial_mesh, config.verify)?;
+    let mut stats = mesh_stats(&initial_mesh);
+    stats.set_seconds(t0.elapsed().as_secs_f64());
+    stats.set_extra("steiner_points", steiner_points as f64);
+    stats.set_extra("refine_rounds", report.rounds as f64);
+    let initial = StageResult {
+        mesh: initial_mesh,
+        stats,
+    };
+    let stages = Vec::new();
+    Ok(Outcome {
+        surface,
+        boundary,
+        sizing,
+        face_refs,
+        steiner_points,
+        initial,
+        stages,
+    })
+}
+
+/// Mean length of the surface edges at each point (0 for unused points).
+pub fn mean_edge_lengths(points: &[DVec3], triangles: &[[u32; 3]]) -> Vec<f64> {
+    let mut sum = vec![0.0; points.len()];
+    let mut count = vec![0u32; points.len()];
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
+            let l = (points[a] - points[b]).length();
+            sum[a] += l;
+            sum[b] += l;
+            count[a] += 1;
+            count[b] += 1;
+        }
+    }
+    sum.iter()
+        .zip(&count)
+        .map(|(s, &c)| if c > 0 { s / c as f64 } else { 0.0 })
+        .collect()
+}
+
+/// Sizes of all boundary-mesh vertices: the input values for surface
+/// points, linear interpolation along the input edge or over the input
+/// triangle for Steiner points.
+fn steiner_sizes(
+    mesh: &TetMesh,
+    surface: &Surface,
+    edges: &[[u32; 2]],
+    on: &[OnSurface],
+    sizes: &[f64],
+) -> Vec<f64> {
+    let mut out = sizes.to_vec();
+    let pts = surface.points();
+    for v in sizes.len()..mesh.num_points() {
+        let p = mesh.point(VertId(v as u32));
+        let h = match on.get(v) {
+            Some(OnSurface::Edge(e)) => {
+                let [a, b] = edges[*e as usize];
+                interpolate_on_segment(
+                    pts[a as usize],
+                    pts[b as usize],
+                    sizes[a as usize],
+                    sizes[b as usize],
+                    p,
+                )
+            }
+            Some(OnSurface::Triangle(t)) => {
+                let tri = surface.triangles()[*t as usize];
+                interpolate_on_triangle(tri.map(|i| pts[i as usize]), tri.map(|i| sizes[i as usize]), p)
+            }
+            _ => sizes.iter().copied().fold(f64::INFINITY, f64::min),
+        };
+        out.push(h);
+    }
+    out
+}
+
+/// A tetrahedron of the domain near `p`, for walks (or NONE).
+pub fn any_domain_tet(mesh: &TetMesh) -> TetId {
+    mesh.domain_tets().next().unwrap_or(TetId::NONE)
+}

@@ -1,0 +1,90 @@
+//! Case files (`.ron`): a surface file, optional per-vertex sizes (`.sol`),
+//! and the pipeline [`Config`], with paths relative to the case file.
+//!
+//! ```ron
+//! Case(
+//!     surface: "paper1_cube.mesh",
+//!     config: (
+//!         sizing: Some(Analytic(Ramp(from: Line(point: (0.0, 0.0, 0.0), direction: (0.0, 0.0, 1.0)),
+//!                                    h_min: 0.019, slope: 0.19, h_max: 0.12))),
+//!     ),
+//! )
+//! ```
+//!
+//! `sizing: Some(PerVertex("paper1_cube.sol"))` reads per-vertex sizes H_B.
+
+use crate::{Config, Input};
+use cvdt_sizing::SizingSpec;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A case file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// The surface file (.mesh, .stl, .off, .obj), relative to the case file.
+    pub surface: PathBuf,
+    /// The pipeline options.
+    #[serde(default)]
+    pub config: Config,
+}
+
+/// Why a case could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum CaseError {
+    /// The case file could not be read.
+    #[error("{}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The case file is not valid RON for a case.
+    #[error("{}: {message}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message (with line and column).
+        message: String,
+    },
+    /// A referenced file could not be read.
+    #[error(transparent)]
+    Io(#[from] cvdt_io::Error),
+}
+
+/// Parse a case from RON text (paths stay as written).
+pub fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
+    ron::from_str(text).map_err(|e| CaseError::Parse {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// Load a case: parse it, read its surface and sizes (paths relative to
+/// the case file). Per-vertex sizes become [`Input::point_sizes`].
+pub fn load(path: &Path) -> Result<(Input, Config), CaseError> {
+    let text = std::fs::read_to_string(path).map_err(|source| CaseError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let case = parse(&text, path)?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let surface_path = dir.join(&case.surface);
+    let s = cvdt_io::read_surface(&surface_path)?;
+    let mut config = case.config;
+    let mut point_sizes = None;
+    if let Some(SizingSpec::PerVertex(sol)) = &config.sizing {
+        point_sizes = Some(cvdt_io::sol::read_sol_for(&dir.join(sol), s.points.len())?);
+        config.sizing = None;
+    }
+    Ok((
+        Input {
+            points: s.points,
+            triangles: s.triangles,
+            tri_refs: s.tri_refs,
+            point_sizes,
+        },
+        config,
+    ))
+}

@@ -1,0 +1,304 @@
+//! Interior Delaunay refinement (Du–Wang 2003 §2.2, after George–Borouchaki
+//! 1998 and the paper's ref [10]): points generated on the interior edges
+//! of the current mesh at spacing H (the edge divided so that consecutive
+//! points follow the sizes at its ends: a geometric progression from H(a)
+//! to H(b)), filtered so that no two points are closer than
+//! `filter · H` (a hashed grid), inserted by constrained Delaunay insertion
+//! (cavities never cross a recovered surface triangle) with the kernel of
+//! `cvdt-delaunay3d`; repeated until no point is generated.
+
+use cvdt_delaunay3d::{sort::hilbert_sort, Delaunay, Error as KernelError, Inserted, Location};
+use cvdt_predicates::Sign;
+use cvdt_tetmesh::{TetId, TetMesh, VertId, VertKind, EXTERIOR};
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+
+/// Options of the interior refinement.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RefineConfig {
+    /// A candidate is rejected when an existing or accepted point is closer
+    /// than `filter · H(candidate)` (default 0.7, the paper's grid filter).
+    pub filter: f64,
+    /// An edge is divided when it is longer than `split · H` (default 1.4).
+    pub split: f64,
+    /// Stop after this many rounds (default 30).
+    pub max_rounds: usize,
+}
+
+impl Default for RefineConfig {
+    fn default() -> Self {
+        RefineConfig {
+            filter: 0.7,
+            split: 1.4,
+            max_rounds: 30,
+        }
+    }
+}
+
+/// What the refinement did.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct RefineReport {
+    /// Rounds of generation and insertion.
+    pub rounds: usize,
+    /// Interior points inserted.
+    pub inserted: usize,
+    /// Candidates the kernel refused (on a constrained face, duplicate) or
+    /// that fell outside the domain.
+    pub rejected: usize,
+}
+
+/// A hashed grid of points with a fixed cell size, for the distance filter.
+struct Grid {
+    cell: f64,
+    cells: HashMap<(i64, i64, i64), Vec<DVec3>>,
+}
+
+impl Grid {
+    fn new(cell: f64) -> Grid {
+        Grid {
+            cell,
+            cells: HashMap::new(),
+        }
+    }
+
+    fn key(&self, p: DVec3) -> (i64, i64, i64) {
+        let q = (p / self.cell).floor();
+        (q.x as i64, q.y as i64, q.z as i64)
+    }
+
+    fn insert(&mut self, p: DVec3) {
+        let k = self.key(p);
+        self.cells.entry(k).or_default().push(p);
+    }
+
+    /// True if some point is closer than `r` to `p`.
+    fn any_within(&self, p: DVec3, r: f64) -> bool {
+        let (kx, ky, kz) = self.key(p);
+        let n = (r / self.cell).ceil() as i64;
+        let r2 = r * r;
+        for x in kx - n..=kx + n {
+            for y in ky - n..=ky + n {
+                for z in kz - n..=kz + n {
+                    if let Some(v) = self.cells.get(&(x, y, z)) {
+                        if v.iter().any(|q| (*q - p).length_squared() < r2) {
+                            return true;
+                        }
+                    }
+                }
+            }
+        }
+        false
+    }
+}
+
+/// Refine the interior of the domain (tetrahedra whose region is not
+/// [`EXTERIOR`]) of `d` to the sizing `h`. New vertices are
+/// [`VertKind::Interior`]. The mesh stays constrained Delaunay.
+pub fn refine_interior(
+    d: &mut Delaunay,
+    h: &(dyn Fn(DVec3) -> f64 + Sync),
+    cfg: &RefineConfig,
+) -> RefineReport {
+    let mut report = RefineReport::default();
+    let mut size: Vec<f64> = d.mesh().points().iter().map(|&p| h(p)).collect();
+    let h_min = size.iter().copied().fold(f64::INFINITY, f64::min).max(1e-300);
+    let mut grid = Grid::new(h_min * cfg.filter.max(0.1));
+    for &p in d.mesh().points() {
+        grid.insert(p);
+    }
+    // Edges of the recovered surface are never divided: their points would
+    // lie on the surface, not in the interior.
+    let mut surface_edges = std::collections::HashSet::new();
+    {
+        let mesh = d.mesh();
+        for t in mesh.live_tets() {
+            for i in 0..4 {
+                if mesh.is_constrained(t, i) {
+                    let f = mesh.face_verts(t, i);
+                    for k in 0..3 {
+                        let (a, b) = (f[k].0, f[(k + 1) % 3].0);
+                        surface_edges.insert((a.min(b), a.max(b)));
+                    }
+                }
+            }
+        }
+    }
+    for _ in 0..cfg.max_rounds {
+        report.rounds += 1;
+        // Unique interior edges of domain tetrahedra, in a fixed order.
+        let mesh = d.mesh();
+        let mut edges: Vec<(u32, u32)> = Vec::new();
+        for t in mesh.domain_tets() {
+            let v = mesh.tet(t);
+            for a in 0..4 {
+                for b in a + 1..4 {
+                    let (x, y) = (v[a].0.min(v[b].0), v[a].0.max(v[b].0));
+                    edges.push((x, y));
+                }
+            }
+        }
+        edges.sort_unstable();
+        edges.dedup();
+        edges.retain(|e| !surface_edges.contains(e));
+        let mut candidates: Vec<DVec3> = Vec::new();
+        for &(a, b) in &edges {
+            let (pa, pb) = (mesh.point(VertId(a)), mesh.point(VertId(b)));
+            let (ha, hb) = (size[a as usize], size[b as usize]);
+            let len = (pb - pa).length();
+            let hm = 0.5 * (ha + hb);
+            if len <= cfg.split * hm {
+                continue;
+            }
+            for t in edge_division(len, ha, hb) {
+                let p = pa + (pb - pa) * t;
+                let hp = h(p);
+                if !grid.any_within(p, cfg.filter * hp) {
+                    grid.insert(p);
+                    candidates.push(p);
+                }
+            }
+        }
+        if candidates.is_empty() {
+            report.rounds -= 1;
+            break;
+        }
+        // Insert in Hilbert order for short walks.
+        let mut order: Vec<u32> = (0..candidates.len() as u32).collect();
+        hilbert_sort(&candidates, &mut order);
+        let mut hint = TetId::NONE;
+        let mut added = 0;
+        let mut scratch = Scratch::default();
+        for &i in &order {
+            let p = candidates[i as usize];
+            // Only points inside the domain.
+            let loc = d.locate(p, hint);
+            let inside = matches!(loc, Location::Inside(t) if d.mesh().region(t) != EXTERIOR);
+            if !inside || encroaches_surface(d.mesh(), p, loc.tet(), &mut scratch) {
+                report.rejected += 1;
+                continue;
+            }
+            match d.insert(p, VertKind::Interior, loc.tet()) {
+                Ok(Inserted::New(v)) => {
+                    hint = d.mesh().vert_tet(v);
+                    size.push(h(p));
+                    added += 1;
+                }
+                Ok(Inserted::Duplicate(_)) | Err(KernelError::OnConstraint { .. }) => report.rejected += 1,
+                Err(_) => report.rejected += 1,
+            }
+        }
+        report.inserted += added;
+        if added == 0 {
+            break;
+        }
+    }
+    report
+}
+
+/// Reusable buffers for [`encroaches_surface`].
+#[derive(Debug, Default)]
+pub struct Scratch {
+    seen: Vec<TetId>,
+    stack: Vec<TetId>,
+}
+
+/// True when the Delaunay conflict region of `p` (grown from `start`, a
+/// tetrahedron containing it) reaches across a constrained face: inserting
+/// `p` would then destroy a recovered surface triangle in an unconstrained
+/// Delaunay insertion, so a constrained one would leave a mesh that is not
+/// Delaunay. Rejecting such points keeps the mesh exactly Delaunay and the
+/// surface conforming (the encroachment rule of conforming Delaunay
+/// refinement). Exact: the same perturbed predicate as the kernel, with the
+/// index the point would get.
+pub fn encroaches_surface(mesh: &TetMesh, p: DVec3, start: TetId, scratch: &mut Scratch) -> bool {
+    let pa = p.to_array();
+    let index = mesh.num_points() as u64;
+    scratch.seen.clear();
+    scratch.stack.clear();
+    scratch.seen.push(start);
+    scratch.stack.push(start);
+    while let Some(t) = scratch.stack.pop() {
+        for i in 0..4 {
+            let n = mesh.adj(t, i).tet();
+            if scratch.seen.contains(&n) {
+                continue;
+            }
+            if mesh.conflict_point(n, &pa, index) == Sign::Positive {
+                if mesh.is_constrained(t, i) {
+                    return true;
+                }
+                scratch.seen.push(n);
+                scratch.stack.push(n);
+            }
+        }
+    }
+    false
+}
+
+/// Parameters in (0, 1) of the points dividing an edge of length `len`
+/// whose ends want sizes `ha` and `hb`: the step grows geometrically from
+/// `ha` to `hb` (uniform when they are equal), and the count is the
+/// rounded length of the edge in the metric of the sizes.
+fn edge_division(len: f64, ha: f64, hb: f64) -> Vec<f64> {
+    // Length in the metric 1/H with H linear along the edge.
+    let metric_len = if (hb - ha).abs() < 1e-12 * ha {
+        len / ha
+    } else {
+        len * (hb / ha).ln() / (hb - ha)
+    };
+    let n = metric_len.round() as usize;
+    if n < 2 {
+        return Vec::new();
+    }
+    // Steps h_k = ha * r^k, sum = len, with r = (hb/ha)^(1/(n-1)).
+    let r = if n > 1 {
+        (hb / ha).powf(1.0 / (n as f64 - 1.0))
+    } else {
+        1.0
+    };
+    let steps: Vec<f64> = (0..n).map(|k| ha * r.powi(k as i32)).collect();
+    let total: f64 = steps.iter().sum();
+    let mut out = Vec::with_capacity(n - 1);
+    let mut acc = 0.0;
+    for s in &steps[..n - 1] {
+        acc += s;
+        out.push(acc / total);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uniform_division_is_even() {
+        let t = edge_division(1.0, 0.25, 0.25);
+        assert_eq!(t.len(), 3);
+        for (k, x) in t.iter().enumerate() {
+            assert!((x - (k + 1) as f64 * 0.25).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn graded_division_grows_monotonically() {
+        let t = edge_division(1.0, 0.05, 0.2);
+        assert!(t.len() >= 5);
+        let mut prev = 0.0;
+        let mut last_step = 0.0;
+        for &x in &t {
+            let step = x - prev;
+            assert!(step > last_step, "steps grow from the small end");
+            last_step = step;
+            prev = x;
+        }
+        assert!(*t.last().unwrap() < 1.0);
+    }
+
+    #[test]
+    fn short_edges_are_not_divided() {
+        assert!(edge_division(0.1, 0.1, 0.1).is_empty());
+    }
+}

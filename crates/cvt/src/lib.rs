@@ -1,2 +1,55 @@
-//! Constrained centroidal Voronoi–Delaunay triangulation by Lloyd iteration (Du–Wang 2003 §3–4), and the planar CVDT (§3.3).
+//! Constrained centroidal Voronoi–Delaunay triangulation by Lloyd iteration
+//! (Du–Wang 2003 §3–4), and the planar CVDT (§3.3).
+//!
+//! * [`lloyd`]: the 3D constrained Lloyd iteration of §4 (steps 1–4) on a
+//!   stored boundary tetrahedralization, with Voronoi cell mass centres
+//!   computed by the §4.2 (Figure 2) decomposition under `rho = H^-5`,
+//!   restricted to the vertex's region ([`Restriction`]), and the §4.3
+//!   boundary treatment in the fixed-boundary mode.
+//! * [`cell_moments_of`]: one vertex's cell moments, for tests and tools.
+//! * [`planar`]: the 2D CVDT.
+
+mod boundary;
+mod cell;
+mod clip;
+mod lloyd;
 pub mod planar;
+mod quad;
+
+pub use boundary::NearBoundary;
+pub use lloyd::{cell_moments_of, lloyd, DropCounts, IterationRecord, LloydConfig, LloydOutcome};
+pub use quad::Moments;
+
+/// How a Voronoi cell that reaches past its region is restricted to it
+/// (§4.2; see the `cell` module documentation for the exact rules).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Restriction {
+    /// The paper's rule: drop every sub-tetrahedron of the Figure 2
+    /// decomposition with a circumcentre located outside the region.
+    PaperRule,
+    /// The exact restricted Voronoi cell: sub-tetrahedra clipped against
+    /// the region's tetrahedra.
+    #[default]
+    Clip,
+    /// No restriction (the plain dual cell, possibly reaching outside).
+    Unrestricted,
+}
+
+/// Why the Lloyd iteration could not run.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// The initial mesh does not extend the boundary mesh.
+    #[error("initial mesh has {initial} points, fewer than the boundary mesh's {boundary}")]
+    NotAnExtension {
+        /// Points of the boundary mesh.
+        boundary: usize,
+        /// Points of the initial mesh.
+        initial: usize,
+    },
+    /// A configuration value out of range.
+    #[error("invalid Lloyd configuration: {0}")]
+    Config(&'static str),
+    /// The Delaunay kernel failed for a reason other than a rejected point.
+    #[error(transparent)]
+    Delaunay(#[from] cvdt_delaunay3d::Error),
+}

@@ -1,0 +1,290 @@
+//! Voronoi cell moments (Du–Wang 2003 §4.2, Figure 2): the Voronoi cell of
+//! a vertex `v` is decomposed, through the dual of the Delaunay mesh, into
+//! signed tetrahedra `(v, m_vw, c_f, c_t)` — for every finite tetrahedron
+//! `t` around `v`, every edge `vw` of `t` and both faces `f` of `t` through
+//! `vw`: the vertex, the edge midpoint, the face circumcentre (the dual
+//! point of the face's Voronoi edge) and the tetrahedron circumcentre (a
+//! Voronoi vertex). The sign is the parity of the local permutation
+//! `(v, w, a, b)` (`f = vwa`) times the orientation of the sub-tetrahedron,
+//! so that circumcentres outside their tetrahedra are handled exactly: as
+//! chains, the signed sub-tetrahedra sum to the Voronoi cell. Hull
+//! tetrahedra are skipped: their (unbounded) pieces lie beyond the hull
+//! face, outside every region.
+//!
+//! The restriction to the vertex's region ([`Restriction`]):
+//! * [`Restriction::PaperRule`]: a sub-tetrahedron is dropped when its face
+//!   circumcentre or its tetrahedron circumcentre is located (exact walk in
+//!   the current mesh) in a tetrahedron of another region, or outside the
+//!   hull (the vertex and the edge midpoint are always inside). This is
+//!   the paper's heuristic ("if any vertex of some tetrahedron is outside
+//!   the given domain, the contribution of this vertex is deleted").
+//! * [`Restriction::Clip`]: the exact restricted cell. A sub-tetrahedron
+//!   whose circumcentres lie in the closed tetrahedron it was built from
+//!   (exact `orient3d` on the rounded points) lies in that tetrahedron and
+//!   is kept whole; any other is clipped against the mesh ([`crate::clip`]).
+//!
+//! The identity "cells tile space" needs the mesh to be Delaunay; in a
+//! constrained Delaunay mesh that is not Delaunay across some constrained
+//! faces the decomposition is the dual of the mesh, not a true Voronoi
+//! cell, near those faces.
+
+use crate::clip::{integrate_clipped, ClipScratch};
+use crate::quad::{Integrand, Moments};
+use crate::Restriction;
+use cvdt_delaunay3d::{locate, Location};
+use cvdt_predicates::{orient3d, Sign};
+use cvdt_sizing::SizingField;
+use cvdt_tetmesh::{TetId, TetMesh, VertId, EXTERIOR, FACE_VERTS};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Per-tetrahedron dual geometry, computed once per iteration.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct TetDual {
+    /// Circumcentre.
+    cc: DVec3,
+    /// Circumcentre of face `l` (opposite local vertex `l`).
+    fcc: [DVec3; 4],
+    /// Bit `l`: `fcc[l]` lies in the closed tetrahedron; bit 4: `cc` does.
+    inside: u8,
+    /// Region of the tetrahedron containing `cc` / `fcc[l]` (PaperRule only).
+    cc_region: u32,
+    fcc_region: [u32; 4],
+}
+
+/// Circumcentre of the triangle `abc`.
+pub(crate) fn tri_circumcentre(a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    let u = b - a;
+    let v = c - a;
+    let n = u.cross(v);
+    a + (u.length_squared() * v.cross(n) + v.length_squared() * n.cross(u)) / (2.0 * n.length_squared())
+}
+
+/// Circumcentre of the tetrahedron `abcd`.
+pub(crate) fn tet_circumcentre(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> DVec3 {
+    let u = b - a;
+    let v = c - a;
+    let w = d - a;
+    let num =
+        u.length_squared() * v.cross(w) + v.length_squared() * w.cross(u) + w.length_squared() * u.cross(v);
+    a + num / (2.0 * u.dot(v.cross(w)))
+}
+
+fn located_region(mesh: &TetMesh, p: DVec3, hint: TetId) -> u32 {
+    if !p.is_finite() {
+        return EXTERIOR;
+    }
+    match locate(mesh, p, hint) {
+        Location::Inside(t) => mesh.region(t),
+        Location::Outside(_) => EXTERIOR,
+    }
+}
+
+fn tet_dual(mesh: &TetMesh, t: TetId, paper: bool) -> TetDual {
+    let mut d = TetDual::default();
+    if !mesh.is_live(t) || mesh.is_hull(t) {
+        return d;
+    }
+    let v = mesh.tet(t);
+    let p = v.map(|w| mesh.point(w));
+    d.cc = tet_circumcentre(p[0], p[1], p[2], p[3]);
+    for l in 0..4 {
+        // Canonical vertex order (by id) so both tetrahedra sharing the
+        // face compute the bit-identical point.
+        let mut f = FACE_VERTS[l].map(|k| v[k]);
+        f.sort_unstable();
+        d.fcc[l] = tri_circumcentre(mesh.point(f[0]), mesh.point(f[1]), mesh.point(f[2]));
+    }
+    let side = |i: usize, x: DVec3| {
+        let f = FACE_VERTS[i];
+        orient3d(mesh.p(v[f[0]]), mesh.p(v[f[1]]), mesh.p(v[f[2]]), &x.to_array()) != Sign::Negative
+    };
+    if d.cc.is_finite() && (0..4).all(|i| side(i, d.cc)) {
+        d.inside |= 1 << 4;
+    }
+    for l in 0..4 {
+        if d.fcc[l].is_finite() && (0..4).filter(|&i| i != l).all(|i| side(i, d.fcc[l])) {
+            d.inside |= 1 << l;
+        }
+    }
+    if paper {
+        let r = mesh.region(t);
+        d.cc_region = if d.inside & (1 << 4) != 0 {
+            r
+        } else {
+            located_region(mesh, d.cc, t)
+        };
+        for l in 0..4 {
+            d.fcc_region[l] = if d.inside & (1 << l) != 0 {
+                r
+            } else {
+                located_region(mesh, d.fcc[l], t)
+            };
+        }
+    }
+    d
+}
+
+/// Dual geometry of every tetrahedron slot, in parallel (each slot is
+/// independent, so the result does not depend on the thread count).
+pub(crate) fn tet_duals(mesh: &TetMesh, restrict: Restriction) -> Vec<TetDual> {
+    let paper = restrict == Restriction::PaperRule;
+    (0..mesh.num_tet_slots() as u32)
+        .into_par_iter()
+        .map(|t| tet_dual(mesh, TetId(t), paper))
+        .collect()
+}
+
+/// Parity of the permutation `(i, j, k, l)` of `0..4`: +1 even, -1 odd.
+fn parity(p: [usize; 4]) -> f64 {
+    let mut inv = 0;
+    for a in 0..4 {
+        for b in a + 1..4 {
+            if p[a] > p[b] {
+                inv += 1;
+            }
+        }
+    }
+    if inv % 2 == 0 {
+        1.0
+    } else {
+        -1.0
+    }
+}
+
+/// Which tetrahedra a cell is restricted to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum RegionSel {
+    /// One region (a free vertex's own).
+    One(u32),
+    /// Every region but [`EXTERIOR`] (a boundary vertex).
+    Domain,
+}
+
+impl RegionSel {
+    #[inline]
+    pub(crate) fn holds(self, r: u32) -> bool {
+        match self {
+            RegionSel::One(x) => r == x,
+            RegionSel::Domain => r != EXTERIOR,
+        }
+    }
+}
+
+/// Scratch buffers for [`cell_moments`], one per worker.
+#[derive(Debug, Default)]
+pub(crate) struct CellScratch {
+    tets: Vec<TetId>,
+    clip: ClipScratch,
+}
+
+/// The moments of `v`'s restricted Voronoi cell about `v`, and whether a
+/// clipping flood fill was cut short.
+pub(crate) fn cell_moments(
+    mesh: &TetMesh,
+    duals: &[TetDual],
+    v: VertId,
+    sel: RegionSel,
+    restrict: Restriction,
+    sizing: &SizingField,
+    exponent: f64,
+    scratch: &mut CellScratch,
+) -> (Moments, bool) {
+    let z = mesh.point(v);
+    let mut f = Integrand {
+        sizing,
+        exponent,
+        z,
+        hint: TetId::NONE,
+    };
+    let mut acc = Moments::default();
+    let mut overflow = false;
+    mesh.tets_around_vertex(v, &mut scratch.tets);
+    // Fixed order (the search order from vert_tet is deterministic, but
+    // sorting makes the sum independent of it).
+    scratch.tets.sort_unstable();
+    for &t in &scratch.tets {
+        if mesh.is_hull(t) {
+            continue;
+        }
+        let verts = mesh.tet(t);
+        let Some(i) = mesh.local_index(t, v) else {
+            continue;
+        };
+        let d = &duals[t.idx()];
+        for j in 0..4 {
+            if j == i {
+                continue;
+            }
+            let m = 0.5 * (z + mesh.point(verts[j]));
+            for k in 0..4 {
+                if k == i || k == j {
+                    continue;
+                }
+                let l = 6 - i - j - k;
+                let s = [z, m, d.fcc[l], d.cc];
+                let vol6 = (s[1] - s[0]).cross(s[2] - s[0]).dot(s[3] - s[0]);
+                if vol6 == 0.0 || !vol6.is_finite() {
+                    continue;
+                }
+                let sign = parity([i, j, k, l]) * vol6.signum();
+                match restrict {
+                    Restriction::Unrestricted => f.add_tet(s, sign, &mut acc),
+                    Restriction::PaperRule => {
+                        if sel.holds(d.cc_region) && sel.holds(d.fcc_region[l]) {
+                            f.add_tet(s, sign, &mut acc);
+                        }
+                    }
+                    Restriction::Clip => {
+                        let whole = d.inside & (1 << 4) != 0 && d.inside & (1 << l) != 0;
+                        if whole && sel.holds(mesh.region(t)) {
+                            f.add_tet(s, sign, &mut acc);
+                        } else if !integrate_clipped(
+                            mesh,
+                            s,
+                            sign,
+                            t,
+                            &scratch.tets,
+                            sel,
+                            &mut f,
+                            &mut acc,
+                            &mut scratch.clip,
+                        ) {
+                            overflow = true;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    (acc, overflow)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn circumcentres_are_equidistant() {
+        let a = DVec3::new(0.1, 0.2, 0.3);
+        let b = DVec3::new(1.3, 0.1, -0.2);
+        let c = DVec3::new(0.4, 1.1, 0.5);
+        let d = DVec3::new(0.2, 0.3, 1.7);
+        let t = tet_circumcentre(a, b, c, d);
+        let r = (t - a).length();
+        for p in [b, c, d] {
+            assert!(((t - p).length() - r).abs() < 1e-12);
+        }
+        let f = tri_circumcentre(a, b, c);
+        assert!(((f - a).length() - (f - b).length()).abs() < 1e-12);
+        assert!(((f - a).length() - (f - c).length()).abs() < 1e-12);
+        assert!((f - a).dot((b - a).cross(c - a)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn parity_of_swaps() {
+        assert_eq!(parity([0, 1, 2, 3]), 1.0);
+        assert_eq!(parity([1, 0, 2, 3]), -1.0);
+        assert_eq!(parity([1, 2, 0, 3]), 1.0);
+    }
+}

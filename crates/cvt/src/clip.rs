@@ -1,0 +1,189 @@
+//! Exact restriction of a Voronoi sub-tetrahedron to a region of the mesh:
+//! `S ∩ R = ∪_{T ⊂ R} S ∩ T`, each `S ∩ T` computed by clipping `S` against
+//! the four face planes of `T` (Sutherland–Hodgman on a tetrahedron soup:
+//! a tetrahedron cut by a plane leaves a tetrahedron or a prism, split into
+//! three), the tetrahedra `T` reached by a flood fill from the tetrahedron
+//! `S` was built from, crossing every face beyond which `S` extends. This is
+//! the restricted Voronoi cell used by the [`crate::Restriction::Clip`]
+//! option; it is exact up to the floating-point rounding of the
+//! constructions (plane offsets, edge–plane intersection points).
+
+use crate::cell::RegionSel;
+use crate::quad::{Integrand, Moments};
+use cvdt_tetmesh::{TetId, TetMesh, FACE_VERTS};
+use glam::DVec3;
+
+/// Flood fills larger than this many tetrahedra are cut short (never seen
+/// on sane meshes; reported through [`crate::IterationRecord::clip_overflows`]).
+const MAX_FLOOD: usize = 4096;
+
+/// Reusable buffers for [`integrate_clipped`].
+#[derive(Debug, Default)]
+pub(crate) struct ClipScratch {
+    soup: Vec<[DVec3; 4]>,
+    next: Vec<[DVec3; 4]>,
+    visited: Vec<TetId>,
+}
+
+/// Keep the part of every tetrahedron of `soup` where `n·x + off >= 0`.
+fn clip_soup(soup: &[[DVec3; 4]], n: DVec3, off: f64, out: &mut Vec<[DVec3; 4]>) {
+    out.clear();
+    for t in soup {
+        let d = t.map(|p| n.dot(p) + off);
+        let inside = d.iter().filter(|&&x| x >= 0.0).count();
+        match inside {
+            0 => {}
+            4 => out.push(*t),
+            _ => {
+                let (mut ins, mut outs) = ([0usize; 4], [0usize; 4]);
+                let (mut ni, mut no) = (0, 0);
+                for k in 0..4 {
+                    if d[k] >= 0.0 {
+                        ins[ni] = k;
+                        ni += 1;
+                    } else {
+                        outs[no] = k;
+                        no += 1;
+                    }
+                }
+                let x = |i: usize, o: usize| t[i] + (t[o] - t[i]) * (d[i] / (d[i] - d[o]));
+                match ni {
+                    1 => {
+                        let a = ins[0];
+                        out.push([t[a], x(a, outs[0]), x(a, outs[1]), x(a, outs[2])]);
+                    }
+                    3 => {
+                        let o = outs[0];
+                        let (a, b, c) = (ins[0], ins[1], ins[2]);
+                        prism([t[a], t[b], t[c]], [x(a, o), x(b, o), x(c, o)], out);
+                    }
+                    _ => {
+                        let (a, b) = (ins[0], ins[1]);
+                        let (c, e) = (outs[0], outs[1]);
+                        prism([t[a], x(a, c), x(a, e)], [t[b], x(b, c), x(b, e)], out);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The prism with triangles `p` and `q` (edges `p[k] q[k]`) as three tetrahedra.
+fn prism(p: [DVec3; 3], q: [DVec3; 3], out: &mut Vec<[DVec3; 4]>) {
+    out.push([p[0], p[1], p[2], q[0]]);
+    out.push([p[1], p[2], q[0], q[1]]);
+    out.push([p[2], q[0], q[1], q[2]]);
+}
+
+/// Inward plane of face `i` of the finite tetrahedron `t`: `n·x + off > 0`
+/// on the side of vertex `i`.
+#[inline]
+fn face_plane(mesh: &TetMesh, t: TetId, i: usize) -> (DVec3, f64) {
+    let v = mesh.tet(t);
+    let f = FACE_VERTS[i];
+    let a = mesh.point(v[f[0]]);
+    let n = (mesh.point(v[f[1]]) - a).cross(mesh.point(v[f[2]]) - a);
+    (n, -n.dot(a))
+}
+
+/// Add `sign` times the integrals over `s ∩ R` (R: the tetrahedra whose
+/// region `region` holds), flooding from `start`, the tetrahedron `s` was
+/// built from, across the faces beyond which `s` extends, from every
+/// tetrahedron that meets `s` in positive volume. Those tetrahedra form a
+/// face-connected set (a subdivision of the convex `s ∩ hull`); when
+/// `start` meets `s` only in a point or a face, the flood restarts from
+/// `star`, the tetrahedra around the sub-tetrahedron's vertex, one of which
+/// meets it in positive volume. Returns false when the flood was cut short
+/// at [`MAX_FLOOD`].
+pub(crate) fn integrate_clipped(
+    mesh: &TetMesh,
+    s: [DVec3; 4],
+    sign: f64,
+    start: TetId,
+    star: &[TetId],
+    region: RegionSel,
+    f: &mut Integrand<'_>,
+    acc: &mut Moments,
+    scratch: &mut ClipScratch,
+) -> bool {
+    scratch.visited.clear();
+    scratch.visited.push(start);
+    let mut k = 0;
+    while k < scratch.visited.len() {
+        let t = scratch.visited[k];
+        k += 1;
+        if mesh.is_hull(t) {
+            continue;
+        }
+        scratch.soup.clear();
+        scratch.soup.push(s);
+        let mut beyond = [false; 4];
+        for i in 0..4 {
+            let (n, off) = face_plane(mesh, t, i);
+            beyond[i] = s.iter().any(|&p| n.dot(p) + off < 0.0);
+            if beyond[i] {
+                clip_soup(&scratch.soup, n, off, &mut scratch.next);
+                std::mem::swap(&mut scratch.soup, &mut scratch.next);
+                if scratch.soup.is_empty() {
+                    break;
+                }
+            }
+        }
+        if scratch.soup.is_empty() {
+            if k == 1 {
+                for &t in star {
+                    if !scratch.visited.contains(&t) {
+                        scratch.visited.push(t);
+                    }
+                }
+            }
+            continue;
+        }
+        if region.holds(mesh.region(t)) {
+            for piece in &scratch.soup {
+                f.add_tet(*piece, sign, acc);
+            }
+        }
+        for i in 0..4 {
+            if !beyond[i] {
+                continue;
+            }
+            let n = mesh.adj(t, i).tet();
+            if !scratch.visited.contains(&n) {
+                if scratch.visited.len() >= MAX_FLOOD {
+                    return false;
+                }
+                scratch.visited.push(n);
+            }
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vol(t: &[DVec3; 4]) -> f64 {
+        ((t[1] - t[0]).cross(t[2] - t[0]).dot(t[3] - t[0]) / 6.0).abs()
+    }
+
+    #[test]
+    fn plane_cuts_keep_the_exact_volume() {
+        let t = [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z];
+        let mut out = Vec::new();
+        // x >= 0.5 keeps the corner tet scaled by 1/2: volume 1/48.
+        clip_soup(&[t], DVec3::X, -0.5, &mut out);
+        let v: f64 = out.iter().map(vol).sum();
+        assert!((v - 1.0 / 48.0).abs() < 1e-15, "{v}");
+        // x <= 0.5 keeps the rest.
+        clip_soup(&[t], -DVec3::X, 0.5, &mut out);
+        let v: f64 = out.iter().map(vol).sum();
+        assert!((v - (1.0 / 6.0 - 1.0 / 48.0)).abs() < 1e-15, "{v}");
+        // x + y <= 0.5: two vertices beyond, the wedge case.
+        clip_soup(&[t], -DVec3::new(1.0, 1.0, 0.0), 0.5, &mut out);
+        let v: f64 = out.iter().map(vol).sum();
+        // Volume where x + y = s <= 1/2: ∫_0^{1/2} s (1 - s) ds = 1/12.
+        assert!((v - (1.0 / 6.0 - 1.0 / 12.0)).abs() < 1e-15, "{v}");
+    }
+}

@@ -1,0 +1,274 @@
+//! End-to-end tests of the 3D constrained Lloyd iteration (Du–Wang 2003
+//! §4): Voronoi cell moments on known shapes, the restricted cells tiling
+//! the domain, energy descent, validity of the final constrained Delaunay
+//! mesh, quality gain and thread-count determinism, on a unit cube whose
+//! subdivided surface is the stored boundary tetrahedralization.
+
+use cvdt_cvt::{cell_moments_of, lloyd, LloydConfig, LloydOutcome, Restriction};
+use cvdt_delaunay3d::{Delaunay, Inserted};
+use cvdt_sizing::SizingField;
+use cvdt_test_support::{box_mesh, random_points};
+use cvdt_tetmesh::{CheckOptions, TetId, TetMesh, VertId, VertKind, EXTERIOR};
+use glam::DVec3;
+
+/// The Delaunay mesh of `points`, finite tetrahedra region 1, hull faces
+/// constrained, every vertex `kind`.
+fn closed_mesh(points: &[DVec3], kind: VertKind) -> TetMesh {
+    let (mut mesh, report) = Delaunay::from_points(points).unwrap();
+    assert!(report.duplicates.is_empty());
+    let tets: Vec<TetId> = mesh.live_tets().collect();
+    for &t in &tets {
+        mesh.set_region(t, if mesh.is_hull(t) { EXTERIOR } else { 1 });
+    }
+    for &t in &tets {
+        if mesh.is_hull(t) {
+            continue;
+        }
+        for i in 0..4 {
+            if mesh.is_hull(mesh.adj(t, i).tet()) {
+                mesh.set_constrained(t, i, true);
+            }
+        }
+    }
+    for v in 0..mesh.num_points() {
+        mesh.set_vert_kind(VertId(v as u32), kind);
+    }
+    mesh
+}
+
+/// The unit cube's boundary tetrahedralization (surface grid `n × n` per
+/// face) and the initial mesh with `interior` random points.
+fn cube_case(n: usize, interior: usize, seed: u64) -> (TetMesh, TetMesh) {
+    let (points, _) = box_mesh(DVec3::ZERO, DVec3::ONE, n);
+    let boundary = closed_mesh(&points, VertKind::Fixed);
+    let mut d = Delaunay::from_mesh(boundary.clone());
+    for p in random_points(interior, seed, DVec3::splat(0.02), DVec3::splat(0.98)) {
+        assert!(matches!(
+            d.insert(p, VertKind::Interior, TetId::NONE),
+            Ok(Inserted::New(_))
+        ));
+    }
+    (boundary, d.into_mesh())
+}
+
+fn region_volume(mesh: &TetMesh) -> f64 {
+    mesh.domain_tets().map(|t| mesh.volume(t)).sum()
+}
+
+fn mean_quality(mesh: &TetMesh) -> f64 {
+    let q: Vec<f64> = mesh
+        .domain_tets()
+        .map(|t| cvdt_quality::tet::quality(&mesh.tet(t).map(|v| mesh.point(v))))
+        .collect();
+    q.iter().sum::<f64>() / q.len() as f64
+}
+
+fn cfg(restrict: Restriction, iters: usize) -> LloydConfig {
+    LloydConfig {
+        max_iters: iters,
+        tol: 0.0,
+        restrict,
+        ..LloydConfig::default()
+    }
+}
+
+fn run(boundary: &TetMesh, initial: &TetMesh, sizing: &SizingField, cfg: &LloydConfig) -> LloydOutcome {
+    let mut seen = 0;
+    let out = lloyd(boundary, initial, sizing, cfg, &mut |r| {
+        assert_eq!(r.iteration, seen);
+        seen += 1;
+    })
+    .unwrap();
+    assert_eq!(out.iterations, seen);
+    out
+}
+
+/// The centre of a 5×5×5 lattice has the unit cube as Voronoi cell,
+/// however the cospherical Delaunay configuration is resolved: volume 1,
+/// centroid the vertex itself, energy `∫ |x|^2 = 3 · 1/12`.
+#[test]
+fn lattice_centre_cell_is_the_unit_cube() {
+    let mut points = Vec::new();
+    for i in 0..5 {
+        for j in 0..5 {
+            for k in 0..5 {
+                points.push(DVec3::new(i as f64, j as f64, k as f64));
+            }
+        }
+    }
+    let mut mesh = closed_mesh(&points, VertKind::Fixed);
+    let centre = VertId(2 * 25 + 2 * 5 + 2);
+    assert_eq!(mesh.point(centre), DVec3::splat(2.0));
+    mesh.set_vert_kind(centre, VertKind::Interior);
+    let sizing = SizingField::Constant(1.0);
+    for restrict in [
+        Restriction::Clip,
+        Restriction::PaperRule,
+        Restriction::Unrestricted,
+    ] {
+        let m = cell_moments_of(&mesh, centre, &sizing, &cfg(restrict, 1));
+        assert!((m.volume - 1.0).abs() < 1e-12, "{restrict:?}: {m:?}");
+        assert!((m.mass - 1.0).abs() < 1e-12, "{restrict:?}: {m:?}");
+        let c = m.centroid().unwrap();
+        assert!((c - DVec3::splat(2.0)).length() < 1e-12, "{restrict:?}: {c}");
+        assert!((m.energy - 0.25).abs() < 1e-12, "{restrict:?}: {m:?}");
+    }
+}
+
+/// A corner vertex of the lattice: its clipped cell is the cube corner
+/// `[0, 1/2]^3`, with centroid `(1/4, 1/4, 1/4)`.
+#[test]
+fn clipped_corner_cell_is_an_eighth_cube() {
+    let mut points = Vec::new();
+    for i in 0..3 {
+        for j in 0..3 {
+            for k in 0..3 {
+                points.push(DVec3::new(i as f64, j as f64, k as f64));
+            }
+        }
+    }
+    let mesh = closed_mesh(&points, VertKind::Fixed);
+    let sizing = SizingField::Constant(1.0);
+    let m = cell_moments_of(&mesh, VertId(0), &sizing, &cfg(Restriction::Clip, 1));
+    assert!((m.volume - 0.125).abs() < 1e-12, "{m:?}");
+    assert!((m.centroid().unwrap() - DVec3::splat(0.25)).length() < 1e-12);
+}
+
+/// With clipping, the restricted cells of all vertices tile the cube.
+#[test]
+fn clipped_cells_partition_the_domain() {
+    let (_, initial) = cube_case(3, 150, 7);
+    let sizing = SizingField::Constant(0.2);
+    let c = cfg(Restriction::Clip, 1);
+    let total: f64 = (0..initial.num_points())
+        .map(|v| cell_moments_of(&initial, VertId(v as u32), &sizing, &c).volume)
+        .sum();
+    assert!((total - 1.0).abs() < 1e-9, "{total}");
+    // The paper's rule drops whole sub-tetrahedra: it covers less.
+    let p = cfg(Restriction::PaperRule, 1);
+    let paper: f64 = (initial.num_points() - 150..initial.num_points())
+        .map(|v| cell_moments_of(&initial, VertId(v as u32), &sizing, &p).volume)
+        .sum();
+    assert!(paper > 0.0 && paper < 1.0, "{paper}");
+}
+
+/// Lloyd's energy descent with fixed generators on the boundary (constant
+/// density, so the quadrature is exact); no candidate is dropped.
+#[test]
+fn energy_does_not_increase() {
+    let (boundary, initial) = cube_case(3, 200, 11);
+    let sizing = SizingField::Constant(0.15);
+    let c = LloydConfig {
+        boundary_distance: 0.0,
+        ..cfg(Restriction::Clip, 12)
+    };
+    let out = run(&boundary, &initial, &sizing, &c);
+    assert_eq!(out.dropped.total(), 0, "{:?}", out.dropped);
+    for w in out.records.windows(2) {
+        assert!(
+            w[1].energy <= w[0].energy * (1.0 + 1e-9),
+            "F rose: {} -> {} at {}",
+            w[0].energy,
+            w[1].energy,
+            w[1].iteration
+        );
+    }
+    let first = &out.records[0];
+    let last = out.records.last().unwrap();
+    assert!(last.energy < first.energy);
+    assert!(last.d < first.d);
+}
+
+fn check_final(boundary: &TetMesh, initial: &TetMesh, out: &LloydOutcome) {
+    out.mesh.check(CheckOptions::delaunay()).unwrap();
+    let (vb, vf) = (region_volume(boundary), region_volume(&out.mesh));
+    assert!((vb - vf).abs() < 1e-12 * vb, "{vb} vs {vf}");
+    assert!(mean_quality(&out.mesh) > mean_quality(initial));
+    let interior = out.mesh.num_points() - boundary.num_points();
+    let before = initial.num_points() - boundary.num_points();
+    assert_eq!(interior + out.dropped.total(), before);
+    for v in 0..out.mesh.num_points() {
+        assert_eq!(
+            out.mesh.vert_kind(VertId(v as u32)) == VertKind::Interior,
+            v >= boundary.num_points()
+        );
+    }
+}
+
+#[test]
+fn final_mesh_is_valid_and_better_clip() {
+    let (boundary, initial) = cube_case(4, 250, 3);
+    let sizing = SizingField::Constant(0.14);
+    let out = run(&boundary, &initial, &sizing, &cfg(Restriction::Clip, 20));
+    check_final(&boundary, &initial, &out);
+}
+
+#[test]
+fn final_mesh_is_valid_and_better_paper_rule() {
+    let (boundary, initial) = cube_case(4, 250, 5);
+    let sizing = SizingField::Constant(0.14);
+    let out = run(&boundary, &initial, &sizing, &cfg(Restriction::PaperRule, 20));
+    check_final(&boundary, &initial, &out);
+}
+
+/// A graded field: `H` from 0.08 at x = 0 to 0.25 at x = 1.
+#[test]
+fn graded_density_runs_and_converges_towards_the_sizing() {
+    let (boundary, initial) = cube_case(4, 300, 9);
+    let sizing = SizingField::from(cvdt_sizing::Field::Linear {
+        at: [0.0; 3],
+        value: 0.08,
+        gradient: [0.17, 0.0, 0.0],
+    });
+    let out = run(&boundary, &initial, &sizing, &cfg(Restriction::Clip, 15));
+    check_final(&boundary, &initial, &out);
+}
+
+#[test]
+fn tolerance_stops_the_iteration() {
+    let (boundary, initial) = cube_case(3, 100, 13);
+    let sizing = SizingField::Constant(0.2);
+    let c = LloydConfig {
+        tol: 1e-3,
+        max_iters: 200,
+        ..LloydConfig::default()
+    };
+    let out = run(&boundary, &initial, &sizing, &c);
+    assert!(out.converged);
+    assert!(out.records.last().unwrap().d < 1e-3);
+    assert!(out.records.iter().rev().skip(1).all(|r| r.d >= 1e-3));
+}
+
+#[test]
+fn bit_identical_for_one_and_two_threads() {
+    let (boundary, initial) = cube_case(3, 200, 17);
+    let sizing = SizingField::Constant(0.15);
+    let c = cfg(Restriction::Clip, 5);
+    let go = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| run(&boundary, &initial, &sizing, &c))
+    };
+    let (a, b) = (go(1), go(2));
+    let bits = |o: &LloydOutcome| -> Vec<[u64; 3]> {
+        o.mesh
+            .points()
+            .iter()
+            .map(|p| p.to_array().map(f64::to_bits))
+            .collect()
+    };
+    assert_eq!(bits(&a), bits(&b));
+    let e = |o: &LloydOutcome| -> Vec<u64> { o.records.iter().map(|r| r.energy.to_bits()).collect() };
+    assert_eq!(e(&a), e(&b));
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let (boundary, _) = cube_case(2, 0, 1);
+    let small = TetMesh::new();
+    let sizing = SizingField::Constant(0.2);
+    let r = lloyd(&boundary, &small, &sizing, &LloydConfig::default(), &mut |_| {});
+    assert!(matches!(r, Err(cvdt_cvt::Error::NotAnExtension { .. })));
+}

@@ -194,3 +194,24 @@ fn unused_points_are_interior() {
     let s = validate(&(p, t)).expect("valid");
     assert_eq!(s.vert_kinds()[8], VertKind::Interior);
 }
+
+/// Larger generated surfaces validate, with timings printed (run with
+/// `--release -- --nocapture` for the figures in the report).
+#[test]
+fn larger_surfaces_scale() {
+    for (name, s) in [
+        ("icosphere level 5", icosphere(DVec3::ZERO, 1.0, 5, true)),
+        ("torus 256x128", torus(1.0, 0.35, 256, 128)),
+        ("thin-walled box n=40", thin_walled_box(40)),
+        ("slivery box m=200", slivery_box(200)),
+    ] {
+        let t0 = std::time::Instant::now();
+        let v = validate(&s).unwrap_or_else(|e| panic!("{name}: {e}"));
+        println!(
+            "{name}: {} triangles in {:.1} ms",
+            s.1.len(),
+            t0.elapsed().as_secs_f64() * 1e3
+        );
+        assert!(v.num_shells() >= 1);
+    }
+}

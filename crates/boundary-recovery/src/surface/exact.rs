@@ -9,7 +9,30 @@
 //! [`improper_contact_one_vertex`] and [`improper_contact_edge`], which accept
 //! exactly the contact at the shared element.
 
-use cvdt_predicates::{orient2d, orient3d, Sign, P2, P3};
+use cvdt_predicates::{orient2d, Sign, P2, P3};
+
+/// `cvdt_predicates::orient3d`, with an exact shortcut when `abc` lies in a
+/// coordinate plane (`a[k] = b[k] = c[k]`, common on CAD surfaces): then the
+/// normal is `n_k e_k`, `n_k` being the projected `orient2d`, and the sign is
+/// `sign(n_k) · sign(p[k] - a[k])`, both exact. This avoids the slow exact
+/// stage of the adaptive predicate on the many exactly coplanar quadruples.
+#[inline]
+pub fn orient3d(a: &P3, b: &P3, c: &P3, p: &P3) -> Sign {
+    for k in 0..3 {
+        if a[k] == b[k] && b[k] == c[k] {
+            let n = orient2d(&proj(a, k), &proj(b, k), &proj(c, k));
+            let d = if p[k] > a[k] {
+                Sign::Positive
+            } else if p[k] < a[k] {
+                Sign::Negative
+            } else {
+                Sign::Zero
+            };
+            return Sign::of((n.as_i32() * d.as_i32()) as f64);
+        }
+    }
+    cvdt_predicates::orient3d(a, b, c, p)
+}
 
 /// Exact collinearity: three points are collinear iff `orient2d` is zero on
 /// all three coordinate projections.
@@ -188,6 +211,29 @@ mod tests {
     const O: P3 = [0.0, 0.0, 0.0];
     const X: P3 = [1.0, 0.0, 0.0];
     const Y: P3 = [0.0, 1.0, 0.0];
+
+    #[test]
+    fn orient3d_shortcut_agrees() {
+        let pts: Vec<P3> = (0..64)
+            .map(|k| {
+                [
+                    (k % 4) as f64 * 0.3,
+                    ((k / 4) % 4) as f64 * 0.7,
+                    (k / 16) as f64 * 0.1,
+                ]
+            })
+            .collect();
+        for a in (0..64).step_by(5) {
+            for b in (0..64).step_by(7) {
+                for c in (0..64).step_by(3) {
+                    for p in (0..64).step_by(11) {
+                        let (a, b, c, p) = (&pts[a], &pts[b], &pts[c], &pts[p]);
+                        assert_eq!(orient3d(a, b, c, p), cvdt_predicates::orient3d(a, b, c, p));
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn crossing_and_separate_triangles() {

@@ -21,9 +21,10 @@
 //! * **feature curve**: a maximal chain of feature edges whose inner vertices
 //!   are `FeatureEdge` vertices (open between corners, or a closed loop).
 
+use super::exact::orient3d;
 use super::exact::proj;
 use super::SurfaceOptions;
-use cvdt_predicates::{orient2d, orient3d, Sign};
+use cvdt_predicates::{orient2d, Sign};
 use cvdt_tetmesh::VertKind;
 use glam::DVec3;
 

@@ -16,8 +16,9 @@
 //! enclosing negative volume bounds a cavity.
 
 use super::error::SurfaceError;
+use super::exact::orient3d;
 use super::exact::proj;
-use cvdt_predicates::{orient2d, orient3d, Sign, P3};
+use cvdt_predicates::{orient2d, Sign, P3};
 use cvdt_tetmesh::EXTERIOR;
 use glam::DVec3;
 

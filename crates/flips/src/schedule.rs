@@ -20,7 +20,7 @@
 
 use crate::flip::{apply, plan_edge_flip, plan_flip23, FlipKind, FlipPlan, TET_EDGES};
 use crate::tet_quality;
-use cvdt_tetmesh::{TetFace, TetId, TetMesh, EXTERIOR};
+use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, EXTERIOR};
 
 /// Options of [`optimise`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -105,58 +105,104 @@ fn domain_q(mesh: &TetMesh, t: TetId) -> Option<f64> {
 }
 
 /// Count of domain elements below `bad` and the worst Q.
-fn scan(mesh: &TetMesh, bad: f64, out: Option<&mut Vec<TetId>>) -> (usize, f64) {
+fn scan(mesh: &TetMesh, bad: f64) -> (usize, f64) {
     let mut n = 0;
     let mut q_min: f64 = 1.0;
-    let mut out = out;
     for t in mesh.live_tets() {
         if let Some(q) = domain_q(mesh, t) {
             q_min = q_min.min(q);
             if q < bad {
                 n += 1;
-                if let Some(o) = out.as_deref_mut() {
-                    o.push(t);
-                }
             }
         }
     }
     (n, q_min)
 }
 
+/// The work queue: stamps for deduplication, a cache of Q per slot (NaN:
+/// not a domain tetrahedron or not known), and a stamped vertex-star search.
 struct Queue {
     stamp: Vec<u32>,
     current: u32,
     items: Vec<TetId>,
-    scratch: Vec<TetId>,
+    q: Vec<f64>,
+    seen: Vec<u32>,
+    seen_stamp: u32,
+    star: Vec<TetId>,
 }
 
 impl Queue {
+    fn grow(&mut self, n: usize) {
+        if n > self.stamp.len() {
+            self.stamp.resize(n, 0);
+            self.seen.resize(n, 0);
+            self.q.resize(n, f64::NAN);
+        }
+    }
+
     fn push(&mut self, t: TetId) {
         let i = t.idx();
-        if i >= self.stamp.len() {
-            self.stamp.resize(i + 1, 0);
-        }
         if self.stamp[i] != self.current {
             self.stamp[i] = self.current;
             self.items.push(t);
         }
     }
 
+    /// Record the quality of new tetrahedra.
+    fn created(&mut self, mesh: &TetMesh, tets: &[TetId]) {
+        self.grow(mesh.num_tet_slots());
+        for &t in tets {
+            self.q[t.idx()] = domain_q(mesh, t).unwrap_or(f64::NAN);
+        }
+    }
+
+    /// True if `t` is a live domain tetrahedron with Q below `bad` (cached).
+    fn is_bad(&self, mesh: &TetMesh, t: TetId, bad: f64) -> bool {
+        mesh.is_live(t) && self.q[t.idx()] < bad
+    }
+
     /// Queue the bad domain elements around the vertices of `tets`.
     fn push_around(&mut self, mesh: &TetMesh, tets: &[TetId], bad: f64) {
+        self.seen_stamp += 1;
+        let mark = self.seen_stamp;
+        self.star.clear();
+        for &t in tets {
+            self.seen[t.idx()] = mark;
+            self.star.push(t);
+        }
+        let mut vs = [VertId::INFINITE; 8];
+        let mut nv = 0;
         for &t in tets {
             for v in mesh.tet(t) {
-                if v.is_infinite() {
+                if !v.is_infinite() && !vs[..nv].contains(&v) {
+                    vs[nv] = v;
+                    nv += 1;
+                }
+            }
+        }
+        // Breadth-first across faces that hold one of these vertices: the
+        // union of their vertex stars (each star is face-connected).
+        let mut k = 0;
+        while k < self.star.len() {
+            let t = self.star[k];
+            k += 1;
+            let inside = mesh.tet(t).map(|x| vs[..nv].contains(&x));
+            for i in 0..4 {
+                if !(0..4).any(|j| j != i && inside[j]) {
                     continue;
                 }
-                let mut scratch = std::mem::take(&mut self.scratch);
-                mesh.tets_around_vertex(v, &mut scratch);
-                for &s in &scratch {
-                    if domain_q(mesh, s).is_some_and(|q| q < bad) {
-                        self.push(s);
-                    }
+                let n = mesh.adj(t, i);
+                if n == TetFace::NONE || self.seen[n.tet().idx()] == mark {
+                    continue;
                 }
-                self.scratch = scratch;
+                self.seen[n.tet().idx()] = mark;
+                self.star.push(n.tet());
+            }
+        }
+        for k in 0..self.star.len() {
+            let s = self.star[k];
+            if self.is_bad(mesh, s, bad) {
+                self.push(s);
             }
         }
     }
@@ -186,14 +232,31 @@ fn keep_best(best: &mut Option<FlipPlan>, plan: FlipPlan, min_gain: f64) {
 /// Cost: one O(tets) scan, then O(candidates + flips × star size).
 pub fn optimise(mesh: &mut TetMesh, cfg: &FlipConfig) -> FlipReport {
     let mut report = FlipReport::default();
+    let n = mesh.num_tet_slots();
     let mut queue = Queue {
-        stamp: vec![0; mesh.num_tet_slots()],
+        stamp: vec![0; n],
         current: 1,
         items: Vec::new(),
-        scratch: Vec::new(),
+        q: (0..n as u32)
+            .map(|t| domain_q(mesh, TetId(t)).unwrap_or(f64::NAN))
+            .collect(),
+        seen: vec![0; n],
+        seen_stamp: 0,
+        star: Vec::new(),
     };
-    let mut work = Vec::new();
-    let (bad, q_min) = scan(mesh, cfg.bad_quality, Some(&mut work));
+    let mut work: Vec<TetId> = (0..n as u32)
+        .map(TetId)
+        .filter(|&t| queue.q[t.idx()] < cfg.bad_quality)
+        .collect();
+    let (bad, q_min) = (
+        work.len(),
+        queue
+            .q
+            .iter()
+            .copied()
+            .filter(|q| !q.is_nan())
+            .fold(1.0, f64::min),
+    );
     report.bad_before = bad;
     report.min_q_before = q_min;
 
@@ -208,7 +271,7 @@ pub fn optimise(mesh: &mut TetMesh, cfg: &FlipConfig) -> FlipReport {
                 continue;
             }
             for &t in &work {
-                if !domain_q(mesh, t).is_some_and(|q| q < cfg.bad_quality) {
+                if !queue.is_bad(mesh, t, cfg.bad_quality) {
                     continue;
                 }
                 let mut best = None;
@@ -235,6 +298,7 @@ pub fn optimise(mesh: &mut TetMesh, cfg: &FlipConfig) -> FlipReport {
                     FlipKind::FourFour => report.flips44 += 1,
                 }
                 let made = apply(mesh, &plan);
+                queue.created(mesh, made.as_slice());
                 queue.push_around(mesh, made.as_slice(), cfg.bad_quality);
                 flipped = true;
             }
@@ -244,7 +308,7 @@ pub fn optimise(mesh: &mut TetMesh, cfg: &FlipConfig) -> FlipReport {
         }
         std::mem::swap(&mut work, &mut queue.items);
     }
-    let (bad, q_min) = scan(mesh, cfg.bad_quality, None);
+    let (bad, q_min) = scan(mesh, cfg.bad_quality);
     report.bad_after = bad;
     report.min_q_after = q_min;
     report

@@ -79,7 +79,11 @@ try:
 except Exception as e:
     print("qhull none", e)
 "#;
-    let out = std::process::Command::new("python3").arg("-c").arg(script).arg(&path).output();
+    let out = std::process::Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(&path)
+        .output();
     let _ = std::fs::remove_file(&path);
     match out {
         Ok(o) if o.status.success() => {

@@ -5,8 +5,9 @@
 //! reusing freed slots, with neighbours matched through a small stamped hash
 //! table (no allocation per insertion once warm).
 
+use crate::filter::{insphere_filter, orient3d, orient3d_filter};
 use crate::{Delaunay, Error, Inserted};
-use cvdt_predicates::{orient3d, Sign};
+use cvdt_predicates::{hull_conflict_sos, insphere_sos, Indexed, Sign, P3};
 use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, FACE_VERTS};
 use glam::DVec3;
 
@@ -98,6 +99,47 @@ pub fn locate(mesh: &TetMesh, p: DVec3, hint: TetId) -> Location {
     Location::Outside(mesh.live_tets().find(|&t| mesh.is_hull(t)).unwrap_or(TetId::NONE))
 }
 
+/// True when `p` (to become the vertex with perturbation key `index`) is in
+/// conflict with `t`: the answer of [`TetMesh::conflict_point`] when every
+/// vertex `w` is keyed by `keys[w]` (by `w` itself when `keys` is empty).
+/// The filtered determinant decides almost every test; the exact,
+/// symbolically perturbed predicate runs only when the filter abstains, so
+/// the answer is always the exact one.
+#[inline]
+pub(crate) fn conflict(mesh: &TetMesh, keys: &[u32], t: TetId, p: &P3, index: u64) -> bool {
+    let v = mesh.tet(t);
+    let pts = mesh.points();
+    let q = |w: VertId| -> &P3 { pts[w.idx()].as_ref() };
+    let hull = v.iter().position(|w| w.is_infinite());
+    let filtered = match hull {
+        Some(k) => {
+            let f = FACE_VERTS[k];
+            orient3d_filter(q(v[f[0]]), q(v[f[1]]), q(v[f[2]]), p)
+        }
+        None => insphere_filter(q(v[0]), q(v[1]), q(v[2]), q(v[3]), p),
+    };
+    if let Some(s) = filtered {
+        return s == Sign::Positive;
+    }
+    let key = |w: VertId| -> u64 {
+        if keys.is_empty() {
+            u64::from(w.0)
+        } else {
+            u64::from(keys[w.idx()])
+        }
+    };
+    let ix = |w: VertId| Indexed::new(q(w), key(w));
+    let e = Indexed::new(p, index);
+    let s = match hull {
+        Some(k) => {
+            let f = FACE_VERTS[k];
+            hull_conflict_sos(ix(v[f[0]]), ix(v[f[1]]), ix(v[f[2]]), e)
+        }
+        None => insphere_sos(ix(v[0]), ix(v[1]), ix(v[2]), ix(v[3]), e),
+    };
+    s == Sign::Positive
+}
+
 impl Delaunay {
     fn grow_marks(&mut self) {
         let n = self.mesh.num_tet_slots();
@@ -121,7 +163,7 @@ impl Delaunay {
         }
         self.next_stamp();
         self.find_cavity(t0, v, p);
-        if self.has_constraints() && !self.make_star_shaped(t0, p)? {
+        if self.cavity_constrained && !self.make_star_shaped(t0, p)? {
             return Err(Error::OnConstraint {
                 point: p.to_array(),
                 tet: t0.0,
@@ -140,14 +182,14 @@ impl Delaunay {
         self.stamp += 1;
     }
 
-    fn has_constraints(&self) -> bool {
-        // Cheap conservative test: any constrained face in the cavity.
-        self.cavity.iter().any(|&t| self.mesh.constraint_bits(t) != 0)
-    }
-
     /// Grow the conflict region of `p` (to become vertex `v`) from `t0`.
     fn find_cavity(&mut self, t0: TetId, v: VertId, p: DVec3) {
         let pa = p.to_array();
+        let key = if self.keys.is_empty() {
+            u64::from(v.0)
+        } else {
+            u64::from(self.keys[v.idx()])
+        };
         self.cavity.clear();
         self.stack.clear();
         self.boundary.clear();
@@ -155,8 +197,10 @@ impl Delaunay {
         self.mark[t0.idx()] = cav;
         self.cavity.push(t0);
         self.stack.push(t0);
+        let mut constrained = 0u8;
         while let Some(t) = self.stack.pop() {
             let bits = self.mesh.constraint_bits(t);
+            constrained |= bits;
             for i in 0..4 {
                 let n = self.mesh.adj(t, i);
                 let nt = n.tet();
@@ -168,7 +212,7 @@ impl Delaunay {
                     self.boundary.push(TetFace::new(t, i));
                     continue;
                 }
-                if self.mesh.conflict_point(nt, &pa, u64::from(v.0)) == Sign::Positive {
+                if conflict(&self.mesh, &self.keys, nt, &pa, key) {
                     self.mark[nt.idx()] = cav;
                     self.cavity.push(nt);
                     self.stack.push(nt);
@@ -178,6 +222,7 @@ impl Delaunay {
                 }
             }
         }
+        self.cavity_constrained = constrained != 0;
     }
 
     /// With constrained faces, the region reachable without crossing them

@@ -14,13 +14,15 @@
 //! (the mesh is then constrained Delaunay: locally Delaunay across every
 //! unconstrained face).
 
+mod filter;
 mod insert;
 pub mod sort;
 
 pub use insert::{locate, Location};
 
-use cvdt_predicates::{orient3d, validate_points, CoordinateError, Sign};
+use cvdt_predicates::{validate_points, CoordinateError, Sign};
 use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, VertKind, FACE_VERTS};
+use filter::orient3d;
 use glam::DVec3;
 
 /// Why a tetrahedralization could not be built or a point not inserted.
@@ -86,6 +88,11 @@ pub struct Delaunay {
     new_tets: Vec<TetId>,
     star: Vec<insert::StarFace>,
     edge_table: Vec<(u32, u64, TetFace)>,
+    /// Symbolic-perturbation key of each vertex when the mesh's vertex ids
+    /// are a permutation of the caller's (empty: the id itself).
+    keys: Vec<u32>,
+    /// Some tetrahedron of the last cavity has a constrained face.
+    cavity_constrained: bool,
 }
 
 impl Delaunay {
@@ -105,6 +112,8 @@ impl Delaunay {
             new_tets: Vec::new(),
             star: Vec::new(),
             edge_table: vec![(0, 0, TetFace::NONE); 256],
+            keys: Vec::new(),
+            cavity_constrained: false,
         }
     }
 
@@ -115,12 +124,31 @@ impl Delaunay {
     /// Cost: expected O(n log n) for well-distributed points (BRIO + Hilbert
     /// order, walking location); one exact predicate per conflict test.
     pub fn from_points(points: &[DVec3]) -> Result<(TetMesh, InsertReport), Error> {
-        let raw: Vec<[f64; 3]> = points.iter().map(|p| p.to_array()).collect();
-        validate_points(&raw)?;
-        let mut d = Delaunay::from_mesh(TetMesh::with_points(points.to_vec()));
-        let order = sort::brio_order(points, 0xC0FFEE);
-        let report = d.insert_existing(&order)?;
-        Ok((d.into_mesh(), report))
+        validate(points)?;
+        let order = sort::brio_order(points, BRIO_SEED);
+        // Build over the points stored in insertion order, so that the
+        // predicates read coordinates that are close in memory, each vertex
+        // keeping its caller's id as its perturbation key; then relabel in
+        // place. The result is the one the caller's ids would give.
+        let sorted: Vec<DVec3> = order.iter().map(|&i| points[i as usize]).collect();
+        let mut d = Delaunay::from_mesh(reserved_mesh(sorted));
+        d.keys = order;
+        let ident: Vec<u32> = (0..points.len() as u32).collect();
+        let report = d.insert_existing(&ident)?;
+        drop(ident);
+        if !report.duplicates.is_empty() {
+            // Duplicates stay isolated vertices, which the in-place relabel
+            // cannot express: insert again in the caller's numbering.
+            let order = std::mem::take(&mut d.keys);
+            drop(d);
+            let mut d = Delaunay::from_mesh(reserved_mesh(points.to_vec()));
+            let report = d.insert_existing(&order)?;
+            return Ok((d.into_mesh(), report));
+        }
+        let keys = std::mem::take(&mut d.keys);
+        let mut mesh = d.into_mesh();
+        relabel(&mut mesh, &keys, points);
+        Ok((mesh, report))
     }
 
     /// Insert the mesh's own points `order` (ids into `mesh.points()`), which
@@ -278,6 +306,75 @@ impl Delaunay {
             }
         }
         Ok(kd + 1)
+    }
+}
+
+/// Seed of the BRIO shuffle of [`Delaunay::from_points`].
+const BRIO_SEED: u64 = 0xC0FFEE;
+
+/// A mesh over `points` with room for their tetrahedralization: about 6.7
+/// finite tetrahedra per uniformly spread point plus the hull, so that the
+/// arrays do not double (and hold twice the memory) near the end.
+fn reserved_mesh(points: Vec<DVec3>) -> TetMesh {
+    let n = points.len();
+    let mut mesh = TetMesh::with_points(points);
+    mesh.reserve_tets(n * 27 / 4 + 64);
+    mesh
+}
+
+/// Rename vertex `k` of a mesh built over `points` permuted by `keys`
+/// (vertex `k` at `points[keys[k]]`) to `keys[k]`, in place. Every vertex
+/// must be in a tetrahedron.
+fn relabel(mesh: &mut TetMesh, keys: &[u32], points: &[DVec3]) {
+    let map = |w: VertId| {
+        if w.is_infinite() {
+            w
+        } else {
+            VertId(keys[w.idx()])
+        }
+    };
+    for t in 0..mesh.num_tet_slots() as u32 {
+        let t = TetId(t);
+        if mesh.is_live(t) {
+            let v = mesh.tet(t);
+            mesh.set_tet(t, v.map(map));
+        }
+    }
+    let mut vt = vec![TetId::NONE; keys.len()];
+    for (k, &key) in keys.iter().enumerate() {
+        vt[key as usize] = mesh.vert_tet(VertId(k as u32));
+    }
+    for (i, (&p, t)) in points.iter().zip(vt).enumerate() {
+        mesh.set_point(VertId(i as u32), p);
+        debug_assert!(t != TetId::NONE);
+        mesh.set_vert_tet(VertId(i as u32), t);
+    }
+}
+
+/// Validate coordinates without copying the whole point set at once.
+fn validate(points: &[DVec3]) -> Result<(), Error> {
+    let mut buf = Vec::with_capacity(4096.min(points.len()));
+    for (k, chunk) in points.chunks(4096).enumerate() {
+        buf.clear();
+        buf.extend(chunk.iter().map(|p| p.to_array()));
+        validate_points(&buf).map_err(|e| offset_error(e, k * 4096))?;
+    }
+    Ok(())
+}
+
+/// Shift the point index of a chunk's coordinate error to the whole set.
+fn offset_error(e: CoordinateError, offset: usize) -> CoordinateError {
+    match e {
+        CoordinateError::NotFinite { point, axis, value } => CoordinateError::NotFinite {
+            point: point + offset,
+            axis,
+            value,
+        },
+        CoordinateError::OutOfRange { point, axis, value } => CoordinateError::OutOfRange {
+            point: point + offset,
+            axis,
+            value,
+        },
     }
 }
 

@@ -70,7 +70,7 @@ impl SplitMix {
     /// Uniform in `0..n` (n > 0), slightly biased for huge n, which is fine
     /// for a shuffle.
     pub(crate) fn below(&mut self, n: usize) -> usize {
-        ((self.next_u64() >> 11) as u128 * n as u128 >> 53) as usize
+        (((self.next_u64() >> 11) as u128 * n as u128) >> 53) as usize
     }
 }
 

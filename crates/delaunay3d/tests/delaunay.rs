@@ -258,3 +258,45 @@ proptest! {
         }
     }
 }
+
+/// `from_points` builds over internally permuted points and relabels; the
+/// result must be the mesh that direct insertion in the caller's numbering
+/// gives, also on degenerate input where the perturbation keys decide.
+fn same_as_direct_insertion(points: &[DVec3]) {
+    let (mesh, _) = Delaunay::from_points(points).unwrap();
+    mesh.check(CheckOptions::delaunay()).expect("valid Delaunay mesh");
+    let mut d = Delaunay::from_mesh(TetMesh::with_points(points.to_vec()));
+    d.insert_existing(&cvdt_delaunay3d::sort::brio_order(points, 0xC0FFEE))
+        .unwrap();
+    assert_eq!(sorted_tets(&mesh), sorted_tets(d.mesh()));
+    for v in 0..points.len() as u32 {
+        let t = mesh.vert_tet(VertId(v));
+        assert!(mesh.tet(t).contains(&VertId(v)), "vert_tet of {v}");
+    }
+}
+
+#[test]
+fn relabelled_build_equals_direct_insertion_on_random_points() {
+    let mut rng = Rng(4242);
+    let pts: Vec<DVec3> = (0..3000).map(|_| rng.point()).collect();
+    same_as_direct_insertion(&pts);
+}
+
+#[test]
+fn relabelled_build_equals_direct_insertion_on_a_lattice() {
+    let mut pts = Vec::new();
+    for i in 0..9 {
+        for j in 0..9 {
+            for k in 0..9 {
+                pts.push(DVec3::new(i as f64, j as f64, k as f64));
+            }
+        }
+    }
+    // A scrambled order, so that the internal numbering differs.
+    let mut rng = Rng(99);
+    for i in (1..pts.len()).rev() {
+        let j = (rng.next() * (i + 1) as f64) as usize;
+        pts.swap(i, j.min(i));
+    }
+    same_as_direct_insertion(&pts);
+}

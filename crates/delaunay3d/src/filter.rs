@@ -1,0 +1,265 @@
+//! Semi-static floating-point filters for `orient3d` and `insphere`, the
+//! kernel's hot predicates (Meyer–Pion 2008, "FPG: a code generator for fast
+//! and certified geometric predicates"; the constants and the evaluation
+//! order are those of CGAL's `Static_filters/Orientation_3.h` and
+//! `Side_of_oriented_sphere_3.h`, Geogram's `orient_3d_filter` /
+//! `side4_3d_filter` are equivalent).
+//!
+//! Each filter evaluates the determinant in `f64` over coordinate
+//! differences and compares it with an error bound built from the largest
+//! magnitudes of those differences. When the bound cannot certify the sign
+//! (near-degenerate or degenerate input, or magnitudes outside the range in
+//! which the bound is valid) the filter returns `None` and the caller falls
+//! back to the exact predicate of `cvdt-predicates` (with symbolic
+//! perturbation where the caller needs it). A certified sign always equals
+//! the exact one, so the filters never change an answer, only its cost.
+
+use cvdt_predicates::{Sign, P3};
+
+/// The smallest and largest of three magnitudes, branch-free (the filters
+/// only need the product of all three, which is symmetric, and the extremes).
+#[inline(always)]
+fn extremes(a: f64, b: f64, c: f64) -> (f64, f64) {
+    (a.min(b).min(c), a.max(b).max(c))
+}
+
+/// Filtered orientation: the sign of `det[b-a, c-a, d-a]` (the convention of
+/// `cvdt_predicates::orient3d`), or `None` when the filter cannot decide.
+#[inline(always)]
+pub(crate) fn orient3d_filter(a: &P3, b: &P3, c: &P3, d: &P3) -> Option<Sign> {
+    let (pqx, pqy, pqz) = (b[0] - a[0], b[1] - a[1], b[2] - a[2]);
+    let (prx, pry, prz) = (c[0] - a[0], c[1] - a[1], c[2] - a[2]);
+    let (psx, psy, psz) = (d[0] - a[0], d[1] - a[1], d[2] - a[2]);
+    let maxx = pqx.abs().max(prx.abs()).max(psx.abs());
+    let maxy = pqy.abs().max(pry.abs()).max(psy.abs());
+    let maxz = pqz.abs().max(prz.abs()).max(psz.abs());
+    let eps = 5.110_712_782_997_33e-15 * maxx * maxy * maxz;
+    let (lo, hi) = extremes(maxx, maxy, maxz);
+    // Outside [1e-97, 1e102] the bound may underflow or the determinant
+    // overflow (this also rejects NaN magnitudes).
+    if !(lo >= 1e-97 && hi < 1e102) {
+        return None;
+    }
+    let m01 = pqx * pry - prx * pqy;
+    let m02 = pqx * psy - psx * pqy;
+    let m12 = prx * psy - psx * pry;
+    let det = m01 * psz - m02 * prz + m12 * pqz;
+    if det > eps {
+        Some(Sign::Positive)
+    } else if det < -eps {
+        Some(Sign::Negative)
+    } else {
+        None
+    }
+}
+
+/// Filtered in-sphere test: Positive when `e` is strictly inside the sphere
+/// through the positively oriented `a, b, c, d` (the convention of
+/// `cvdt_predicates::insphere`), or `None` when the filter cannot decide.
+#[inline(always)]
+pub(crate) fn insphere_filter(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<Sign> {
+    let (ptx, pty, ptz) = (a[0] - e[0], a[1] - e[1], a[2] - e[2]);
+    let (qtx, qty, qtz) = (b[0] - e[0], b[1] - e[1], b[2] - e[2]);
+    let (rtx, rty, rtz) = (c[0] - e[0], c[1] - e[1], c[2] - e[2]);
+    let (stx, sty, stz) = (d[0] - e[0], d[1] - e[1], d[2] - e[2]);
+    let maxx = ptx.abs().max(qtx.abs()).max(rtx.abs()).max(stx.abs());
+    let maxy = pty.abs().max(qty.abs()).max(rty.abs()).max(sty.abs());
+    let maxz = ptz.abs().max(qtz.abs()).max(rtz.abs()).max(stz.abs());
+    let (lo, hi) = extremes(maxx, maxy, maxz);
+    // Outside [1e-58, 1e61] the bound may underflow or the determinant
+    // overflow (this also rejects NaN magnitudes).
+    if !(lo >= 1e-58 && hi < 1e61) {
+        return None;
+    }
+    let pt2 = ptx * ptx + pty * pty + ptz * ptz;
+    let qt2 = qtx * qtx + qty * qty + qtz * qtz;
+    let rt2 = rtx * rtx + rty * rty + rtz * rtz;
+    let st2 = stx * stx + sty * sty + stz * stz;
+    // CGAL's determinant(pt, rt, qt, st) (rows; note r before q), expanded
+    // by 2x2 minors of the first two columns.
+    let (a00, a01, a02, a03) = (ptx, pty, ptz, pt2);
+    let (a10, a11, a12, a13) = (rtx, rty, rtz, rt2);
+    let (a20, a21, a22, a23) = (qtx, qty, qtz, qt2);
+    let (a30, a31, a32, a33) = (stx, sty, stz, st2);
+    let m01 = a10 * a01 - a00 * a11;
+    let m02 = a20 * a01 - a00 * a21;
+    let m03 = a30 * a01 - a00 * a31;
+    let m12 = a20 * a11 - a10 * a21;
+    let m13 = a30 * a11 - a10 * a31;
+    let m23 = a30 * a21 - a20 * a31;
+    let m012 = m12 * a02 - m02 * a12 + m01 * a22;
+    let m013 = m13 * a02 - m03 * a12 + m01 * a32;
+    let m023 = m23 * a02 - m03 * a22 + m02 * a32;
+    let m123 = m23 * a12 - m13 * a22 + m12 * a32;
+    let det = m123 * a03 - m023 * a13 + m013 * a23 - m012 * a33;
+    // CGAL's bound with its magnitudes sorted: the product of the three is
+    // symmetric, and the lifted column is bounded through the largest.
+    let eps = 1.246_613_653_102_729_8e-13 * maxx * maxy * maxz * (hi * hi);
+    if det > eps {
+        Some(Sign::Positive)
+    } else if det < -eps {
+        Some(Sign::Negative)
+    } else {
+        None
+    }
+}
+
+/// `cvdt_predicates::orient3d` through the filter.
+#[inline(always)]
+pub(crate) fn orient3d(a: &P3, b: &P3, c: &P3, d: &P3) -> Sign {
+    match orient3d_filter(a, b, c, d) {
+        Some(s) => s,
+        None => cvdt_predicates::orient3d(a, b, c, d),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sort::SplitMix;
+    use cvdt_predicates::{insphere, orient3d as exact_orient3d};
+
+    fn unit(r: &mut SplitMix) -> f64 {
+        (r.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn point(r: &mut SplitMix, scale: f64, shift: f64) -> P3 {
+        [
+            unit(r) * scale + shift,
+            unit(r) * scale + shift,
+            unit(r) * scale + shift,
+        ]
+    }
+
+    /// The filter either abstains or agrees with the exact predicate.
+    fn check_orient(a: &P3, b: &P3, c: &P3, d: &P3) -> bool {
+        let exact = exact_orient3d(a, b, c, d);
+        match orient3d_filter(a, b, c, d) {
+            Some(s) => {
+                assert_eq!(s, exact, "orient3d filter wrong on {a:?} {b:?} {c:?} {d:?}");
+                true
+            }
+            None => false,
+        }
+    }
+
+    fn check_insphere(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> bool {
+        // The filter's convention holds for either orientation of a, b, c, d
+        // (the sign flips with it, as for the exact predicate).
+        let exact = insphere(a, b, c, d, e);
+        match insphere_filter(a, b, c, d, e) {
+            Some(s) => {
+                assert_eq!(s, exact, "insphere filter wrong on {a:?} {b:?} {c:?} {d:?} {e:?}");
+                true
+            }
+            None => false,
+        }
+    }
+
+    #[test]
+    fn random_inputs_agree_with_exact_and_are_mostly_decided() {
+        let mut r = SplitMix(11);
+        let mut decided = (0, 0);
+        for k in 0..20_000 {
+            let (scale, shift) = match k % 4 {
+                0 => (1.0, 0.0),
+                1 => (1e-6, 3.0),
+                2 => (1e6, -5e5),
+                _ => (1.0, 1e3),
+            };
+            let p: Vec<P3> = (0..5).map(|_| point(&mut r, scale, shift)).collect();
+            decided.0 += check_orient(&p[0], &p[1], &p[2], &p[3]) as usize;
+            decided.1 += check_insphere(&p[0], &p[1], &p[2], &p[3], &p[4]) as usize;
+        }
+        assert!(decided.0 > 19_000, "orient3d filter decided {}", decided.0);
+        assert!(decided.1 > 19_000, "insphere filter decided {}", decided.1);
+    }
+
+    #[test]
+    fn near_degenerate_inputs_agree_with_exact() {
+        // Points nudged off a plane and off a sphere by a few ulps: the
+        // filter must abstain or be right.
+        let mut r = SplitMix(12);
+        for _ in 0..20_000 {
+            let a = point(&mut r, 1.0, 0.0);
+            let b = point(&mut r, 1.0, 0.0);
+            let c = point(&mut r, 1.0, 0.0);
+            let (s, t) = (unit(&mut r), unit(&mut r));
+            let mut d = [0.0; 3];
+            for i in 0..3 {
+                d[i] = a[i] + s * (b[i] - a[i]) + t * (c[i] - a[i]);
+            }
+            let k = (r.next_u64() % 3) as usize;
+            let steps = (r.next_u64() % 7) as i64 - 3;
+            for _ in 0..steps.abs() {
+                d[k] = if steps > 0 {
+                    d[k].next_up()
+                } else {
+                    d[k].next_down()
+                };
+            }
+            check_orient(&a, &b, &c, &d);
+            // A point on the unit sphere through four others, nudged.
+            let sp = |r: &mut SplitMix| {
+                let (u, v) = (unit(r) * std::f64::consts::TAU, unit(r) * 2.0 - 1.0);
+                let w = (1.0 - v * v).sqrt();
+                [w * u.cos(), w * u.sin(), v]
+            };
+            let q: Vec<P3> = (0..5).map(|_| sp(&mut r)).collect();
+            let mut e = q[4];
+            e[k] = if steps > 0 {
+                e[k].next_up()
+            } else {
+                e[k].next_down()
+            };
+            check_insphere(&q[0], &q[1], &q[2], &q[3], &e);
+        }
+    }
+
+    #[test]
+    fn exactly_degenerate_inputs_are_never_decided() {
+        // Coplanar and cospherical integer configurations: the exact sign is
+        // Zero, so the filter must abstain.
+        let mut r = SplitMix(13);
+        for _ in 0..5_000 {
+            let mut g = || (r.next_u64() % 64) as f64 - 32.0;
+            let z = g();
+            let pl: Vec<P3> = (0..4).map(|_| [g(), g(), z]).collect();
+            assert_eq!(exact_orient3d(&pl[0], &pl[1], &pl[2], &pl[3]), Sign::Zero);
+            assert_eq!(orient3d_filter(&pl[0], &pl[1], &pl[2], &pl[3]), None);
+            // Five corners of one axis-aligned box lie on its circumsphere.
+            let (x0, y0, z0) = (g(), g(), g());
+            let (x1, y1, z1) = (x0 + 1.0 + g().abs(), y0 + 1.0 + g().abs(), z0 + 1.0 + g().abs());
+            let corners: Vec<P3> = (0..8)
+                .map(|m| {
+                    [
+                        if m & 1 == 0 { x0 } else { x1 },
+                        if m & 2 == 0 { y0 } else { y1 },
+                        if m & 4 == 0 { z0 } else { z1 },
+                    ]
+                })
+                .collect();
+            let c = [corners[0], corners[3], corners[5], corners[6], corners[7]];
+            assert_eq!(insphere(&c[0], &c[1], &c[2], &c[3], &c[4]), Sign::Zero);
+            assert_eq!(insphere_filter(&c[0], &c[1], &c[2], &c[3], &c[4]), None);
+            check_orient(&c[0], &c[1], &c[2], &c[3]);
+        }
+    }
+
+    #[test]
+    fn extreme_magnitudes_fall_back() {
+        let a = [0.0, 0.0, 0.0];
+        let t = 1e-100;
+        assert_eq!(
+            orient3d_filter(&a, &[t, 0.0, 0.0], &[0.0, t, 0.0], &[0.0, 0.0, t]),
+            None
+        );
+        // The wrapper falls back to the exact predicate when the filter abstains.
+        let (x, y) = ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        assert_eq!(orient3d(&a, &x, &y, &[1.0, 1.0, 0.0]), Sign::Zero);
+        assert_eq!(orient3d(&a, &x, &y, &[1.0, 1.0, 1e-30]), Sign::Positive);
+        let h = 1e70;
+        let p = [[h, 0.0, 0.0], [0.0, h, 0.0], [0.0, 0.0, h], [-h, -h, -h]];
+        assert_eq!(insphere_filter(&a, &p[0], &p[1], &p[2], &p[3]), None);
+    }
+}

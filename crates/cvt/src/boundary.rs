@@ -67,7 +67,7 @@ pub(crate) fn nearest_boundary(
                 continue;
             }
             if mesh.is_boundary_face(t, i) {
-                if best.map_or(true, |b| d < b.0) {
+                if !matches!(best, Some((bd, _, _)) if bd <= d) {
                     let b = *f
                         .iter()
                         .min_by(|a, b| {

@@ -288,3 +288,87 @@ mod tests {
         assert_eq!(parity([1, 2, 0, 3]), 1.0);
     }
 }
+
+#[cfg(test)]
+mod clip_tests {
+    use super::*;
+    use crate::clip::{clip_soup, ClipScratch};
+
+    fn vol(p: &[DVec3; 4]) -> f64 {
+        ((p[1] - p[0]).cross(p[2] - p[0]).dot(p[3] - p[0]) / 6.0).abs()
+    }
+
+    /// In the unit cube (whose boundary is the hull), every sub-tetrahedron
+    /// clipped against the mesh equals the sub-tetrahedron clipped by the
+    /// six cube planes directly.
+    #[test]
+    fn clipping_against_the_mesh_equals_clipping_by_the_cube() {
+        let (points, _) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 3);
+        let (mut mesh, _) = cvdt_delaunay3d::Delaunay::from_points(&points).unwrap();
+        let tets: Vec<TetId> = mesh.live_tets().collect();
+        for &t in &tets {
+            mesh.set_region(t, if mesh.is_hull(t) { EXTERIOR } else { 1 });
+        }
+        let mut d = cvdt_delaunay3d::Delaunay::from_mesh(mesh);
+        for p in cvdt_test_support::random_points(150, 7, DVec3::splat(0.02), DVec3::splat(0.98)) {
+            d.insert(p, cvdt_tetmesh::VertKind::Interior, TetId::NONE)
+                .unwrap();
+        }
+        let mesh = d.into_mesh();
+        let duals = tet_duals(&mesh, Restriction::Clip);
+        let sizing = SizingField::Constant(1.0);
+        let mut sc = ClipScratch::default();
+        let mut star = Vec::new();
+        let (mut soup, mut next) = (Vec::new(), Vec::new());
+        let mut checked = 0;
+        for t in mesh.finite_tets() {
+            let verts = mesh.tet(t);
+            let dd = &duals[t.idx()];
+            for (i, j, k) in (0..4).flat_map(|i| (0..4).flat_map(move |j| (0..4).map(move |k| (i, j, k)))) {
+                if i == j || j == k || i == k {
+                    continue;
+                }
+                let l = 6 - i - j - k;
+                let z = mesh.point(verts[i]);
+                let s = [z, 0.5 * (z + mesh.point(verts[j])), dd.fcc[l], dd.cc];
+                mesh.tets_around_vertex(verts[i], &mut star);
+                let mut f = Integrand {
+                    sizing: &sizing,
+                    exponent: 5.0,
+                    z,
+                    hint: TetId::NONE,
+                };
+                let mut acc = Moments::default();
+                assert!(integrate_clipped(
+                    &mesh,
+                    s,
+                    1.0,
+                    t,
+                    &star,
+                    RegionSel::Domain,
+                    &mut f,
+                    &mut acc,
+                    &mut sc
+                ));
+                soup.clear();
+                soup.push(s);
+                for a in 0..3 {
+                    for (n, off) in [(1.0, 0.0), (-1.0, 1.0)] {
+                        let mut nn = DVec3::ZERO;
+                        nn[a] = n;
+                        clip_soup(&soup, nn, off, &mut next);
+                        std::mem::swap(&mut soup, &mut next);
+                    }
+                }
+                let exact: f64 = soup.iter().map(vol).sum();
+                assert!(
+                    (exact - acc.volume).abs() <= 1e-12,
+                    "{t:?} {i}{j}{k}: {exact} vs {}",
+                    acc.volume
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 10_000);
+    }
+}

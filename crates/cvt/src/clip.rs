@@ -26,7 +26,7 @@ pub(crate) struct ClipScratch {
 }
 
 /// Keep the part of every tetrahedron of `soup` where `n·x + off >= 0`.
-fn clip_soup(soup: &[[DVec3; 4]], n: DVec3, off: f64, out: &mut Vec<[DVec3; 4]>) {
+pub(crate) fn clip_soup(soup: &[[DVec3; 4]], n: DVec3, off: f64, out: &mut Vec<[DVec3; 4]>) {
     out.clear();
     for t in soup {
         let d = t.map(|p| n.dot(p) + off);
@@ -73,6 +73,10 @@ fn prism(p: [DVec3; 3], q: [DVec3; 3], out: &mut Vec<[DVec3; 4]>) {
     out.push([p[0], p[1], p[2], q[0]]);
     out.push([p[1], p[2], q[0], q[1]]);
     out.push([p[2], q[0], q[1], q[2]]);
+}
+
+fn volume(t: &[DVec3; 4]) -> f64 {
+    ((t[1] - t[0]).cross(t[2] - t[0]).dot(t[3] - t[0]) / 6.0).abs()
 }
 
 /// Inward plane of face `i` of the finite tetrahedron `t`: `n·x + off > 0`
@@ -129,14 +133,17 @@ pub(crate) fn integrate_clipped(
                 }
             }
         }
-        if scratch.soup.is_empty() {
-            if k == 1 {
-                for &t in star {
-                    if !scratch.visited.contains(&t) {
-                        scratch.visited.push(t);
-                    }
+        let kept: f64 = scratch.soup.iter().map(volume).sum();
+        if k == 1 && kept <= 1e-9 * volume(&s) {
+            // `start` meets `s` in (numerically) no volume: restart from
+            // the star, and never expand from a mere contact.
+            for &t in star {
+                if !scratch.visited.contains(&t) {
+                    scratch.visited.push(t);
                 }
             }
+        }
+        if kept <= 0.0 {
             continue;
         }
         if region.holds(mesh.region(t)) {

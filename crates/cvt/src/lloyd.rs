@@ -210,7 +210,8 @@ pub fn lloyd(
             initial: initial.num_points(),
         });
     }
-    if !(cfg.tol >= 0.0) || !cfg.density_exponent.is_finite() || !(cfg.boundary_distance >= 0.0) {
+    let non_negative = |x: f64| x >= 0.0 && x.is_finite();
+    if !non_negative(cfg.tol) || !cfg.density_exponent.is_finite() || !non_negative(cfg.boundary_distance) {
         return Err(Error::Config(
             "tol and boundary_distance must be >= 0, the exponent finite",
         ));

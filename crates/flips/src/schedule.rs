@@ -23,7 +23,8 @@ use crate::tet_quality;
 use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, EXTERIOR};
 
 /// Options of [`optimise`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct FlipConfig {
     /// Elements with Q below this are "bad" and get their faces and edges
     /// tried. Default 0.4: the paper's well-shaped bound (§6), so the flips

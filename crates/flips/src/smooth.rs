@@ -19,7 +19,8 @@ use cvdt_tetmesh::{TetId, TetMesh, VertId, VertKind, EXTERIOR};
 use glam::DVec3;
 
 /// Options of [`local_baseline`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct LocalConfig {
     /// Rounds of (one smoothing sweep, then [`optimise`]). Default 10; the
     /// loop stops earlier when a round neither moves a vertex nor flips.

@@ -22,6 +22,7 @@ pub use refine::{refine_interior, RefineConfig, RefineReport};
 use cvdt_boundary_recovery::surface::{validate_surface, Surface, SurfaceError, SurfaceOptions};
 use cvdt_boundary_recovery::{classify_regions, recover, OnSurface, RecoveryError, RecoveryOptions};
 use cvdt_delaunay3d::Delaunay;
+use cvdt_flips::{local_baseline, optimise, FlipConfig, FlipReport, LocalConfig};
 use cvdt_quality::{mesh_stats, Stats};
 use cvdt_sizing::{
     interpolate_on_segment, interpolate_on_triangle, ControlSpace, SizingError, SizingField, SizingSpec,
@@ -63,6 +64,10 @@ pub struct Config {
     pub refine: RefineConfig,
     /// Lloyd iteration (CCVDT).
     pub lloyd: LloydOptions,
+    /// Local flips (§5), for CCVDT + Local and the LOCAL baseline.
+    pub flips: FlipConfig,
+    /// LOCAL baseline: Laplacian smoothing alternated with the flips.
+    pub local: LocalConfig,
     /// Verify every stage's mesh with the exact checker (default true).
     pub verify: bool,
 }
@@ -76,6 +81,8 @@ impl Default for Config {
             feature_angle_deg: 60.0,
             refine: RefineConfig::default(),
             lloyd: LloydOptions::default(),
+            flips: FlipConfig::default(),
+            local: LocalConfig::default(),
             verify: true,
         }
     }
@@ -92,6 +99,8 @@ pub struct LloydOptions {
     pub tol: f64,
     /// Density rho = H^-exponent (default 5, paper §4.1).
     pub density_exponent: f64,
+    /// Restrict Voronoi cells with the paper's rule instead of exact clipping.
+    pub paper_rule: bool,
 }
 
 impl Default for LloydOptions {
@@ -100,6 +109,7 @@ impl Default for LloydOptions {
             max_iters: 200,
             tol: 1e-4,
             density_exponent: cvdt_sizing::DEFAULT_DENSITY_EXPONENT,
+            paper_rule: false,
         }
     }
 }
@@ -138,6 +148,9 @@ pub enum Error {
         /// Sizes.
         got: usize,
     },
+    /// The Lloyd iteration failed.
+    #[error("Lloyd iteration failed: {0}")]
+    Lloyd(#[from] cvdt_cvt::Error),
     /// A stage produced an invalid mesh (a bug).
     #[error("internal error: the {stage} mesh is invalid: {source}")]
     Invalid {
@@ -218,6 +231,21 @@ fn verify(stage: &'static str, mesh: &TetMesh, on: bool) -> Result<(), Error> {
     Ok(())
 }
 
+/// Flipped meshes are no longer Delaunay: check everything else.
+fn verify_closed(stage: &'static str, mesh: &TetMesh, on: bool) -> Result<(), Error> {
+    if on {
+        mesh.check(CheckOptions::closed())
+            .map_err(|source| Error::Invalid { stage, source })?;
+    }
+    Ok(())
+}
+
+fn flip_extras(stats: &mut Stats, rep: &FlipReport) {
+    stats.set_extra("flips_23", rep.flips23 as f64);
+    stats.set_extra("flips_32", rep.flips32 as f64);
+    stats.set_extra("flips_44", rep.flips44 as f64);
+}
+
 /// Run the pipeline.
 pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -> Result<Outcome, Error> {
     progress(Progress::Stage("surface"));
@@ -291,7 +319,68 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         mesh: initial_mesh,
         stats,
     };
-    let stages = Vec::new();
+    let mut stages = Vec::new();
+    if config.until != Stage::Initial {
+        progress(Progress::Stage("ccvdt"));
+        let t1 = Instant::now();
+        let cfg = cvdt_cvt::LloydConfig {
+            max_iters: config.lloyd.max_iters,
+            tol: config.lloyd.tol,
+            density_exponent: config.lloyd.density_exponent,
+            restrict: if config.lloyd.paper_rule {
+                cvdt_cvt::Restriction::PaperRule
+            } else {
+                cvdt_cvt::Restriction::Clip
+            },
+            ..cvdt_cvt::LloydConfig::default()
+        };
+        let mut cb = |r: &cvdt_cvt::IterationRecord| {
+            progress(Progress::Lloyd {
+                iteration: r.iteration + 1,
+                d: r.d,
+                f: r.energy,
+            })
+        };
+        let out = cvdt_cvt::lloyd(&boundary, &initial.mesh, &sizing, &cfg, &mut cb)?;
+        verify("ccvdt", &out.mesh, config.verify)?;
+        let mut stats = mesh_stats(&out.mesh);
+        stats.set_seconds(t1.elapsed().as_secs_f64());
+        stats.set_iterations(out.iterations as u64);
+        if let Some(last) = out.records.last() {
+            stats.set_extra("lloyd_d", last.d);
+            stats.set_extra("lloyd_f", last.energy);
+        }
+        let ccvdt_mesh = out.mesh;
+        stages.push((
+            "ccvdt",
+            StageResult {
+                mesh: ccvdt_mesh.clone(),
+                stats,
+            },
+        ));
+        if config.until == Stage::Local {
+            progress(Progress::Stage("ccvdt_local"));
+            let t2 = Instant::now();
+            let mut m = ccvdt_mesh;
+            let rep = optimise(&mut m, &config.flips);
+            verify_closed("ccvdt_local", &m, config.verify)?;
+            let mut stats = mesh_stats(&m);
+            stats.set_seconds(t2.elapsed().as_secs_f64());
+            flip_extras(&mut stats, &rep);
+            stages.push(("ccvdt_local", StageResult { mesh: m, stats }));
+        }
+    }
+    if config.baseline {
+        progress(Progress::Stage("local"));
+        let t3 = Instant::now();
+        let mut m = initial.mesh.clone();
+        let rep = local_baseline(&mut m, &config.local);
+        verify_closed("local", &m, config.verify)?;
+        let mut stats = mesh_stats(&m);
+        stats.set_seconds(t3.elapsed().as_secs_f64());
+        stats.set_iterations(rep.rounds as u64);
+        stages.push(("local", StageResult { mesh: m, stats }));
+    }
     Ok(Outcome {
         surface,
         boundary,

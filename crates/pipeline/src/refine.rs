@@ -19,7 +19,9 @@ use std::collections::HashMap;
 #[serde(default, deny_unknown_fields)]
 pub struct RefineConfig {
     /// A candidate is rejected when an existing or accepted point is closer
-    /// than `filter · H(candidate)` (default 0.7, the paper's grid filter).
+    /// than `filter · H(candidate)` (default 0.9: with it the initial meshes of
+    /// the paper's Examples 1 and 2 land within 16% of its element counts;
+    /// `cvdt mesh fixtures/paper1_cube.ron --until initial`).
     pub filter: f64,
     /// An edge is divided when it is longer than `split · H` (default 1.4).
     pub split: f64,
@@ -30,7 +32,7 @@ pub struct RefineConfig {
 impl Default for RefineConfig {
     fn default() -> Self {
         RefineConfig {
-            filter: 0.7,
+            filter: 0.9,
             split: 1.4,
             max_rounds: 30,
         }

@@ -140,6 +140,11 @@ pub(crate) fn conflict(mesh: &TetMesh, keys: &[u32], t: TetId, p: &P3, index: u6
     s == Sign::Positive
 }
 
+/// Mark of a tetrahedron in the current cavity.
+const IN: u8 = 1;
+/// Mark of a tetrahedron tested and found outside the current cavity.
+const OUT: u8 = 2;
+
 impl Delaunay {
     fn grow_marks(&mut self) {
         let n = self.mesh.num_tet_slots();
@@ -163,23 +168,35 @@ impl Delaunay {
         }
         self.next_stamp();
         self.find_cavity(t0, v, p);
-        if self.cavity_constrained && !self.make_star_shaped(t0, p)? {
+        if self.cavity_constrained && !self.make_star_shaped(t0, p) {
+            self.clear_marks();
             return Err(Error::OnConstraint {
                 point: p.to_array(),
                 tet: t0.0,
             });
         }
         self.fill_star(v);
+        self.clear_marks();
         Ok(Inserted::New(v))
     }
 
     fn next_stamp(&mut self) {
         self.grow_marks();
-        if self.stamp >= u32::MAX / 2 - 1 {
-            self.mark.iter_mut().for_each(|m| *m = 0);
+        if self.stamp == u32::MAX {
+            self.edge_table.iter_mut().for_each(|e| e.0 = 0);
             self.stamp = 0;
         }
         self.stamp += 1;
+    }
+
+    /// Reset the marks of the last insertion (cavity and tested tetrahedra;
+    /// the cavity's slots may already hold new tetrahedra, which must be
+    /// unmarked too), so that a byte per tetrahedron suffices.
+    fn clear_marks(&mut self) {
+        for &t in self.cavity.iter().chain(&self.tested) {
+            self.mark[t.idx()] = 0;
+        }
+        self.tested.clear();
     }
 
     /// Grow the conflict region of `p` (to become vertex `v`) from `t0`.
@@ -193,8 +210,8 @@ impl Delaunay {
         self.cavity.clear();
         self.stack.clear();
         self.boundary.clear();
-        let cav = 2 * self.stamp;
-        self.mark[t0.idx()] = cav;
+        self.tested.clear();
+        self.mark[t0.idx()] = IN;
         self.cavity.push(t0);
         self.stack.push(t0);
         let mut constrained = 0u8;
@@ -205,19 +222,20 @@ impl Delaunay {
                 let n = self.mesh.adj(t, i);
                 let nt = n.tet();
                 let m = self.mark[nt.idx()];
-                if m == cav {
+                if m == IN {
                     continue;
                 }
-                if bits & (1 << i) != 0 || m == cav + 1 {
+                if bits & (1 << i) != 0 || m == OUT {
                     self.boundary.push(TetFace::new(t, i));
                     continue;
                 }
                 if conflict(&self.mesh, &self.keys, nt, &pa, key) {
-                    self.mark[nt.idx()] = cav;
+                    self.mark[nt.idx()] = IN;
                     self.cavity.push(nt);
                     self.stack.push(nt);
                 } else {
-                    self.mark[nt.idx()] = cav + 1;
+                    self.mark[nt.idx()] = OUT;
+                    self.tested.push(nt);
                     self.boundary.push(TetFace::new(t, i));
                 }
             }
@@ -230,20 +248,19 @@ impl Delaunay {
     /// see: remove offending tetrahedra (never `t0`) until every boundary
     /// face is strictly visible from `p`. Returns false if `t0` itself
     /// cannot be kept (p lies on one of its constrained faces).
-    fn make_star_shaped(&mut self, t0: TetId, p: DVec3) -> Result<bool, Error> {
+    fn make_star_shaped(&mut self, t0: TetId, p: DVec3) -> bool {
         let pa = p.to_array();
-        let cav = 2 * self.stamp;
         loop {
             // Recompute the boundary from the cavity set.
             self.boundary.clear();
             let mut bad = Vec::new();
             for &t in &self.cavity {
-                if self.mark[t.idx()] != cav {
+                if self.mark[t.idx()] != IN {
                     continue;
                 }
                 for i in 0..4 {
                     let n = self.mesh.adj(t, i).tet();
-                    let inside = self.mark[n.idx()] == cav;
+                    let inside = self.mark[n.idx()] == IN;
                     if inside && !self.mesh.is_constrained(t, i) {
                         continue;
                     }
@@ -268,14 +285,22 @@ impl Delaunay {
                 }
             }
             if bad.is_empty() {
-                self.cavity.retain(|&t| self.mark[t.idx()] == cav);
-                return Ok(true);
+                let mark = &self.mark;
+                let tested = &mut self.tested;
+                self.cavity.retain(|&t| {
+                    let keep = mark[t.idx()] == IN;
+                    if !keep {
+                        tested.push(t);
+                    }
+                    keep
+                });
+                return true;
             }
             for t in bad {
                 if t == t0 {
-                    return Ok(false);
+                    return false;
                 }
-                self.mark[t.idx()] = cav + 1;
+                self.mark[t.idx()] = OUT;
             }
         }
     }
@@ -349,7 +374,7 @@ impl Delaunay {
                 }
             }
         }
-        for &nt in &self.new_tets {
+        for &nt in self.new_tets.iter().filter(|_| !self.bulk) {
             for w in self.mesh.tet(nt) {
                 if !w.is_infinite() {
                     self.mesh.set_vert_tet(w, nt);

@@ -77,9 +77,12 @@ pub enum Inserted {
 #[derive(Clone, Debug)]
 pub struct Delaunay {
     mesh: TetMesh,
-    /// Per-tetrahedron stamp: `2s` in the cavity of insertion `s`, `2s+1`
-    /// tested and outside.
-    mark: Vec<u32>,
+    /// Per-tetrahedron mark of the current insertion (in the cavity, or
+    /// tested outside), reset after each insertion.
+    mark: Vec<u8>,
+    /// Tetrahedra marked outside by the current insertion (to unmark).
+    tested: Vec<TetId>,
+    /// Insertion counter, stamping the edge hash table.
     stamp: u32,
     last: TetId,
     cavity: Vec<TetId>,
@@ -93,6 +96,9 @@ pub struct Delaunay {
     keys: Vec<u32>,
     /// Some tetrahedron of the last cavity has a constrained face.
     cavity_constrained: bool,
+    /// Bulk build: `vert_tet` is not maintained during insertion and is
+    /// recomputed by one sweep at the end.
+    bulk: bool,
 }
 
 impl Delaunay {
@@ -104,6 +110,7 @@ impl Delaunay {
         Delaunay {
             mark: vec![0; mesh.num_tet_slots()],
             mesh,
+            tested: Vec::new(),
             stamp: 0,
             last,
             cavity: Vec::new(),
@@ -114,6 +121,7 @@ impl Delaunay {
             edge_table: vec![(0, 0, TetFace::NONE); 256],
             keys: Vec::new(),
             cavity_constrained: false,
+            bulk: false,
         }
     }
 
@@ -133,6 +141,7 @@ impl Delaunay {
         let sorted: Vec<DVec3> = order.iter().map(|&i| points[i as usize]).collect();
         let mut d = Delaunay::from_mesh(reserved_mesh(sorted));
         d.keys = order;
+        d.bulk = true;
         let ident: Vec<u32> = (0..points.len() as u32).collect();
         let report = d.insert_existing(&ident)?;
         drop(ident);
@@ -142,8 +151,11 @@ impl Delaunay {
             let order = std::mem::take(&mut d.keys);
             drop(d);
             let mut d = Delaunay::from_mesh(reserved_mesh(points.to_vec()));
+            d.bulk = true;
             let report = d.insert_existing(&order)?;
-            return Ok((d.into_mesh(), report));
+            let mut mesh = d.into_mesh();
+            sweep_vert_tets(&mut mesh);
+            return Ok((mesh, report));
         }
         let keys = std::mem::take(&mut d.keys);
         let mut mesh = d.into_mesh();
@@ -340,14 +352,24 @@ fn relabel(mesh: &mut TetMesh, keys: &[u32], points: &[DVec3]) {
             mesh.set_tet(t, v.map(map));
         }
     }
-    let mut vt = vec![TetId::NONE; keys.len()];
-    for (k, &key) in keys.iter().enumerate() {
-        vt[key as usize] = mesh.vert_tet(VertId(k as u32));
-    }
-    for (i, (&p, t)) in points.iter().zip(vt).enumerate() {
+    for (i, &p) in points.iter().enumerate() {
         mesh.set_point(VertId(i as u32), p);
-        debug_assert!(t != TetId::NONE);
-        mesh.set_vert_tet(VertId(i as u32), t);
+    }
+    sweep_vert_tets(mesh);
+}
+
+/// Set `vert_tet` of every vertex in a tetrahedron, in one pass over the
+/// tetrahedra (the last one holding it wins).
+fn sweep_vert_tets(mesh: &mut TetMesh) {
+    for t in 0..mesh.num_tet_slots() as u32 {
+        let t = TetId(t);
+        if mesh.is_live(t) {
+            for w in mesh.tet(t) {
+                if !w.is_infinite() {
+                    mesh.set_vert_tet(w, t);
+                }
+            }
+        }
     }
 }
 

@@ -1,9 +1,12 @@
 //! `cvdt delaunay POINTS [-o OUT] [--stats-json FILE]`: the Delaunay
 //! tetrahedralization of a point set (TetGen .node or .xyz), with the
-//! arguments of DESIGN.md's command-line contract. The handler is not built
-//! yet: it fails with exit status 3.
+//! arguments of DESIGN.md's command-line contract. Duplicates are merged
+//! and counted; coplanar or collinear input is bad input (exit 1).
 
 use std::path::PathBuf;
+use std::time::Instant;
+
+use cvdt_delaunay3d::Delaunay;
 
 use clap::Args;
 
@@ -27,5 +30,38 @@ pub struct DelaunayArgs {
 /// Run `cvdt delaunay`.
 pub fn run(args: &DelaunayArgs) -> Result<(), CliError> {
     crate::cmd_mesh::check_outputs(args.output.as_deref(), args.stats_json.as_deref())?;
-    Err(CliError::not_implemented("`cvdt delaunay`"))
+    let set = cvdt_io::read_points(&args.points)?;
+    let t = Instant::now();
+    let (mesh, report) =
+        Delaunay::from_points(&set.points).map_err(|e| CliError::bad_input(&args.points, e))?;
+    let seconds = t.elapsed().as_secs_f64();
+    let tets: Vec<[u32; 4]> = mesh.finite_tets().map(|t| mesh.tet(t).map(|v| v.0)).collect();
+    if let Some(out) = &args.output {
+        let vm = cvdt_io::VolumeMesh {
+            point_refs: vec![0; mesh.num_points()],
+            points: mesh.points().to_vec(),
+            tet_refs: vec![1; tets.len()],
+            tets: tets.clone(),
+            ..Default::default()
+        };
+        cvdt_io::write_volume(out, &vm, &cvdt_io::Fields::default())?;
+    }
+    let stats = serde_json::json!({
+        "points": report.inserted,
+        "duplicates": report.duplicates.len(),
+        "tets": tets.len(),
+        "seconds": seconds,
+    });
+    if let Some(path) = &args.stats_json {
+        let text = serde_json::to_string_pretty(&stats).map_err(|e| CliError::Internal(e.to_string()))?;
+        crate::cmd_mesh::write_atomic(path, text.as_bytes())?;
+    }
+    println!(
+        "{} points ({} duplicates merged), {} tetrahedra, {:.3} s",
+        report.inserted,
+        report.duplicates.len(),
+        tets.len(),
+        seconds
+    );
+    Ok(())
 }

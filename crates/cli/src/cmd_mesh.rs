@@ -246,7 +246,7 @@ fn internal(e: impl std::fmt::Display) -> CliError {
 }
 
 /// Write a small file atomically (temporary file in the same folder, then rename).
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
     let dir = path
         .parent()
         .filter(|d| !d.as_os_str().is_empty())

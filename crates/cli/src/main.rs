@@ -179,11 +179,11 @@ mod tests {
     }
 
     #[test]
-    fn unbuilt_subcommands_are_internal_errors() {
-        for args in [&["mesh", "a.stl"][..], &["delaunay", "p.xyz"], &[]] {
+    fn missing_inputs_are_bad_input() {
+        for args in [&["mesh", "no-such.stl"][..], &["delaunay", "no-such.xyz"]] {
             let e = dispatch(parse(args).unwrap().command).unwrap_err();
-            assert_eq!(e.exit_status(), error::EXIT_INTERNAL, "{args:?}");
-            assert!(e.to_string().contains("not implemented yet"), "{e}");
+            assert_eq!(e.exit_status(), error::EXIT_BAD_INPUT, "{args:?}");
+            assert!(e.to_string().contains("no-such"), "{e}");
         }
     }
 }

@@ -227,11 +227,67 @@ fn bad_flag_and_missing_argument_exit_2() {
 }
 
 #[test]
-fn unbuilt_subcommands_exit_3() {
-    let out = cvdt(&["mesh", "cube.stl"]);
-    assert_eq!(out.status.code(), Some(3));
-    assert!(stderr(&out).contains("not implemented yet"), "{}", stderr(&out));
-    assert_eq!(cvdt(&["delaunay", "p.xyz"]).status.code(), Some(3));
+fn mesh_and_delaunay_report_bad_input_with_exit_1() {
+    let dir = tempfile::tempdir().unwrap();
+    // An open surface: one triangle missing from a tetrahedron's boundary.
+    let open = dir.path().join("open.mesh");
+    std::fs::write(
+        &open,
+        "MeshVersionFormatted 2\nDimension 3\nVertices\n4\n0 0 0 0\n1 0 0 0\n0 1 0 0\n0 0 1 0\nTriangles\n3\n1 3 2 1\n1 2 4 1\n2 3 4 1\nEnd\n",
+    )
+    .unwrap();
+    let out_mesh = dir.path().join("out.mesh");
+    let out = cvdt(&[
+        "mesh",
+        open.to_str().unwrap(),
+        "-o",
+        out_mesh.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("open.mesh"), "{}", stderr(&out));
+    assert!(!out_mesh.exists(), "nothing written on failure");
+    // Coplanar points have no tetrahedralization.
+    let flat = dir.path().join("flat.xyz");
+    std::fs::write(&flat, "0 0 0\n1 0 0\n0 1 0\n1 1 0\n2 3 0\n").unwrap();
+    let out = cvdt(&["delaunay", flat.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("coplanar"), "{}", stderr(&out));
+}
+
+#[test]
+fn delaunay_writes_the_contract_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let pts = dir.path().join("p.xyz");
+    let mut text = String::new();
+    for i in 0..5 {
+        for j in 0..5 {
+            for k in 0..5 {
+                text.push_str(&format!("{i} {j} {k}\n"));
+            }
+        }
+    }
+    text.push_str("0 0 0\n");
+    std::fs::write(&pts, text).unwrap();
+    let json = dir.path().join("s.json");
+    let node = dir.path().join("out.node");
+    let out = cvdt(&[
+        "delaunay",
+        pts.to_str().unwrap(),
+        "--stats-json",
+        json.to_str().unwrap(),
+        "-o",
+        node.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["points"], 125);
+    assert_eq!(v["duplicates"], 1);
+    // A 4x4x4 block of unit cubes: the tets fill volume 64; every
+    // triangulation of a lattice cube uses at least 5 tets.
+    assert!(v["tets"].as_u64().unwrap() >= 5 * 64);
+    assert!(v["seconds"].as_f64().unwrap() >= 0.0);
+    assert!(node.exists() && dir.path().join("out.ele").exists());
 }
 
 #[test]

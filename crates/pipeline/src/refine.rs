@@ -8,8 +8,7 @@
 //! `cvdt-delaunay3d`; repeated until no point is generated.
 
 use cvdt_delaunay3d::{sort::hilbert_sort, Delaunay, Error as KernelError, Inserted, Location};
-use cvdt_predicates::Sign;
-use cvdt_tetmesh::{TetId, TetMesh, VertId, VertKind, EXTERIOR};
+use cvdt_tetmesh::{TetId, VertId, VertKind, EXTERIOR};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -171,13 +170,23 @@ pub fn refine_interior(
         hilbert_sort(&candidates, &mut order);
         let mut hint = TetId::NONE;
         let mut added = 0;
-        let mut scratch = Scratch::default();
+        let mut scratch = Vec::new();
         for &i in &order {
             let p = candidates[i as usize];
             // Only points inside the domain.
             let loc = d.locate(p, hint);
             let inside = matches!(loc, Location::Inside(t) if d.mesh().region(t) != EXTERIOR);
-            if !inside || encroaches_surface(d.mesh(), p, loc.tet(), &mut scratch) {
+            // Points whose conflict region would cross the surface are
+            // rejected (the encroachment rule of conforming Delaunay
+            // refinement): the mesh stays exactly Delaunay.
+            if !inside
+                || d.mesh().conflict_crosses_constraint(
+                    &p.to_array(),
+                    d.mesh().num_points() as u64,
+                    loc.tet(),
+                    &mut scratch,
+                )
+            {
                 report.rejected += 1;
                 continue;
             }
@@ -197,46 +206,6 @@ pub fn refine_interior(
         }
     }
     report
-}
-
-/// Reusable buffers for [`encroaches_surface`].
-#[derive(Debug, Default)]
-pub struct Scratch {
-    seen: Vec<TetId>,
-    stack: Vec<TetId>,
-}
-
-/// True when the Delaunay conflict region of `p` (grown from `start`, a
-/// tetrahedron containing it) reaches across a constrained face: inserting
-/// `p` would then destroy a recovered surface triangle in an unconstrained
-/// Delaunay insertion, so a constrained one would leave a mesh that is not
-/// Delaunay. Rejecting such points keeps the mesh exactly Delaunay and the
-/// surface conforming (the encroachment rule of conforming Delaunay
-/// refinement). Exact: the same perturbed predicate as the kernel, with the
-/// index the point would get.
-pub fn encroaches_surface(mesh: &TetMesh, p: DVec3, start: TetId, scratch: &mut Scratch) -> bool {
-    let pa = p.to_array();
-    let index = mesh.num_points() as u64;
-    scratch.seen.clear();
-    scratch.stack.clear();
-    scratch.seen.push(start);
-    scratch.stack.push(start);
-    while let Some(t) = scratch.stack.pop() {
-        for i in 0..4 {
-            let n = mesh.adj(t, i).tet();
-            if scratch.seen.contains(&n) {
-                continue;
-            }
-            if mesh.conflict_point(n, &pa, index) == Sign::Positive {
-                if mesh.is_constrained(t, i) {
-                    return true;
-                }
-                scratch.seen.push(n);
-                scratch.stack.push(n);
-            }
-        }
-    }
-    false
 }
 
 /// Parameters in (0, 1) of the points dividing an edge of length `len`

@@ -97,6 +97,17 @@ pub enum InvariantError {
         /// Its local face index.
         other_face: usize,
     },
+    /// Two tetrahedra sharing a face see it with the same orientation: they
+    /// lie on the same side of it (a fold), or one is inverted.
+    #[error("tetrahedra {tet} and {other} share face {face} of {tet} with the same orientation (a fold)")]
+    Fold {
+        /// The tetrahedron.
+        tet: u32,
+        /// Local face index.
+        face: usize,
+        /// The neighbour.
+        other: u32,
+    },
     /// A constrained mark present on one side of a face only.
     #[error("face {face} of tetrahedron {tet} is constrained on one side only")]
     ConstraintAsymmetric {
@@ -199,12 +210,25 @@ impl TetMesh {
                 if self.adj(nt, n.local()) != TetFace::new(t, i) {
                     return Err(asym);
                 }
-                let mut a = self.face_verts(t, i);
-                let mut b = self.face_verts(nt, n.local());
-                a.sort_unstable();
-                b.sort_unstable();
-                if a != b {
-                    return Err(asym);
+                // The shared face must be seen in opposite orientations from
+                // its two sides (reverse cyclic order); a fold, where both
+                // tetrahedra lie on the same side, sees it the same way.
+                let a = self.face_verts(t, i);
+                let b = self.face_verts(nt, n.local());
+                let reversed = [[b[0], b[2], b[1]], [b[2], b[1], b[0]], [b[1], b[0], b[2]]];
+                if !reversed.contains(&a) {
+                    let (mut sa, mut sb) = (a, b);
+                    sa.sort_unstable();
+                    sb.sort_unstable();
+                    return Err(if sa == sb {
+                        InvariantError::Fold {
+                            tet: t.0,
+                            face: i,
+                            other: nt.0,
+                        }
+                    } else {
+                        asym
+                    });
                 }
                 if self.is_constrained(t, i) != self.is_constrained(nt, n.local()) {
                     return Err(InvariantError::ConstraintAsymmetric { tet: t.0, face: i });
@@ -268,6 +292,46 @@ impl TetMesh {
     /// distinct vertices.
     pub fn conflict(&self, t: TetId, w: VertId) -> Sign {
         self.conflict_point(t, self.p(w), w.0 as u64)
+    }
+
+    /// True when the Delaunay conflict region of point `p` (with
+    /// perturbation index `index`), grown from `start` (a tetrahedron in
+    /// conflict, e.g. one containing `p`), reaches across a constrained face.
+    /// Inserting such a point with a constrained insertion would leave a
+    /// mesh that is not Delaunay; conforming stages reject (or move) it.
+    /// Exact, with the same perturbed predicate as the kernel. `seen` is
+    /// scratch space. Cost: O(conflict region).
+    pub fn conflict_crosses_constraint(
+        &self,
+        p: &[f64; 3],
+        index: u64,
+        start: TetId,
+        seen: &mut Vec<TetId>,
+    ) -> bool {
+        seen.clear();
+        seen.push(start);
+        let mut k = 0;
+        while k < seen.len() {
+            let t = seen[k];
+            k += 1;
+            for i in 0..4 {
+                let n = self.adj(t, i);
+                if n == TetFace::NONE {
+                    continue;
+                }
+                if self.is_constrained(t, i) {
+                    // Both sides of a constrained face in conflict.
+                    if self.conflict_point(n.tet(), p, index) == Sign::Positive {
+                        return true;
+                    }
+                    continue;
+                }
+                if !seen.contains(&n.tet()) && self.conflict_point(n.tet(), p, index) == Sign::Positive {
+                    seen.push(n.tet());
+                }
+            }
+        }
+        false
     }
 
     /// [`TetMesh::conflict`] for a point not (yet) in the mesh, perturbed with

@@ -309,8 +309,8 @@ impl TetMesh {
     /// Mark or unmark face `i` of `t` as constrained, on both sides.
     pub fn set_constrained(&mut self, t: TetId, i: usize, on: bool) {
         let n = self.tet_adj[t.idx()][i];
-        for (tt, ii) in [(t, i), (n.tet(), n.local())] {
-            if tt == TetId::NONE {
+        for (k, (tt, ii)) in [(t, i), (n.tet(), n.local())].into_iter().enumerate() {
+            if k == 1 && n == TetFace::NONE {
                 continue;
             }
             let bits = &mut self.tet_constraint[tt.idx()];
@@ -490,9 +490,19 @@ impl TetMesh {
         mesh.reserve_tets(tets.len());
         for (k, &t) in tets.iter().enumerate() {
             let id = mesh.alloc_tet(t);
-            mesh.set_region(id, regions.get(k).copied().unwrap_or(1));
+            let hull = t.contains(&VertId::INFINITE);
+            let default = if hull { EXTERIOR } else { 1 };
+            mesh.set_region(
+                id,
+                if hull {
+                    EXTERIOR
+                } else {
+                    regions.get(k).copied().unwrap_or(default)
+                },
+            );
             for &v in &t {
-                if !v.is_infinite() {
+                // Out-of-range ids are left for `check()` to report.
+                if !v.is_infinite() && v.idx() < mesh.vert_tet.len() {
                     mesh.vert_tet[v.idx()] = id;
                 }
             }

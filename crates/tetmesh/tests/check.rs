@@ -282,8 +282,8 @@ fn not_convex() {
 }
 
 /// A hull tetrahedron whose finite face is turned inside out (two finite
-/// vertices swapped) is combinatorially consistent, so only the Delaunay
-/// pass sees it, as a convexity failure.
+/// vertices swapped): its faces are seen with the same orientation from both
+/// sides, which the combinatorial check reports as a fold.
 #[test]
 fn inverted_hull_tet() {
     let mut m = single_tet_by_hand();
@@ -292,9 +292,8 @@ fn inverted_hull_tet() {
     m.set_tet(h, [VertId(2), VertId(1), VertId(3), VertId::INFINITE]);
     m.link(TetFace::new(h, 0), a1);
     m.link(TetFace::new(h, 1), a0);
-    assert_eq!(m.check(CheckOptions::closed()), Ok(()));
-    let err = m.check(CheckOptions::delaunay()).unwrap_err();
-    assert!(matches!(err, InvariantError::NotConvex { tet: 1, .. }), "{err:?}");
+    let err = m.check(CheckOptions::closed()).unwrap_err();
+    assert!(matches!(err, InvariantError::Fold { .. }), "{err:?}");
 }
 
 /// Five points: a cocircular square base `z = 0` and an apex. Both
@@ -357,4 +356,30 @@ fn edge_star_is_valid() {
         assert_eq!(m.num_live_tets(), 3 * n);
         assert_hull_oriented(&m);
     }
+}
+
+/// Two tetrahedra on the same side of their shared face (a fold) are
+/// caught by the combinatorial check, not only by the Delaunay pass.
+#[test]
+fn fold_is_caught() {
+    let pts = vec![
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::new(1.0, 0.0, 0.0),
+        DVec3::new(0.0, 1.0, 0.0),
+        DVec3::new(0.2, 0.2, 1.0),
+        DVec3::new(0.3, 0.3, 2.0),
+    ];
+    let mut m = TetMesh::with_points(pts);
+    let a = m.alloc_tet([VertId(0), VertId(1), VertId(2), VertId(3)]);
+    let b = m.alloc_tet([VertId(0), VertId(1), VertId(2), VertId(4)]);
+    m.link(TetFace::new(a, 3), TetFace::new(b, 3));
+    let err = m.check(CheckOptions::default()).unwrap_err();
+    assert_eq!(
+        err,
+        InvariantError::Fold {
+            tet: a.0,
+            face: 3,
+            other: b.0
+        }
+    );
 }

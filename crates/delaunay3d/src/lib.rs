@@ -324,13 +324,14 @@ impl Delaunay {
 /// Seed of the BRIO shuffle of [`Delaunay::from_points`].
 const BRIO_SEED: u64 = 0xC0FFEE;
 
-/// A mesh over `points` with room for their tetrahedralization: about 6.7
-/// finite tetrahedra per uniformly spread point plus the hull, so that the
-/// arrays do not double (and hold twice the memory) near the end.
+/// A mesh over `points` with room for their tetrahedralization: about 6.76
+/// finite tetrahedra per uniformly spread point (6.748 at 10^6, 6.755 at
+/// 4·10^6) plus the hull, so that the arrays do not double (and hold twice
+/// the memory) near the end.
 fn reserved_mesh(points: Vec<DVec3>) -> TetMesh {
     let n = points.len();
     let mut mesh = TetMesh::with_points(points);
-    mesh.reserve_tets(n * 27 / 4 + 64);
+    mesh.reserve_tets(n / 20 * 137 + 1024);
     mesh
 }
 

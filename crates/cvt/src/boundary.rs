@@ -14,12 +14,10 @@
 //! which currently deletes the candidate and counts it separately (the
 //! extension point for the projection/merge mode).
 
+use crate::cell::RegionSel;
 use cvdt_sizing::closest_point_on_triangle;
-use cvdt_tetmesh::{TetId, TetMesh, VertId, VertKind};
+use cvdt_tetmesh::{TetMesh, VertId, VertKind};
 use glam::DVec3;
-
-/// Largest number of tetrahedra the near-boundary search visits.
-const MAX_SEARCH: usize = 512;
 
 /// What to do with a candidate near the boundary.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,71 +36,22 @@ pub enum NearBoundary {
     },
 }
 
-/// The nearest boundary face point within `radius` of `c` (located in
-/// `start`), and the face vertex nearest to it. Boundary faces are those of
-/// [`TetMesh::is_boundary_face`].
-pub(crate) fn nearest_boundary(
-    mesh: &TetMesh,
-    c: DVec3,
-    start: TetId,
-    radius: f64,
-    visited: &mut Vec<TetId>,
-) -> Option<(f64, DVec3, VertId)> {
-    visited.clear();
-    visited.push(start);
-    let mut best: Option<(f64, DVec3, VertId)> = None;
-    let mut k = 0;
-    while k < visited.len() && visited.len() < MAX_SEARCH {
-        let t = visited[k];
-        k += 1;
-        if mesh.is_hull(t) {
-            continue;
-        }
-        for i in 0..4 {
-            let f = mesh.face_verts(t, i);
-            let tri = f.map(|v| mesh.point(v));
-            let (q, _) = closest_point_on_triangle(c, tri);
-            let d = (q - c).length();
-            if d >= radius {
-                continue;
-            }
-            if mesh.is_boundary_face(t, i) {
-                if !matches!(best, Some((bd, _, _)) if bd <= d) {
-                    let b = *f
-                        .iter()
-                        .min_by(|a, b| {
-                            let da = (mesh.point(**a) - q).length_squared();
-                            let db = (mesh.point(**b) - q).length_squared();
-                            da.total_cmp(&db).then(a.cmp(b))
-                        })
-                        .unwrap_or(&f[0]);
-                    best = Some((d, q, b));
-                }
-            } else {
-                let n = mesh.adj(t, i).tet();
-                if !visited.contains(&n) {
-                    visited.push(n);
-                }
-            }
-        }
-    }
-    best
-}
-
-/// The §4.3 decision for a candidate inside its region.
+/// The §4.3 decision for a candidate `c` inside region `sel`: the nearest
+/// point of the region's boundary within `radius` ([`BoundaryIndex`]), and
+/// `B`, the vertex of that boundary face nearest to it.
 pub(crate) fn decide(
     mesh: &TetMesh,
+    index: &BoundaryIndex,
     c: DVec3,
-    start: TetId,
+    sel: RegionSel,
     radius: f64,
-    visited: &mut Vec<TetId>,
 ) -> NearBoundary {
     if radius <= 0.0 {
         return NearBoundary::Keep;
     }
-    match nearest_boundary(mesh, c, start, radius, visited) {
+    match index.nearest(c, sel, radius) {
         None => NearBoundary::Keep,
-        Some((_, q, b)) => match mesh.vert_kind(b) {
+        Some((q, b)) => match mesh.vert_kind(b) {
             VertKind::Fixed | VertKind::Interior => NearBoundary::Drop,
             VertKind::FeatureEdge | VertKind::Surface(_) => NearBoundary::MoveBoundary {
                 vertex: b,
@@ -110,4 +59,246 @@ pub(crate) fn decide(
             },
         },
     }
+}
+
+/// The faces between regions (and between the domain and the exterior) of
+/// a mesh, bucketed in a uniform grid for distance queries. Constrained
+/// insertion never changes these faces (cavities stop at constrained faces
+/// and inherit their region), so the index of the stored boundary
+/// tetrahedralization serves every Lloyd iteration.
+#[derive(Debug, Clone)]
+pub(crate) struct BoundaryIndex {
+    tris: Vec<[DVec3; 3]>,
+    /// Vertex ids of each triangle.
+    verts: Vec<[VertId; 3]>,
+    /// Regions on the two sides of each triangle.
+    sides: Vec<(u32, u32)>,
+    lo: DVec3,
+    inv_cell: f64,
+    dims: [usize; 3],
+    /// CSR buckets: `cell_start[c]..cell_start[c + 1]` in `cell_tris`.
+    cell_start: Vec<u32>,
+    cell_tris: Vec<u32>,
+}
+
+impl BoundaryIndex {
+    /// Index the region-changing faces of `mesh`.
+    pub(crate) fn new(mesh: &TetMesh) -> BoundaryIndex {
+        let mut tris = Vec::new();
+        let mut verts = Vec::new();
+        let mut sides = Vec::new();
+        for t in mesh.finite_tets() {
+            let r = mesh.region(t);
+            for i in 0..4 {
+                let n = mesh.adj(t, i).tet();
+                let rn = mesh.region(n);
+                if rn == r || (!mesh.is_hull(n) && n < t) {
+                    continue;
+                }
+                let f = mesh.face_verts(t, i);
+                tris.push(f.map(|v| mesh.point(v)));
+                verts.push(f);
+                sides.push((r, rn));
+            }
+        }
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        let mut area = 0.0;
+        for t in &tris {
+            for p in t {
+                lo = lo.min(*p);
+                hi = hi.max(*p);
+            }
+            area += 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
+        }
+        if tris.is_empty() {
+            lo = DVec3::ZERO;
+            hi = DVec3::ONE;
+        }
+        let ext = (hi - lo).max_element().max(f64::MIN_POSITIVE);
+        let cell = (2.0 * (area / tris.len().max(1) as f64).sqrt()).max(ext / 128.0);
+        let inv_cell = 1.0 / cell;
+        let dims = [0, 1, 2].map(|a| (((hi[a] - lo[a]) * inv_cell) as usize + 1).min(129));
+        let cell_of = |p: DVec3| -> [usize; 3] {
+            [0, 1, 2].map(|a| (((p[a] - lo[a]) * inv_cell).max(0.0) as usize).min(dims[a] - 1))
+        };
+        let ncell = dims[0] * dims[1] * dims[2];
+        let mut pairs: Vec<(u32, u32)> = Vec::new();
+        for (k, t) in tris.iter().enumerate() {
+            let a = cell_of(t[0].min(t[1]).min(t[2]));
+            let b = cell_of(t[0].max(t[1]).max(t[2]));
+            for x in a[0]..=b[0] {
+                for y in a[1]..=b[1] {
+                    for z in a[2]..=b[2] {
+                        pairs.push((((z * dims[1] + y) * dims[0] + x) as u32, k as u32));
+                    }
+                }
+            }
+        }
+        pairs.sort_unstable();
+        let mut cell_start = vec![0u32; ncell + 1];
+        for &(c, _) in &pairs {
+            cell_start[c as usize + 1] += 1;
+        }
+        for c in 0..ncell {
+            cell_start[c + 1] += cell_start[c];
+        }
+        let cell_tris = pairs.into_iter().map(|(_, k)| k).collect();
+        BoundaryIndex {
+            tris,
+            verts,
+            sides,
+            lo,
+            inv_cell,
+            dims,
+            cell_start,
+            cell_tris,
+        }
+    }
+
+    /// The nearest point within `radius` of `z` on a face separating a region
+    /// `sel` holds from one it does not, and the vertex of that face nearest
+    /// to the point (ties to the smaller id).
+    pub(crate) fn nearest(&self, z: DVec3, sel: RegionSel, radius: f64) -> Option<(DVec3, VertId)> {
+        let mut best: Option<(f64, DVec3, u32)> = None;
+        self.for_near(z - DVec3::splat(radius), z + DVec3::splat(radius), sel, |k| {
+            let (q, _) = closest_point_on_triangle(z, self.tris[k]);
+            let d = (q - z).length();
+            if d < radius && !matches!(best, Some((bd, _, bk)) if (bd, bk) <= (d, k as u32)) {
+                best = Some((d, q, k as u32));
+            }
+        });
+        best.map(|(_, q, k)| {
+            let (t, v) = (&self.tris[k as usize], &self.verts[k as usize]);
+            let mut b = 0;
+            for i in 1..3 {
+                let (di, db) = ((t[i] - q).length_squared(), (t[b] - q).length_squared());
+                if di < db || (di == db && v[i] < v[b]) {
+                    b = i;
+                }
+            }
+            (q, v[b])
+        })
+    }
+
+    /// Call `f` with every relevant triangle in the grid cells meeting the box.
+    fn for_near(&self, lo: DVec3, hi: DVec3, sel: RegionSel, mut f: impl FnMut(usize)) {
+        if self.tris.is_empty() {
+            return;
+        }
+        let cell = |x: f64, a: usize| -> usize {
+            (((x - self.lo[a]) * self.inv_cell).max(0.0) as usize).min(self.dims[a] - 1)
+        };
+        let a = [0, 1, 2].map(|k| cell(lo[k], k));
+        let b = [0, 1, 2].map(|k| cell(hi[k], k));
+        for x in a[0]..=b[0] {
+            for y in a[1]..=b[1] {
+                for zc in a[2]..=b[2] {
+                    let c = (zc * self.dims[1] + y) * self.dims[0] + x;
+                    let range = self.cell_start[c] as usize..self.cell_start[c + 1] as usize;
+                    for &k in &self.cell_tris[range] {
+                        let (r0, r1) = self.sides[k as usize];
+                        if sel.holds(r0) != sel.holds(r1) {
+                            f(k as usize);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The distance from `z` to the nearest indexed face separating a
+    /// region `sel` holds from one it does not, capped at `reach`. Exact up
+    /// to floating-point rounding of the closest-point computation.
+    pub(crate) fn clearance(&self, z: DVec3, sel: RegionSel, reach: f64) -> f64 {
+        if reach.is_nan() || reach <= 0.0 {
+            return 0.0;
+        }
+        let mut best = reach;
+        self.for_near(z - DVec3::splat(reach), z + DVec3::splat(reach), sel, |k| {
+            let (q, _) = closest_point_on_triangle(z, self.tris[k]);
+            best = best.min((q - z).length());
+        });
+        best
+    }
+
+    /// True when the tetrahedron `s` may meet a face separating a region
+    /// `sel` holds from one it does not: a separating-axis test (the four
+    /// face normals of `s`, the triangle normal and the 18 edge–edge cross
+    /// products) against the indexed triangles near `s`. Touching counts as
+    /// meeting, and degenerate axes never separate, so "false" is safe: a
+    /// connected `s` holding a point of the region and meeting none of its
+    /// boundary lies in the region.
+    pub(crate) fn may_cross(&self, s: &[DVec3; 4], sel: RegionSel) -> bool {
+        let lo = s[0].min(s[1]).min(s[2]).min(s[3]);
+        let hi = s[0].max(s[1]).max(s[2]).max(s[3]);
+        if !(lo.is_finite() && hi.is_finite()) || (hi - lo).max_element() * self.inv_cell > 16.0 {
+            return true;
+        }
+        let mut meets = false;
+        self.for_near(lo, hi, sel, |k| {
+            if meets {
+                return;
+            }
+            let t = &self.tris[k];
+            let tlo = t[0].min(t[1]).min(t[2]);
+            let thi = t[0].max(t[1]).max(t[2]);
+            if !(tlo.cmpgt(hi).any() || thi.cmplt(lo).any()) && tet_meets_triangle(s, t) {
+                meets = true;
+            }
+        });
+        meets
+    }
+}
+
+/// Separating-axis test between a tetrahedron and a triangle (closed sets).
+fn tet_meets_triangle(s: &[DVec3; 4], t: &[DVec3; 3]) -> bool {
+    let separated = |axis: DVec3| -> bool {
+        if axis == DVec3::ZERO || !axis.is_finite() {
+            return false;
+        }
+        let (mut a0, mut a1) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in s {
+            let d = axis.dot(*p);
+            a0 = a0.min(d);
+            a1 = a1.max(d);
+        }
+        let (mut b0, mut b1) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in t {
+            let d = axis.dot(*p);
+            b0 = b0.min(d);
+            b1 = b1.max(d);
+        }
+        a1 < b0 || b1 < a0
+    };
+    let te = [
+        s[1] - s[0],
+        s[2] - s[0],
+        s[3] - s[0],
+        s[2] - s[1],
+        s[3] - s[1],
+        s[3] - s[2],
+    ];
+    let tr = [t[1] - t[0], t[2] - t[1], t[0] - t[2]];
+    if separated(tr[0].cross(tr[1])) {
+        return false;
+    }
+    // Face normals of the tetrahedron.
+    for n in [
+        te[0].cross(te[1]),
+        te[0].cross(te[2]),
+        te[1].cross(te[2]),
+        te[3].cross(te[4]),
+    ] {
+        if separated(n) {
+            return false;
+        }
+    }
+    for e in &te {
+        for f in &tr {
+            if separated(e.cross(*f)) {
+                return false;
+            }
+        }
+    }
+    true
 }

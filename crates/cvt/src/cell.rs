@@ -20,19 +20,30 @@
 //!   the given domain, the contribution of this vertex is deleted").
 //! * [`Restriction::Clip`]: the exact restricted cell. A sub-tetrahedron
 //!   whose circumcentres lie in the closed tetrahedron it was built from
-//!   (exact `orient3d` on the rounded points) lies in that tetrahedron and
-//!   is kept whole; any other is clipped against the mesh ([`crate::clip`]).
+//!   lies in that tetrahedron and is kept whole; any other is clipped
+//!   against the mesh ([`crate::clip`]).
+//!
+//! Both rules first compute the vertex's clearance: the distance from the
+//! vertex to the nearest face between its region and another (a grid
+//! search over the boundary faces, bounded by the cell's reach). A sub-tetrahedron whose vertices
+//! are all closer to the vertex than that lies in the region (it is inside
+//! the ball) and is kept whole, so cells away from the boundary cost no
+//! point location and no clipping. Otherwise a sub-tetrahedron that meets
+//! no boundary face (separating-axis test against the indexed boundary
+//! triangles near it) lies in the region too, since it holds the vertex. The containment and clearance tests are
+//! floating point; they only choose between two computations of the same
+//! integral (Clip) or decide a heuristic (PaperRule).
 //!
 //! The identity "cells tile space" needs the mesh to be Delaunay; in a
 //! constrained Delaunay mesh that is not Delaunay across some constrained
 //! faces the decomposition is the dual of the mesh, not a true Voronoi
 //! cell, near those faces.
 
+use crate::boundary::BoundaryIndex;
 use crate::clip::{integrate_clipped, ClipScratch};
 use crate::quad::{Integrand, Moments};
 use crate::Restriction;
 use cvdt_delaunay3d::{locate, Location};
-use cvdt_predicates::{orient3d, Sign};
 use cvdt_sizing::SizingField;
 use cvdt_tetmesh::{TetId, TetMesh, VertId, EXTERIOR, FACE_VERTS};
 use glam::DVec3;
@@ -45,11 +56,9 @@ pub(crate) struct TetDual {
     cc: DVec3,
     /// Circumcentre of face `l` (opposite local vertex `l`).
     fcc: [DVec3; 4],
-    /// Bit `l`: `fcc[l]` lies in the closed tetrahedron; bit 4: `cc` does.
+    /// Bit `l`: `fcc[l]` lies in the closed tetrahedron; bit 4: `cc` does
+    /// (floating-point test against the face planes).
     inside: u8,
-    /// Region of the tetrahedron containing `cc` / `fcc[l]` (PaperRule only).
-    cc_region: u32,
-    fcc_region: [u32; 4],
 }
 
 /// Circumcentre of the triangle `abc`.
@@ -80,7 +89,7 @@ fn located_region(mesh: &TetMesh, p: DVec3, hint: TetId) -> u32 {
     }
 }
 
-fn tet_dual(mesh: &TetMesh, t: TetId, paper: bool) -> TetDual {
+fn tet_dual(mesh: &TetMesh, t: TetId) -> TetDual {
     let mut d = TetDual::default();
     if !mesh.is_live(t) || mesh.is_hull(t) {
         return d;
@@ -95,10 +104,12 @@ fn tet_dual(mesh: &TetMesh, t: TetId, paper: bool) -> TetDual {
         f.sort_unstable();
         d.fcc[l] = tri_circumcentre(mesh.point(f[0]), mesh.point(f[1]), mesh.point(f[2]));
     }
-    let side = |i: usize, x: DVec3| {
-        let f = FACE_VERTS[i];
-        orient3d(mesh.p(v[f[0]]), mesh.p(v[f[1]]), mesh.p(v[f[2]]), &x.to_array()) != Sign::Negative
-    };
+    // Inward face planes; a point is inside when on the inner side of all.
+    let planes = FACE_VERTS.map(|f| {
+        let n = (p[f[1]] - p[f[0]]).cross(p[f[2]] - p[f[0]]);
+        (n, n.dot(p[f[0]]))
+    });
+    let side = |i: usize, x: DVec3| planes[i].0.dot(x) >= planes[i].1;
     if d.cc.is_finite() && (0..4).all(|i| side(i, d.cc)) {
         d.inside |= 1 << 4;
     }
@@ -107,31 +118,15 @@ fn tet_dual(mesh: &TetMesh, t: TetId, paper: bool) -> TetDual {
             d.inside |= 1 << l;
         }
     }
-    if paper {
-        let r = mesh.region(t);
-        d.cc_region = if d.inside & (1 << 4) != 0 {
-            r
-        } else {
-            located_region(mesh, d.cc, t)
-        };
-        for l in 0..4 {
-            d.fcc_region[l] = if d.inside & (1 << l) != 0 {
-                r
-            } else {
-                located_region(mesh, d.fcc[l], t)
-            };
-        }
-    }
     d
 }
 
 /// Dual geometry of every tetrahedron slot, in parallel (each slot is
 /// independent, so the result does not depend on the thread count).
-pub(crate) fn tet_duals(mesh: &TetMesh, restrict: Restriction) -> Vec<TetDual> {
-    let paper = restrict == Restriction::PaperRule;
+pub(crate) fn tet_duals(mesh: &TetMesh) -> Vec<TetDual> {
     (0..mesh.num_tet_slots() as u32)
         .into_par_iter()
-        .map(|t| tet_dual(mesh, TetId(t), paper))
+        .map(|t| tet_dual(mesh, TetId(t)))
         .collect()
 }
 
@@ -183,6 +178,7 @@ pub(crate) struct CellScratch {
 pub(crate) fn cell_moments(
     mesh: &TetMesh,
     duals: &[TetDual],
+    index: &BoundaryIndex,
     v: VertId,
     sel: RegionSel,
     restrict: Restriction,
@@ -203,6 +199,34 @@ pub(crate) fn cell_moments(
     // Fixed order (the search order from vert_tet is deterministic, but
     // sorting makes the sum independent of it).
     scratch.tets.sort_unstable();
+    // Clearance: no region boundary within `clear` of `z`, so every
+    // sub-tetrahedron within that distance of `z` lies in the region.
+    let clear = if restrict == Restriction::Unrestricted {
+        f64::INFINITY
+    } else {
+        // Search radius: the farthest dual point, but at most twice the
+        // longest edge at `z` (slivers have far circumcentres; their
+        // sub-tetrahedra take the slow path instead of a wide search).
+        let (mut reach, mut edge): (f64, f64) = (0.0, 0.0);
+        for &t in &scratch.tets {
+            if !mesh.is_hull(t) {
+                let d = &duals[t.idx()];
+                reach = reach.max((d.cc - z).length());
+                for c in d.fcc {
+                    reach = reach.max((c - z).length());
+                }
+                for w in mesh.tet(t) {
+                    edge = edge.max((mesh.point(w) - z).length());
+                }
+            }
+        }
+        let reach = if reach.is_finite() {
+            reach.min(2.0 * edge)
+        } else {
+            2.0 * edge
+        };
+        index.clearance(z, sel, reach) * (1.0 - 1e-9)
+    };
     for &t in &scratch.tets {
         if mesh.is_hull(t) {
             continue;
@@ -228,10 +252,28 @@ pub(crate) fn cell_moments(
                     continue;
                 }
                 let sign = parity([i, j, k, l]) * vol6.signum();
+                let near = (m - z)
+                    .length()
+                    .max((d.fcc[l] - z).length())
+                    .max((d.cc - z).length());
+                if near < clear || (restrict != Restriction::Unrestricted && !index.may_cross(&s, sel)) {
+                    f.add_tet(s, sign, &mut acc);
+                    continue;
+                }
                 match restrict {
                     Restriction::Unrestricted => f.add_tet(s, sign, &mut acc),
                     Restriction::PaperRule => {
-                        if sel.holds(d.cc_region) && sel.holds(d.fcc_region[l]) {
+                        let r_cc = if d.inside & (1 << 4) != 0 {
+                            mesh.region(t)
+                        } else {
+                            located_region(mesh, d.cc, t)
+                        };
+                        let r_fcc = if d.inside & (1 << l) != 0 {
+                            mesh.region(t)
+                        } else {
+                            located_region(mesh, d.fcc[l], t)
+                        };
+                        if sel.holds(r_cc) && sel.holds(r_fcc) {
                             f.add_tet(s, sign, &mut acc);
                         }
                     }
@@ -315,7 +357,7 @@ mod clip_tests {
                 .unwrap();
         }
         let mesh = d.into_mesh();
-        let duals = tet_duals(&mesh, Restriction::Clip);
+        let duals = tet_duals(&mesh);
         let sizing = SizingField::Constant(1.0);
         let mut sc = ClipScratch::default();
         let mut star = Vec::new();

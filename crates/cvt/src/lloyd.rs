@@ -20,7 +20,7 @@
 //! sum in a fixed order, the results collected in vertex order and reduced
 //! sequentially, so the output is bit-identical for any thread count.
 
-use crate::boundary::{decide, NearBoundary};
+use crate::boundary::{decide, BoundaryIndex, NearBoundary};
 use crate::cell::{cell_moments, tet_duals, CellScratch, RegionSel};
 use crate::quad::Moments;
 use crate::{Error, Restriction};
@@ -50,6 +50,11 @@ pub struct LloydConfig {
     pub boundary_distance: f64,
     /// Seed of the BRIO insertion order. Default `0x5EED`.
     pub seed: u64,
+    /// Also integrate the cells of the fixed (boundary) vertices, so that
+    /// [`IterationRecord::energy`] is the whole CCVT functional, which
+    /// Lloyd's iteration never increases. Off: `energy` holds only the
+    /// free cells' part and the iteration is faster. Default true.
+    pub full_energy: bool,
 }
 
 impl Default for LloydConfig {
@@ -61,6 +66,7 @@ impl Default for LloydConfig {
             restrict: Restriction::Clip,
             boundary_distance: 0.25,
             seed: 0x5EED,
+            full_energy: true,
         }
     }
 }
@@ -100,7 +106,8 @@ pub struct IterationRecord {
     pub iteration: usize,
     /// The normalised move `D` (module docs).
     pub d: f64,
-    /// The energy `F` over every vertex's restricted cell.
+    /// The energy `F` over every vertex's restricted cell (the free ones
+    /// only without [`LloydConfig::full_energy`]).
     pub energy: f64,
     /// The part of `F` over the free vertices' cells.
     pub energy_free: f64,
@@ -174,16 +181,18 @@ fn vertex_region(mesh: &TetMesh, v: VertId) -> u32 {
 /// The moments of `v`'s cell in `mesh` about `v` (restricted to `v`'s
 /// region for an interior vertex, to the whole domain for a boundary one).
 pub fn cell_moments_of(mesh: &TetMesh, v: VertId, sizing: &SizingField, cfg: &LloydConfig) -> Moments {
-    let duals = tet_duals(mesh, cfg.restrict);
+    let duals = tet_duals(mesh);
     let sel = if mesh.vert_kind(v) == VertKind::Interior {
         RegionSel::One(vertex_region(mesh, v))
     } else {
         RegionSel::Domain
     };
+    let index = BoundaryIndex::new(mesh);
     let mut scratch = CellScratch::default();
     cell_moments(
         mesh,
         &duals,
+        &index,
         v,
         sel,
         cfg.restrict,
@@ -217,6 +226,7 @@ pub fn lloyd(
         ));
     }
     let nb = boundary.num_points();
+    let index = BoundaryIndex::new(boundary);
     let mut mesh = initial.clone();
     let mut records = Vec::new();
     let mut total = DropCounts::default();
@@ -224,16 +234,13 @@ pub fn lloyd(
     let mut iterations = 0;
     while iterations < cfg.max_iters {
         let t0 = Instant::now();
-        let duals = tet_duals(&mesh, cfg.restrict);
+        let duals = tet_duals(&mesh);
         let n = mesh.num_points();
         let results: Vec<Option<VertexResult>> = (0..n as u32)
             .into_par_iter()
-            .map_init(
-                || (CellScratch::default(), Vec::new()),
-                |(scratch, visited), v| {
-                    vertex_step(&mesh, &duals, VertId(v), nb, sizing, cfg, scratch, visited)
-                },
-            )
+            .map_init(CellScratch::default, |scratch, v| {
+                vertex_step(&mesh, &duals, &index, VertId(v), nb, sizing, cfg, scratch)
+            })
             .collect();
         // Sequential reduction in vertex order.
         let mut rec = IterationRecord {
@@ -304,18 +311,21 @@ pub fn lloyd(
 fn vertex_step(
     mesh: &TetMesh,
     duals: &[crate::cell::TetDual],
+    index: &BoundaryIndex,
     v: VertId,
     nb: usize,
     sizing: &SizingField,
     cfg: &LloydConfig,
     scratch: &mut CellScratch,
-    visited: &mut Vec<TetId>,
 ) -> Option<VertexResult> {
     let start = mesh.vert_tet(v);
     if start == TetId::NONE {
         return None;
     }
     let free = v.idx() >= nb && mesh.vert_kind(v) == VertKind::Interior;
+    if !free && !cfg.full_energy {
+        return None;
+    }
     let region = vertex_region(mesh, v);
     let sel = if free {
         RegionSel::One(region)
@@ -325,6 +335,7 @@ fn vertex_step(
     let (moments, overflow) = cell_moments(
         mesh,
         duals,
+        index,
         v,
         sel,
         cfg.restrict,
@@ -351,7 +362,7 @@ fn vertex_step(
     out.h = sizing.eval(p);
     out.fate = match locate(mesh, c, start) {
         Location::Inside(t) if mesh.region(t) == region => {
-            match decide(mesh, c, t, cfg.boundary_distance * sizing.eval(c), visited) {
+            match decide(mesh, index, c, sel, cfg.boundary_distance * sizing.eval(c)) {
                 NearBoundary::Keep => Fate::Move(c),
                 NearBoundary::Drop => Fate::Drop(DROP_NEAR_FIXED),
                 NearBoundary::MoveBoundary { .. } => Fate::Drop(DROP_NEAR_MOVABLE),

@@ -272,3 +272,112 @@ fn bad_input_is_an_error() {
     let r = lloyd(&boundary, &small, &sizing, &LloydConfig::default(), &mut |_| {});
     assert!(matches!(r, Err(cvdt_cvt::Error::NotAnExtension { .. })));
 }
+
+/// The performance probe of issue 5 (about 27k tetrahedra): prints the
+/// per-iteration split with `--nocapture`; asserts only validity.
+#[test]
+fn perf_probe_27k_tets() {
+    let (boundary, initial) = cube_case(8, 4000, 21);
+    let sizing = SizingField::Constant(0.063);
+    for (restrict, full_energy) in [
+        (Restriction::Clip, true),
+        (Restriction::Clip, false),
+        (Restriction::PaperRule, false),
+    ] {
+        let c = LloydConfig {
+            full_energy,
+            ..cfg(restrict, 3)
+        };
+        let out = run(&boundary, &initial, &sizing, &c);
+        for r in &out.records {
+            println!(
+                "{restrict:?} full_energy {full_energy} it {} tets {} free {} centroids {:.1} ms rebuild {:.1} ms D {:.3e} F {:.6e} dropped {:?}",
+                r.iteration,
+                r.tets,
+                r.free_vertices,
+                r.centroid_seconds * 1e3,
+                r.rebuild_seconds * 1e3,
+                r.d,
+                r.energy,
+                r.dropped
+            );
+        }
+        assert!(out.records[0].tets > 20_000);
+    }
+}
+
+/// Two regions: the cube split at x = 1/2 by constrained faces of a
+/// 3×3×3 lattice (all lattice vertices fixed). Cells are restricted to
+/// their own region; the interface survives every rebuild.
+#[test]
+fn two_regions_keep_their_volumes_and_interface() {
+    let mut points = Vec::new();
+    for i in 0..3 {
+        for j in 0..3 {
+            for k in 0..3 {
+                points.push(DVec3::new(i as f64, j as f64, k as f64) * 0.5);
+            }
+        }
+    }
+    let (mut boundary, _) = Delaunay::from_points(&points).unwrap();
+    let tets: Vec<TetId> = boundary.live_tets().collect();
+    let centroid_x = |m: &TetMesh, t: TetId| m.tet(t).iter().map(|&v| m.point(v).x).sum::<f64>() / 4.0;
+    for &t in &tets {
+        let r = if boundary.is_hull(t) {
+            EXTERIOR
+        } else if centroid_x(&boundary, t) < 0.5 {
+            1
+        } else {
+            2
+        };
+        boundary.set_region(t, r);
+    }
+    for &t in &tets {
+        for i in 0..4 {
+            let n = boundary.adj(t, i).tet();
+            if boundary.region(t) != boundary.region(n) {
+                boundary.set_constrained(t, i, true);
+            }
+        }
+    }
+    for v in 0..boundary.num_points() {
+        boundary.set_vert_kind(VertId(v as u32), VertKind::Fixed);
+    }
+    let mut d = Delaunay::from_mesh(boundary.clone());
+    for p in random_points(200, 23, DVec3::splat(0.02), DVec3::splat(0.98)) {
+        if (p.x - 0.5).abs() > 0.01 {
+            assert!(matches!(
+                d.insert(p, VertKind::Interior, TetId::NONE),
+                Ok(Inserted::New(_))
+            ));
+        }
+    }
+    let initial = d.into_mesh();
+    let sizing = SizingField::Constant(0.15);
+    // Restricted cells of one region's free vertices stay in that region.
+    let c = cfg(Restriction::Clip, 1);
+    for v in boundary.num_points()..initial.num_points() {
+        let v = VertId(v as u32);
+        let m = cell_moments_of(&initial, v, &sizing, &c);
+        let side = initial.point(v).x < 0.5;
+        assert_eq!(m.centroid().unwrap().x < 0.5, side);
+    }
+    for restrict in [Restriction::Clip, Restriction::PaperRule] {
+        let out = run(&boundary, &initial, &sizing, &cfg(restrict, 10));
+        out.mesh.check(CheckOptions::delaunay()).unwrap();
+        for r in [1, 2] {
+            let vol: f64 = out
+                .mesh
+                .domain_tets()
+                .filter(|&t| out.mesh.region(t) == r)
+                .map(|t| out.mesh.volume(t))
+                .sum();
+            assert!((vol - 0.5).abs() < 1e-12, "region {r}: {vol}");
+        }
+        for t in out.mesh.domain_tets() {
+            let x = centroid_x(&out.mesh, t);
+            assert_eq!(out.mesh.region(t) == 1, x < 0.5, "{restrict:?}");
+        }
+        assert!(mean_quality(&out.mesh) > mean_quality(&initial));
+    }
+}

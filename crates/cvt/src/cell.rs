@@ -256,7 +256,11 @@ pub(crate) fn cell_moments(
                     .length()
                     .max((d.fcc[l] - z).length())
                     .max((d.cc - z).length());
-                if near < clear || (restrict != Restriction::Unrestricted && !index.may_cross(&s, sel)) {
+                let in_t = d.inside & (1 << 4) != 0 && d.inside & (1 << l) != 0 && sel.holds(mesh.region(t));
+                if in_t
+                    || near < clear
+                    || (restrict != Restriction::Unrestricted && !index.may_cross(&s, sel))
+                {
                     f.add_tet(s, sign, &mut acc);
                     continue;
                 }
@@ -278,10 +282,7 @@ pub(crate) fn cell_moments(
                         }
                     }
                     Restriction::Clip => {
-                        let whole = d.inside & (1 << 4) != 0 && d.inside & (1 << l) != 0;
-                        if whole && sel.holds(mesh.region(t)) {
-                            f.add_tet(s, sign, &mut acc);
-                        } else if !integrate_clipped(
+                        if !integrate_clipped(
                             mesh,
                             s,
                             sign,

@@ -112,11 +112,20 @@ pub(crate) fn integrate_clipped(
 ) -> bool {
     scratch.visited.clear();
     scratch.visited.push(start);
+    let lo = s[0].min(s[1]).min(s[2]).min(s[3]);
+    let hi = s[0].max(s[1]).max(s[2]).max(s[3]);
     let mut k = 0;
     while k < scratch.visited.len() {
         let t = scratch.visited[k];
         k += 1;
         if mesh.is_hull(t) {
+            continue;
+        }
+        let p = mesh.tet(t).map(|v| mesh.point(v));
+        if k > 1
+            && (p[0].min(p[1]).min(p[2]).min(p[3]).cmpgt(hi).any()
+                || p[0].max(p[1]).max(p[2]).max(p[3]).cmplt(lo).any())
+        {
             continue;
         }
         scratch.soup.clear();

@@ -168,9 +168,9 @@ impl Delaunay {
         }
         self.next_stamp();
         self.find_cavity(t0, v, p);
-        if self.cavity_constrained && !self.make_star_shaped(t0, p) {
+        if self.cavity_constrained && !self.cavity_is_star_shaped(p) {
             self.clear_marks();
-            return Err(Error::OnConstraint {
+            return Err(Error::Blocked {
                 point: p.to_array(),
                 tet: t0.0,
             });
@@ -244,65 +244,37 @@ impl Delaunay {
     }
 
     /// With constrained faces, the region reachable without crossing them
-    /// may hold both sides of a constrained face or faces that `p` does not
-    /// see: remove offending tetrahedra (never `t0`) until every boundary
-    /// face is strictly visible from `p`. Returns false if `t0` itself
-    /// cannot be kept (p lies on one of its constrained faces).
-    fn make_star_shaped(&mut self, t0: TetId, p: DVec3) -> bool {
+    /// may hold both sides of a constrained face, or have boundary faces
+    /// that `p` does not strictly see (p behind or on a constrained face
+    /// near a concave part of the surface). Such a cavity has no valid star
+    /// and shrinking it would leave non-Delaunay faces or a pinched
+    /// boundary, so the insertion is refused instead. Returns true when
+    /// every boundary face is strictly visible and no constrained face is
+    /// inside.
+    fn cavity_is_star_shaped(&self, p: DVec3) -> bool {
         let pa = p.to_array();
-        loop {
-            // Recompute the boundary from the cavity set.
-            self.boundary.clear();
-            let mut bad = Vec::new();
-            for &t in &self.cavity {
-                if self.mark[t.idx()] != IN {
+        for &t in &self.cavity {
+            for i in 0..4 {
+                let n = self.mesh.adj(t, i).tet();
+                if self.mark[n.idx()] == IN {
+                    if self.mesh.is_constrained(t, i) {
+                        return false;
+                    }
                     continue;
                 }
-                for i in 0..4 {
-                    let n = self.mesh.adj(t, i).tet();
-                    let inside = self.mark[n.idx()] == IN;
-                    if inside && !self.mesh.is_constrained(t, i) {
-                        continue;
-                    }
-                    if inside {
-                        // A constrained face inside the cavity: drop the side
-                        // that is not t0 (prefer the later one).
-                        bad.push(if n == t0 { t } else { n });
-                        continue;
-                    }
-                    self.boundary.push(TetFace::new(t, i));
-                    let verts = self.mesh.tet(t);
-                    let f = FACE_VERTS[i];
-                    let fv = [verts[f[0]], verts[f[1]], verts[f[2]]];
-                    if fv.iter().any(|w| w.is_infinite()) {
-                        continue;
-                    }
-                    if orient3d(self.mesh.p(fv[0]), self.mesh.p(fv[1]), self.mesh.p(fv[2]), &pa)
-                        != Sign::Positive
-                    {
-                        bad.push(t);
-                    }
+                let verts = self.mesh.tet(t);
+                let f = FACE_VERTS[i];
+                let fv = [verts[f[0]], verts[f[1]], verts[f[2]]];
+                if fv.iter().any(|w| w.is_infinite()) {
+                    continue;
                 }
-            }
-            if bad.is_empty() {
-                let mark = &self.mark;
-                let tested = &mut self.tested;
-                self.cavity.retain(|&t| {
-                    let keep = mark[t.idx()] == IN;
-                    if !keep {
-                        tested.push(t);
-                    }
-                    keep
-                });
-                return true;
-            }
-            for t in bad {
-                if t == t0 {
+                if orient3d(self.mesh.p(fv[0]), self.mesh.p(fv[1]), self.mesh.p(fv[2]), &pa) != Sign::Positive
+                {
                     return false;
                 }
-                self.mark[t.idx()] = OUT;
             }
         }
+        true
     }
 
     /// Replace the cavity by the star of `v` over its boundary faces.

@@ -43,9 +43,14 @@ pub enum Error {
     /// Every point lies in one plane.
     #[error("all points are coplanar: there is no tetrahedralization")]
     Coplanar,
-    /// The point lies exactly on a constrained face: split the face instead.
-    #[error("point {point:?} lies on a constrained face of tetrahedron {tet}")]
-    OnConstraint {
+    /// The point's conflict region is cut by constrained faces so that no
+    /// valid star exists (the point lies on a constrained face, or sees a
+    /// constrained face of its cavity from behind): the mesh is unchanged.
+    /// Split the face, move the point, or drop it.
+    #[error(
+        "point {point:?} cannot be inserted: constrained faces around tetrahedron {tet} block its cavity"
+    )]
+    Blocked {
         /// The point.
         point: [f64; 3],
         /// A tetrahedron with that face.

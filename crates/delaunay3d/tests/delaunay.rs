@@ -300,3 +300,96 @@ fn relabelled_build_equals_direct_insertion_on_a_lattice() {
     }
     same_as_direct_insertion(&pts);
 }
+
+/// Constrained insertion keeps every constrained face and leaves a valid
+/// mesh, refusing (not shrinking) blocked cavities. (The constrained faces
+/// here cage single tetrahedra, a set for which a constrained Delaunay
+/// tetrahedralization need not exist, so only validity is asserted; the
+/// pipeline's constraints are Delaunay faces and it inserts only points
+/// whose conflict region stays off them, see
+/// `TetMesh::conflict_crosses_constraint`.)
+/// Regression: shrinking a cavity could pinch its boundary and link the
+/// star wrongly (an inverted tetrahedron).
+#[test]
+fn constrained_faces_survive_insertion() {
+    use cvdt_tetmesh::VertKind;
+    let mut rng = Rng(777);
+    let pts: Vec<DVec3> = (0..400).map(|_| rng.point()).collect();
+    let (mut mesh, _) = Delaunay::from_points(&pts).unwrap();
+    // Constrain every face of a few finite tetrahedra.
+    let chosen: Vec<_> = mesh.finite_tets().step_by(97).take(8).collect();
+    let mut faces = Vec::new();
+    for &t in &chosen {
+        for i in 0..4 {
+            mesh.set_constrained(t, i, true);
+            let mut f = mesh.face_verts(t, i);
+            f.sort_unstable();
+            faces.push(f);
+        }
+    }
+    let mut d = Delaunay::from_mesh(mesh);
+    let (mut new, mut refused) = (0, 0);
+    for _ in 0..600 {
+        match d.insert(rng.point(), VertKind::Interior, cvdt_tetmesh::TetId::NONE) {
+            Ok(_) => new += 1,
+            Err(Error::Blocked { .. }) => refused += 1,
+            Err(e) => panic!("unexpected {e}"),
+        }
+    }
+    assert!(new > 500, "inserted {new}, refused {refused}");
+    let mesh = d.into_mesh();
+    mesh.check(CheckOptions::closed()).expect("valid mesh");
+    let mut kept = Vec::new();
+    for t in mesh.live_tets() {
+        for i in 0..4 {
+            if mesh.is_constrained(t, i) {
+                let mut f = mesh.face_verts(t, i);
+                f.sort_unstable();
+                kept.push(f);
+            }
+        }
+    }
+    for f in &faces {
+        assert!(kept.contains(f), "constrained face {f:?} lost");
+    }
+}
+
+/// Points whose conflict region stays off the constrained faces are
+/// inserted with exactly the Delaunay cavity: the mesh stays Delaunay.
+#[test]
+fn non_encroaching_points_keep_the_mesh_delaunay() {
+    use cvdt_tetmesh::VertKind;
+    let mut rng = Rng(4242);
+    let pts: Vec<DVec3> = (0..300).map(|_| rng.point()).collect();
+    let (mut mesh, _) = Delaunay::from_points(&pts).unwrap();
+    let chosen: Vec<_> = mesh.finite_tets().step_by(53).take(10).collect();
+    for &t in &chosen {
+        for i in 0..4 {
+            mesh.set_constrained(t, i, true);
+        }
+    }
+    let mut d = Delaunay::from_mesh(mesh);
+    let mut seen = Vec::new();
+    let (mut inserted, mut skipped) = (0, 0);
+    for _ in 0..500 {
+        let p = rng.point();
+        let loc = d.locate(p, cvdt_tetmesh::TetId::NONE);
+        let index = d.mesh().num_points() as u64;
+        if d.mesh()
+            .conflict_crosses_constraint(&p.to_array(), index, loc.tet(), &mut seen)
+        {
+            skipped += 1;
+            continue;
+        }
+        d.insert(p, VertKind::Interior, loc.tet())
+            .expect("a non-encroaching point inserts");
+        inserted += 1;
+    }
+    assert!(
+        inserted > 100 && skipped > 0,
+        "{inserted} inserted, {skipped} skipped"
+    );
+    d.mesh()
+        .check(CheckOptions::delaunay())
+        .expect("still exactly Delaunay");
+}

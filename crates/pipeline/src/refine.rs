@@ -3,7 +3,9 @@
 //! of the current mesh at spacing H (the edge divided so that consecutive
 //! points follow the sizes at its ends: a geometric progression from H(a)
 //! to H(b)), filtered so that no two points are closer than
-//! `filter · H` (a hashed grid), inserted by constrained Delaunay insertion
+//! `filter · H` (a hashed grid as a pre-filter, then exactly against the
+//! vertices of the candidate's Delaunay conflict region, which hold its
+//! nearest vertex), inserted by constrained Delaunay insertion
 //! (cavities never cross a recovered surface triangle) with the kernel of
 //! `cvdt-delaunay3d`; repeated until no point is generated.
 
@@ -12,6 +14,7 @@ use cvdt_tetmesh::{TetId, VertId, VertKind, EXTERIOR};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 /// Options of the interior refinement.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -50,39 +53,63 @@ pub struct RefineReport {
     pub rejected: usize,
 }
 
-/// A hashed grid of points with a fixed cell size, for the distance filter.
+/// A hashed grid of points with a fixed cell size: a cheap pre-filter of
+/// the candidates (only the 27 cells around a query are searched; the exact
+/// test against the mesh follows at insertion).
 struct Grid {
     cell: f64,
-    cells: HashMap<(i64, i64, i64), Vec<DVec3>>,
+    cells: HashMap<u64, Vec<DVec3>, BuildHasherDefault<CellHasher>>,
+}
+
+/// A multiplicative hasher for packed cell keys (no DoS concern here).
+#[derive(Default)]
+struct CellHasher(u64);
+
+impl Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x100_0000_01B3);
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (x ^ (x >> 29)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
 }
 
 impl Grid {
     fn new(cell: f64) -> Grid {
         Grid {
             cell,
-            cells: HashMap::new(),
+            cells: HashMap::default(),
         }
     }
 
-    fn key(&self, p: DVec3) -> (i64, i64, i64) {
+    fn coords(&self, p: DVec3) -> [i64; 3] {
         let q = (p / self.cell).floor();
-        (q.x as i64, q.y as i64, q.z as i64)
+        [q.x as i64, q.y as i64, q.z as i64]
+    }
+
+    fn key(c: [i64; 3]) -> u64 {
+        let m = (1u64 << 21) - 1;
+        ((c[0] as u64) & m) | (((c[1] as u64) & m) << 21) | (((c[2] as u64) & m) << 42)
     }
 
     fn insert(&mut self, p: DVec3) {
-        let k = self.key(p);
+        let k = Grid::key(self.coords(p));
         self.cells.entry(k).or_default().push(p);
     }
 
-    /// True if some point is closer than `r` to `p`.
-    fn any_within(&self, p: DVec3, r: f64) -> bool {
-        let (kx, ky, kz) = self.key(p);
-        let n = (r / self.cell).ceil() as i64;
+    /// True if some point of the 27 cells around `p` is closer than `r`.
+    fn any_near(&self, p: DVec3, r: f64) -> bool {
+        let c = self.coords(p);
         let r2 = r * r;
-        for x in kx - n..=kx + n {
-            for y in ky - n..=ky + n {
-                for z in kz - n..=kz + n {
-                    if let Some(v) = self.cells.get(&(x, y, z)) {
+        for x in -1..=1 {
+            for y in -1..=1 {
+                for z in -1..=1 {
+                    if let Some(v) = self.cells.get(&Grid::key([c[0] + x, c[1] + y, c[2] + z])) {
                         if v.iter().any(|q| (*q - p).length_squared() < r2) {
                             return true;
                         }
@@ -155,7 +182,7 @@ pub fn refine_interior(
             for t in edge_division(len, ha, hb) {
                 let p = pa + (pb - pa) * t;
                 let hp = h(p);
-                if !grid.any_within(p, cfg.filter * hp) {
+                if !grid.any_near(p, cfg.filter * hp) {
                     grid.insert(p);
                     candidates.push(p);
                 }
@@ -190,13 +217,26 @@ pub fn refine_interior(
                 report.rejected += 1;
                 continue;
             }
+            // The exact distance filter: p's nearest vertex is one of its
+            // Delaunay neighbours-to-be, the vertices of its conflict region.
+            let r2 = (cfg.filter * h(p)).powi(2);
+            let mesh = d.mesh();
+            let too_close = scratch.iter().any(|&t| {
+                mesh.tet(t)
+                    .iter()
+                    .any(|&w| !w.is_infinite() && (mesh.point(w) - p).length_squared() < r2)
+            });
+            if too_close {
+                report.rejected += 1;
+                continue;
+            }
             match d.insert(p, VertKind::Interior, loc.tet()) {
                 Ok(Inserted::New(v)) => {
                     hint = d.mesh().vert_tet(v);
                     size.push(h(p));
                     added += 1;
                 }
-                Ok(Inserted::Duplicate(_)) | Err(KernelError::OnConstraint { .. }) => report.rejected += 1,
+                Ok(Inserted::Duplicate(_)) | Err(KernelError::Blocked { .. }) => report.rejected += 1,
                 Err(_) => report.rejected += 1,
             }
         }

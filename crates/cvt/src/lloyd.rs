@@ -9,8 +9,8 @@
 //! ([`crate::boundary`]); (3) the paper's "reinsertion into the stored
 //! boundary tetrahedralization": `Delaunay::from_mesh(boundary.clone())`
 //! and constrained insertion of all new points in BRIO/Hilbert order; a
-//! point the kernel rejects (a duplicate, or exactly on a constrained face)
-//! is dropped and counted; (4) stop when
+//! point the kernel rejects (a duplicate, on a constrained face, or with its
+//! cavity blocked by constrained faces) is dropped and counted; (4) stop when
 //! `D = Σ_i |P_i - P_i,mc|^2 / (n · h̄^2)` is below `tol`, where `n` is the
 //! number of free vertices with a centre and `h̄` the mean of `H` at their
 //! current positions — `D` is the mean squared move in units of the local
@@ -36,8 +36,16 @@ use std::time::Instant;
 pub struct LloydConfig {
     /// Maximum number of iterations. Default 200.
     pub max_iters: usize,
-    /// Stop when `D` (see the module docs) falls below this. Default `1e-4`:
-    /// a mean move of 1% of `H`.
+    /// Stop when `D` (see the module docs) falls below this. Default `1e-5`
+    /// (an RMS move of about 0.3% of `H`). Measured on a unit cube (fixed
+    /// 5×5 grid per face, 800 random interior points, `H = 0.11`, Clip):
+    /// `D` = 1.7e-3 / 4.5e-4 / 1.3e-4 / 3.7e-5 / 9.2e-6 after 5 / 10 / 20 /
+    /// 40 / 80 iterations while the mean `Q` rose 0.62 / 0.65 / 0.67 / 0.69
+    /// / 0.70 (initial 0.46), so `1e-4` stops too early and `1e-5` is
+    /// reached after about 75 iterations. With [`Restriction::PaperRule`]
+    /// `D` stalls near 1.7e-2 on the same case (truncated cells make the
+    /// centres jump as the connectivity changes) and the run ends at
+    /// `max_iters`.
     pub tol: f64,
     /// `rho = H^-density_exponent`. Default 5 (§4.1).
     pub density_exponent: f64,
@@ -61,7 +69,7 @@ impl Default for LloydConfig {
     fn default() -> Self {
         LloydConfig {
             max_iters: 200,
-            tol: 1e-4,
+            tol: 1e-5,
             density_exponent: cvdt_sizing::DEFAULT_DENSITY_EXPONENT,
             restrict: Restriction::Clip,
             boundary_distance: 0.25,
@@ -383,8 +391,11 @@ fn rebuild(boundary: &TetMesh, points: &[DVec3], seed: u64) -> Result<(TetMesh, 
     for &i in &order {
         match d.insert(points[i as usize], VertKind::Interior, TetId::NONE) {
             Ok(Inserted::New(_)) => {}
-            Ok(Inserted::Duplicate(_)) | Err(cvdt_delaunay3d::Error::OnConstraint { .. }) => rejected += 1,
-            Err(e) => return Err(e.into()),
+            // A bad coordinate is a bug upstream; any other refusal (the
+            // point on a constrained face, or its cavity blocked by one)
+            // leaves the mesh unchanged and drops the point.
+            Err(e @ cvdt_delaunay3d::Error::Coordinate(_)) => return Err(e.into()),
+            Ok(Inserted::Duplicate(_)) | Err(_) => rejected += 1,
         }
     }
     Ok((d.into_mesh(), rejected))

@@ -15,6 +15,7 @@
 //! extension point for the projection/merge mode).
 
 use crate::cell::RegionSel;
+use cvdt_predicates::{orient3d, Sign};
 use cvdt_sizing::closest_point_on_triangle;
 use cvdt_tetmesh::{TetMesh, VertId, VertKind};
 use glam::DVec3;
@@ -221,33 +222,66 @@ impl BoundaryIndex {
         best
     }
 
-    /// True when the tetrahedron `s` may meet a face separating a region
-    /// `sel` holds from one it does not: a separating-axis test (the four
-    /// face normals of `s`, the triangle normal and the 18 edge–edge cross
-    /// products) against the indexed triangles near `s`. Touching counts as
-    /// meeting, and degenerate axes never separate, so "false" is safe: a
-    /// connected `s` holding a point of the region and meeting none of its
-    /// boundary lies in the region.
-    pub(crate) fn may_cross(&self, s: &[DVec3; 4], sel: RegionSel) -> bool {
+    /// How the tetrahedron `s` meets the faces separating a region `sel`
+    /// holds from one it does not (separating-axis test of each indexed
+    /// triangle near `s`: the four face normals of `s`, the triangle normal
+    /// and the 18 edge–edge cross products; touching counts as meeting and
+    /// degenerate axes never separate, so the answer errs towards
+    /// [`Crossing::Complex`]).
+    pub(crate) fn crossing(&self, s: &[DVec3; 4], sel: RegionSel) -> Crossing {
         let lo = s[0].min(s[1]).min(s[2]).min(s[3]);
         let hi = s[0].max(s[1]).max(s[2]).max(s[3]);
         if !(lo.is_finite() && hi.is_finite()) || (hi - lo).max_element() * self.inv_cell > 16.0 {
-            return true;
+            return Crossing::Complex;
         }
-        let mut meets = false;
+        let mut out = Crossing::None;
         self.for_near(lo, hi, sel, |k| {
-            if meets {
+            if out == Crossing::Complex {
                 return;
             }
             let t = &self.tris[k];
             let tlo = t[0].min(t[1]).min(t[2]);
             let thi = t[0].max(t[1]).max(t[2]);
-            if !(tlo.cmpgt(hi).any() || thi.cmplt(lo).any()) && tet_meets_triangle(s, t) {
-                meets = true;
+            if tlo.cmpgt(hi).any() || thi.cmplt(lo).any() || !tet_meets_triangle(s, t) {
+                return;
             }
+            out = match out {
+                Crossing::None => Crossing::Plane(*t),
+                Crossing::Plane(p) => {
+                    let on = |q: &DVec3| {
+                        orient3d(
+                            &p[0].to_array(),
+                            &p[1].to_array(),
+                            &p[2].to_array(),
+                            &q.to_array(),
+                        ) == Sign::Zero
+                    };
+                    if t.iter().all(on) {
+                        Crossing::Plane(p)
+                    } else {
+                        Crossing::Complex
+                    }
+                }
+                Crossing::Complex => Crossing::Complex,
+            };
         });
-        meets
+        out
     }
+}
+
+/// How a tetrahedron meets a region's boundary ([`BoundaryIndex::crossing`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Crossing {
+    /// It meets no boundary face: a connected set holding a point of the
+    /// region and no boundary point lies in the region.
+    None,
+    /// Every boundary face it meets lies in the plane of this triangle
+    /// (exact `orient3d`). Then the tetrahedron minus the plane has at most
+    /// two parts, each without boundary points: the part on the side of a
+    /// region point lies in the region, the other outside it.
+    Plane([DVec3; 3]),
+    /// Anything else.
+    Complex,
 }
 
 /// Separating-axis test between a tetrahedron and a triangle (closed sets).

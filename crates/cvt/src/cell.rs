@@ -39,11 +39,13 @@
 //! faces the decomposition is the dual of the mesh, not a true Voronoi
 //! cell, near those faces.
 
-use crate::boundary::BoundaryIndex;
+use crate::boundary::{BoundaryIndex, Crossing};
+use crate::clip::clip_soup;
 use crate::clip::{integrate_clipped, ClipScratch};
 use crate::quad::{Integrand, Moments};
 use crate::Restriction;
 use cvdt_delaunay3d::{locate, Location};
+use cvdt_predicates::{orient3d, Sign};
 use cvdt_sizing::SizingField;
 use cvdt_tetmesh::{TetId, TetMesh, VertId, EXTERIOR, FACE_VERTS};
 use glam::DVec3;
@@ -170,6 +172,7 @@ impl RegionSel {
 #[derive(Debug, Default)]
 pub(crate) struct CellScratch {
     tets: Vec<TetId>,
+    soup: Vec<[DVec3; 4]>,
     clip: ClipScratch,
 }
 
@@ -257,12 +260,43 @@ pub(crate) fn cell_moments(
                     .max((d.fcc[l] - z).length())
                     .max((d.cc - z).length());
                 let in_t = d.inside & (1 << 4) != 0 && d.inside & (1 << l) != 0 && sel.holds(mesh.region(t));
-                if in_t
-                    || near < clear
-                    || (restrict != Restriction::Unrestricted && !index.may_cross(&s, sel))
-                {
+                if in_t || near < clear {
                     f.add_tet(s, sign, &mut acc);
                     continue;
+                }
+                let crossing = if restrict == Restriction::Unrestricted {
+                    Crossing::None
+                } else {
+                    index.crossing(&s, sel)
+                };
+                match crossing {
+                    Crossing::None => {
+                        f.add_tet(s, sign, &mut acc);
+                        continue;
+                    }
+                    Crossing::Plane(p) => {
+                        let [a, b, c] = p.map(|q| q.to_array());
+                        let zs = orient3d(&a, &b, &c, &z.to_array());
+                        if zs != Sign::Zero {
+                            // Keep the side of `z` (the region side).
+                            let side = |q: DVec3| orient3d(&a, &b, &c, &q.to_array()) != zs.flip();
+                            if restrict == Restriction::PaperRule {
+                                if side(d.cc) && side(d.fcc[l]) {
+                                    f.add_tet(s, sign, &mut acc);
+                                }
+                            } else {
+                                let n = (p[1] - p[0]).cross(p[2] - p[0]);
+                                let n = if zs == Sign::Positive { n } else { -n };
+                                scratch.soup.clear();
+                                clip_soup(&[s], n, -n.dot(p[0]), &mut scratch.soup);
+                                for piece in &scratch.soup {
+                                    f.add_tet(*piece, sign, &mut acc);
+                                }
+                            }
+                            continue;
+                        }
+                    }
+                    Crossing::Complex => {}
                 }
                 match restrict {
                     Restriction::Unrestricted => f.add_tet(s, sign, &mut acc),

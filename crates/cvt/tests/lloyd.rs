@@ -286,7 +286,7 @@ fn perf_probe_27k_tets() {
     ] {
         let c = LloydConfig {
             full_energy,
-            ..cfg(restrict, 3)
+            ..cfg(restrict, 2)
         };
         let out = run(&boundary, &initial, &sizing, &c);
         for r in &out.records {

@@ -74,6 +74,9 @@ pub(crate) struct BoundaryIndex {
     verts: Vec<[VertId; 3]>,
     /// Regions on the two sides of each triangle.
     sides: Vec<(u32, u32)>,
+    /// Plane of each triangle: equal ids mean exactly coplanar triangles
+    /// (the converse may fail, which only costs a slower path).
+    plane: Vec<u32>,
     lo: DVec3,
     inv_cell: f64,
     dims: [usize; 3],
@@ -144,10 +147,12 @@ impl BoundaryIndex {
             cell_start[c + 1] += cell_start[c];
         }
         let cell_tris = pairs.into_iter().map(|(_, k)| k).collect();
+        let plane = plane_ids(&tris);
         BoundaryIndex {
             tris,
             verts,
             sides,
+            plane,
             lo,
             inv_cell,
             dims,
@@ -246,23 +251,9 @@ impl BoundaryIndex {
                 return;
             }
             out = match out {
-                Crossing::None => Crossing::Plane(*t),
-                Crossing::Plane(p) => {
-                    let on = |q: &DVec3| {
-                        orient3d(
-                            &p[0].to_array(),
-                            &p[1].to_array(),
-                            &p[2].to_array(),
-                            &q.to_array(),
-                        ) == Sign::Zero
-                    };
-                    if t.iter().all(on) {
-                        Crossing::Plane(p)
-                    } else {
-                        Crossing::Complex
-                    }
-                }
-                Crossing::Complex => Crossing::Complex,
+                Crossing::None => Crossing::Plane(*t, self.plane[k]),
+                Crossing::Plane(p, id) if id == self.plane[k] => Crossing::Plane(p, id),
+                _ => Crossing::Complex,
             };
         });
         out
@@ -276,12 +267,51 @@ pub(crate) enum Crossing {
     /// region and no boundary point lies in the region.
     None,
     /// Every boundary face it meets lies in the plane of this triangle
-    /// (exact `orient3d`). Then the tetrahedron minus the plane has at most
+    /// (same plane id, decided exactly when the index was built). Then the tetrahedron minus the plane has at most
     /// two parts, each without boundary points: the part on the side of a
     /// region point lies in the region, the other outside it.
-    Plane([DVec3; 3]),
+    Plane([DVec3; 3], u32),
     /// Anything else.
     Complex,
+}
+
+/// Group exactly coplanar triangles: candidates share a rounded
+/// normalised plane key, and join a group only if all three vertices are
+/// exactly (`orient3d` Zero) on the group's first triangle.
+fn plane_ids(tris: &[[DVec3; 3]]) -> Vec<u32> {
+    use std::collections::HashMap;
+    let mut groups: HashMap<[i64; 4], Vec<u32>> = HashMap::new();
+    let mut reps: Vec<usize> = Vec::new();
+    let mut ids = Vec::with_capacity(tris.len());
+    for (k, t) in tris.iter().enumerate() {
+        let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
+        // Orientation-free key: the sign makes the first non-zero component positive.
+        let n = if n.x < 0.0 || (n.x == 0.0 && (n.y < 0.0 || (n.y == 0.0 && n.z < 0.0))) {
+            -n
+        } else {
+            n
+        };
+        let q = |x: f64| (x * 1e6).round() as i64;
+        let key = [q(n.x), q(n.y), q(n.z), q(n.dot(t[0]))];
+        let list = groups.entry(key).or_default();
+        let found = list.iter().copied().find(|&g| {
+            let r = &tris[reps[g as usize]];
+            let (a, b, c) = (r[0].to_array(), r[1].to_array(), r[2].to_array());
+            t.iter()
+                .all(|p| orient3d(&a, &b, &c, &p.to_array()) == Sign::Zero)
+        });
+        let id = match found {
+            Some(g) => g,
+            None => {
+                reps.push(k);
+                let g = reps.len() as u32 - 1;
+                list.push(g);
+                g
+            }
+        };
+        ids.push(id);
+    }
+    ids
 }
 
 /// Separating-axis test between a tetrahedron and a triangle (closed sets).

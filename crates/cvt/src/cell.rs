@@ -274,7 +274,7 @@ pub(crate) fn cell_moments(
                         f.add_tet(s, sign, &mut acc);
                         continue;
                     }
-                    Crossing::Plane(p) => {
+                    Crossing::Plane(p, _) => {
                         let [a, b, c] = p.map(|q| q.to_array());
                         let zs = orient3d(&a, &b, &c, &z.to_array());
                         if zs != Sign::Zero {

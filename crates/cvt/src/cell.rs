@@ -202,6 +202,14 @@ pub(crate) fn cell_moments(
     // Fixed order (the search order from vert_tet is deterministic, but
     // sorting makes the sum independent of it).
     scratch.tets.sort_unstable();
+    // Is `z` on a face separating the selected regions from the others?
+    let z_on_boundary = scratch.tets.iter().any(|&t| {
+        let inside = sel.holds(mesh.region(t));
+        mesh.tet(t)
+            .iter()
+            .enumerate()
+            .any(|(i, &w)| w != v && inside != sel.holds(mesh.region(mesh.adj(t, i).tet())))
+    });
     // Clearance: no region boundary within `clear` of `z`, so every
     // sub-tetrahedron within that distance of `z` lies in the region.
     let clear = if restrict == Restriction::Unrestricted {
@@ -276,7 +284,17 @@ pub(crate) fn cell_moments(
                     }
                     Crossing::Plane(p, _) => {
                         let [a, b, c] = p.map(|q| q.to_array());
-                        let zs = orient3d(&a, &b, &c, &z.to_array());
+                        let mut zs = orient3d(&a, &b, &c, &z.to_array());
+                        if zs == Sign::Zero && z_on_boundary && sel.holds(mesh.region(t)) {
+                            // Every boundary face at `z` meets `s`, so lies in
+                            // the plane: near `z` the region is one side of
+                            // it, the side of the region tetrahedron `t`.
+                            zs = verts
+                                .iter()
+                                .map(|&w| orient3d(&a, &b, &c, mesh.p(w)))
+                                .find(|&o| o != Sign::Zero)
+                                .unwrap_or(Sign::Zero);
+                        }
                         if zs != Sign::Zero {
                             // Keep the side of `z` (the region side).
                             let side = |q: DVec3| orient3d(&a, &b, &c, &q.to_array()) != zs.flip();

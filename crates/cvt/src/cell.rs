@@ -11,28 +11,37 @@
 //! tetrahedra are skipped: their (unbounded) pieces lie beyond the hull
 //! face, outside every region.
 //!
-//! The restriction to the vertex's region ([`Restriction`]):
+//! The restriction to the vertex's region `R` ([`Restriction`]):
 //! * [`Restriction::PaperRule`]: a sub-tetrahedron is dropped when its face
-//!   circumcentre or its tetrahedron circumcentre is located (exact walk in
-//!   the current mesh) in a tetrahedron of another region, or outside the
-//!   hull (the vertex and the edge midpoint are always inside). This is
-//!   the paper's heuristic ("if any vertex of some tetrahedron is outside
-//!   the given domain, the contribution of this vertex is deleted").
-//! * [`Restriction::Clip`]: the exact restricted cell. A sub-tetrahedron
-//!   whose circumcentres lie in the closed tetrahedron it was built from
-//!   lies in that tetrahedron and is kept whole; any other is clipped
-//!   against the mesh ([`crate::clip`]).
+//!   circumcentre or its tetrahedron circumcentre lies outside `R` (in a
+//!   tetrahedron of another region, or outside the hull); the vertex and
+//!   the edge midpoint are always in `R`. This is the paper's heuristic
+//!   ("if any vertex of some tetrahedron is outside the given domain, the
+//!   contribution of this vertex is deleted"): parts of cells beyond the
+//!   boundary are kept when both circumcentres are inside, and parts inside
+//!   are lost when one is outside, so the cells do not tile the domain.
+//! * [`Restriction::Clip`]: the exact restricted cell `V ∩ R`, each signed
+//!   sub-tetrahedron `S` replaced by `S ∩ R`.
 //!
-//! Both rules first compute the vertex's clearance: the distance from the
-//! vertex to the nearest face between its region and another (a grid
-//! search over the boundary faces, bounded by the cell's reach). A sub-tetrahedron whose vertices
-//! are all closer to the vertex than that lies in the region (it is inside
-//! the ball) and is kept whole, so cells away from the boundary cost no
-//! point location and no clipping. Otherwise a sub-tetrahedron that meets
-//! no boundary face (separating-axis test against the indexed boundary
-//! triangles near it) lies in the region too, since it holds the vertex. The containment and clearance tests are
-//! floating point; they only choose between two computations of the same
-//! integral (Clip) or decide a heuristic (PaperRule).
+//! Both rules decide, cheapest test first, whether `S` lies in `R`:
+//! 1. both circumcentres lie in the closed tetrahedron `S` was built from
+//!    (then `S` is inside it);
+//! 2. every vertex of `S` is closer to the vertex than the vertex's
+//!    clearance, the distance to the nearest face of `R`'s boundary (grid
+//!    search of the boundary faces, [`crate::boundary::BoundaryIndex`]);
+//! 3. `S` meets no boundary face (separating-axis tests): a connected set
+//!    holding a point of `R` and no boundary point lies in `R`.
+//!
+//! Otherwise, when every boundary face `S` meets lies in one plane (exact
+//! plane ids), `R ∩ S` is the part of `S` on the region's side of that plane
+//! (the side of the vertex, or for a vertex on the boundary the side of its
+//! region tetrahedron): Clip clips `S` by the plane, PaperRule tests the
+//! circumcentres' sides with exact `orient3d`. In the remaining cases
+//! PaperRule locates the circumcentres (exact walk from the tetrahedron)
+//! and Clip clips `S` against every region tetrahedron it meets
+//! ([`crate::clip`]). Tests 1–3 are floating point; they choose between
+//! computations of the same integral, so a wrong answer costs a rounding
+//! error of the order of the sub-tetrahedron's volume times `1e-16`.
 //!
 //! The identity "cells tile space" needs the mesh to be Delaunay; in a
 //! constrained Delaunay mesh that is not Delaunay across some constrained
@@ -123,13 +132,60 @@ fn tet_dual(mesh: &TetMesh, t: TetId) -> TetDual {
     d
 }
 
-/// Dual geometry of every tetrahedron slot, in parallel (each slot is
-/// independent, so the result does not depend on the thread count).
-pub(crate) fn tet_duals(mesh: &TetMesh) -> Vec<TetDual> {
-    (0..mesh.num_tet_slots() as u32)
+/// Dual geometry of every tetrahedron slot, and the tetrahedra around
+/// every vertex (in increasing id order), computed once per iteration.
+#[derive(Debug, Default)]
+pub(crate) struct Duals {
+    tets: Vec<TetDual>,
+    star_start: Vec<u32>,
+    star: Vec<TetId>,
+}
+
+impl Duals {
+    fn star(&self, v: VertId) -> &[TetId] {
+        let i = v.idx();
+        if i + 1 >= self.star_start.len() {
+            return &[];
+        }
+        &self.star[self.star_start[i] as usize..self.star_start[i + 1] as usize]
+    }
+}
+
+/// [`Duals`] of `mesh`: the per-tetrahedron part in parallel (each slot is
+/// independent, so the result does not depend on the thread count), the
+/// vertex stars by a counting sort over the tetrahedra.
+pub(crate) fn tet_duals(mesh: &TetMesh) -> Duals {
+    let tets = (0..mesh.num_tet_slots() as u32)
         .into_par_iter()
         .map(|t| tet_dual(mesh, TetId(t)))
-        .collect()
+        .collect();
+    let n = mesh.num_points();
+    let mut star_start = vec![0u32; n + 1];
+    for t in mesh.live_tets() {
+        for w in mesh.tet(t) {
+            if !w.is_infinite() {
+                star_start[w.idx() + 1] += 1;
+            }
+        }
+    }
+    for i in 0..n {
+        star_start[i + 1] += star_start[i];
+    }
+    let mut fill = star_start.clone();
+    let mut star = vec![TetId::NONE; star_start[n] as usize];
+    for t in mesh.live_tets() {
+        for w in mesh.tet(t) {
+            if !w.is_infinite() {
+                star[fill[w.idx()] as usize] = t;
+                fill[w.idx()] += 1;
+            }
+        }
+    }
+    Duals {
+        tets,
+        star_start,
+        star,
+    }
 }
 
 /// Parity of the permutation `(i, j, k, l)` of `0..4`: +1 even, -1 odd.
@@ -180,7 +236,7 @@ pub(crate) struct CellScratch {
 /// clipping flood fill was cut short.
 pub(crate) fn cell_moments(
     mesh: &TetMesh,
-    duals: &[TetDual],
+    duals: &Duals,
     index: &BoundaryIndex,
     v: VertId,
     sel: RegionSel,
@@ -198,10 +254,9 @@ pub(crate) fn cell_moments(
     };
     let mut acc = Moments::default();
     let mut overflow = false;
-    mesh.tets_around_vertex(v, &mut scratch.tets);
-    // Fixed order (the search order from vert_tet is deterministic, but
-    // sorting makes the sum independent of it).
-    scratch.tets.sort_unstable();
+    // The star in increasing tetrahedron id: a fixed summation order.
+    scratch.tets.clear();
+    scratch.tets.extend_from_slice(duals.star(v));
     // Is `z` on a face separating the selected regions from the others?
     let z_on_boundary = scratch.tets.iter().any(|&t| {
         let inside = sel.holds(mesh.region(t));
@@ -221,7 +276,7 @@ pub(crate) fn cell_moments(
         let (mut reach, mut edge): (f64, f64) = (0.0, 0.0);
         for &t in &scratch.tets {
             if !mesh.is_hull(t) {
-                let d = &duals[t.idx()];
+                let d = &duals.tets[t.idx()];
                 reach = reach.max((d.cc - z).length());
                 for c in d.fcc {
                     reach = reach.max((c - z).length());
@@ -246,7 +301,7 @@ pub(crate) fn cell_moments(
         let Some(i) = mesh.local_index(t, v) else {
             continue;
         };
-        let d = &duals[t.idx()];
+        let d = &duals.tets[t.idx()];
         for j in 0..4 {
             if j == i {
                 continue;
@@ -418,7 +473,7 @@ mod clip_tests {
         let mut checked = 0;
         for t in mesh.finite_tets() {
             let verts = mesh.tet(t);
-            let dd = &duals[t.idx()];
+            let dd = &duals.tets[t.idx()];
             for (i, j, k) in (0..4).flat_map(|i| (0..4).flat_map(move |j| (0..4).map(move |k| (i, j, k)))) {
                 if i == j || j == k || i == k {
                     continue;

@@ -318,7 +318,7 @@ pub fn lloyd(
 /// Step 1–2 for one vertex: its cell, its centre and the §4.3 decision.
 fn vertex_step(
     mesh: &TetMesh,
-    duals: &[crate::cell::TetDual],
+    duals: &crate::cell::Duals,
     index: &BoundaryIndex,
     v: VertId,
     nb: usize,

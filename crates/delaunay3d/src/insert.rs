@@ -168,7 +168,7 @@ impl Delaunay {
         }
         self.next_stamp();
         self.find_cavity(t0, v, p);
-        if self.cavity_constrained && !self.cavity_is_star_shaped(p) {
+        if self.cavity_constrained && !(self.cavity_is_star_shaped(p) && self.star_is_delaunay(v, p)) {
             self.clear_marks();
             return Err(Error::Blocked {
                 point: p.to_array(),
@@ -271,6 +271,80 @@ impl Delaunay {
                 if orient3d(self.mesh.p(fv[0]), self.mesh.p(fv[1]), self.mesh.p(fv[2]), &pa) != Sign::Positive
                 {
                     return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// A cavity cut short by constrained faces (whose outer tetrahedra may
+    /// still be in conflict) can give a star that is not locally Delaunay
+    /// across a face between two new tetrahedra next to a constrained
+    /// boundary face — a 3D constrained Delaunay tetrahedralization need not
+    /// exist — and once the mesh is only constrained Delaunay, a cavity
+    /// tetrahedron's sphere may hold vertices hidden behind constraints.
+    /// So when the cavity touches a constrained face, test every face
+    /// between two new tetrahedra before changing anything: for every pair
+    /// of boundary faces sharing an edge, the apex of each must lie outside
+    /// the sphere of the other's new tetrahedron (exact, perturbed as the
+    /// rest of the kernel). Faces towards the outside are Delaunay by the
+    /// Bowyer–Watson lemma (the outer tetrahedron is not in conflict and
+    /// `p` strictly sees the face).
+    fn star_is_delaunay(&self, v: VertId, p: DVec3) -> bool {
+        let pa = p.to_array();
+        let index = if self.keys.is_empty() {
+            u64::from(v.0)
+        } else {
+            u64::from(self.keys[v.idx()])
+        };
+        let key = |w: VertId| -> u64 {
+            if self.keys.is_empty() {
+                u64::from(w.0)
+            } else {
+                u64::from(self.keys[w.idx()])
+            }
+        };
+        // The new tetrahedron on boundary face (t, i): t's vertices with
+        // vertex i replaced by p.
+        let faces: Vec<([VertId; 3], [VertId; 4], usize)> = self
+            .boundary
+            .iter()
+            .map(|bf| {
+                let (t, i) = (bf.tet(), bf.local());
+                let mut f = self.mesh.face_verts(t, i);
+                f.sort_unstable();
+                (f, self.mesh.tet(t), i)
+            })
+            .collect();
+        for (a, fa) in faces.iter().enumerate() {
+            if fa.0.iter().any(|w| w.is_infinite()) {
+                continue;
+            }
+            for fb in &faces[a + 1..] {
+                if fb.0.iter().any(|w| w.is_infinite()) {
+                    continue;
+                }
+                let shared = fa.0.iter().filter(|w| fb.0.contains(w)).count();
+                if shared != 2 {
+                    continue;
+                }
+                // Apexes: the vertex of each face not on the shared edge.
+                let apex_a = *fa.0.iter().find(|w| !fb.0.contains(w)).expect("apex");
+                let apex_b = *fb.0.iter().find(|w| !fa.0.contains(w)).expect("apex");
+                for (tet, i, apex) in [(fa.1, fa.2, apex_b), (fb.1, fb.2, apex_a)] {
+                    let pts: [&[f64; 3]; 4] =
+                        std::array::from_fn(|k| if k == i { &pa } else { self.mesh.p(tet[k]) });
+                    let ix: [u64; 4] = std::array::from_fn(|k| if k == i { index } else { key(tet[k]) });
+                    let s = cvdt_predicates::insphere_sos(
+                        Indexed::new(pts[0], ix[0]),
+                        Indexed::new(pts[1], ix[1]),
+                        Indexed::new(pts[2], ix[2]),
+                        Indexed::new(pts[3], ix[3]),
+                        Indexed::new(self.mesh.p(apex), key(apex)),
+                    );
+                    if s == Sign::Positive {
+                        return false;
+                    }
                 }
             }
         }

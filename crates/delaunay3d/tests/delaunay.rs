@@ -302,12 +302,9 @@ fn relabelled_build_equals_direct_insertion_on_a_lattice() {
 }
 
 /// Constrained insertion keeps every constrained face and leaves a valid
-/// mesh, refusing (not shrinking) blocked cavities. (The constrained faces
-/// here cage single tetrahedra, a set for which a constrained Delaunay
-/// tetrahedralization need not exist, so only validity is asserted; the
-/// pipeline's constraints are Delaunay faces and it inserts only points
-/// whose conflict region stays off them, see
-/// `TetMesh::conflict_crosses_constraint`.)
+/// constrained Delaunay mesh (locally Delaunay across every unconstrained
+/// face), refusing (not shrinking) cavities that have no valid or no
+/// Delaunay star.
 /// Regression: shrinking a cavity could pinch its boundary and link the
 /// star wrongly (an inverted tetrahedron).
 #[test]
@@ -338,7 +335,8 @@ fn constrained_faces_survive_insertion() {
     }
     assert!(new > 500, "inserted {new}, refused {refused}");
     let mesh = d.into_mesh();
-    mesh.check(CheckOptions::closed()).expect("valid mesh");
+    mesh.check(CheckOptions::delaunay())
+        .expect("constrained Delaunay");
     let mut kept = Vec::new();
     for t in mesh.live_tets() {
         for i in 0..4 {

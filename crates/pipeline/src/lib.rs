@@ -315,6 +315,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
     stats.set_seconds(t0.elapsed().as_secs_f64());
     stats.set_extra("steiner_points", steiner_points as f64);
     stats.set_extra("refine_rounds", report.rounds as f64);
+    stats.set_extra("refine_blocked", report.rejected_blocked as f64);
     let initial = StageResult {
         mesh: initial_mesh,
         stats,

@@ -9,7 +9,7 @@
 //! (cavities never cross a recovered surface triangle) with the kernel of
 //! `cvdt-delaunay3d`; repeated until no point is generated.
 
-use cvdt_delaunay3d::{sort::hilbert_sort, Delaunay, Error as KernelError, Inserted, Location};
+use cvdt_delaunay3d::{sort::hilbert_sort, Delaunay, Inserted, Location};
 use cvdt_tetmesh::{TetId, VertId, VertKind, EXTERIOR};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -48,9 +48,12 @@ pub struct RefineReport {
     pub rounds: usize,
     /// Interior points inserted.
     pub inserted: usize,
-    /// Candidates the kernel refused (on a constrained face, duplicate) or
-    /// that fell outside the domain.
-    pub rejected: usize,
+    /// Candidates outside the domain.
+    pub rejected_outside: usize,
+    /// Candidates closer than `filter · H` to a vertex.
+    pub rejected_close: usize,
+    /// Candidates the kernel refused (no valid, Delaunay constrained star).
+    pub rejected_blocked: usize,
 }
 
 /// A hashed grid of points with a fixed cell size: a cheap pre-filter of
@@ -203,20 +206,20 @@ pub fn refine_interior(
             // Only points inside the domain.
             let loc = d.locate(p, hint);
             let inside = matches!(loc, Location::Inside(t) if d.mesh().region(t) != EXTERIOR);
-            // Points whose conflict region would cross the surface are
-            // rejected (the encroachment rule of conforming Delaunay
-            // refinement): the mesh stays exactly Delaunay.
-            if !inside
-                || d.mesh().conflict_crosses_constraint(
-                    &p.to_array(),
-                    d.mesh().num_points() as u64,
-                    loc.tet(),
-                    &mut scratch,
-                )
-            {
-                report.rejected += 1;
+            if !inside {
+                report.rejected_outside += 1;
                 continue;
             }
+            // The conflict region (its vertices hold p's nearest vertex).
+            // Whether it reaches the surface does not matter: the kernel's
+            // constrained insertion refuses points without a valid,
+            // Delaunay star, so the mesh stays constrained Delaunay.
+            let _ = d.mesh().conflict_region(
+                &p.to_array(),
+                d.mesh().num_points() as u64,
+                loc.tet(),
+                &mut scratch,
+            );
             // The exact distance filter: p's nearest vertex is one of its
             // Delaunay neighbours-to-be, the vertices of its conflict region.
             let r2 = (cfg.filter * h(p)).powi(2);
@@ -227,7 +230,7 @@ pub fn refine_interior(
                     .any(|&w| !w.is_infinite() && (mesh.point(w) - p).length_squared() < r2)
             });
             if too_close {
-                report.rejected += 1;
+                report.rejected_close += 1;
                 continue;
             }
             match d.insert(p, VertKind::Interior, loc.tet()) {
@@ -236,8 +239,8 @@ pub fn refine_interior(
                     size.push(h(p));
                     added += 1;
                 }
-                Ok(Inserted::Duplicate(_)) | Err(KernelError::Blocked { .. }) => report.rejected += 1,
-                Err(_) => report.rejected += 1,
+                Ok(Inserted::Duplicate(_)) => report.rejected_close += 1,
+                Err(_) => report.rejected_blocked += 1,
             }
         }
         report.inserted += added;

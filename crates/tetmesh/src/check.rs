@@ -294,25 +294,21 @@ impl TetMesh {
         self.conflict_point(t, self.p(w), w.0 as u64)
     }
 
-    /// True when the Delaunay conflict region of point `p` (with
-    /// perturbation index `index`), grown from `start` (a tetrahedron in
-    /// conflict, e.g. one containing `p`), reaches across a constrained face.
-    /// Inserting such a point with a constrained insertion would leave a
-    /// mesh that is not Delaunay; conforming stages reject (or move) it.
-    /// Exact, with the same perturbed predicate as the kernel. `seen` is
-    /// scratch space. Cost: O(conflict region).
-    pub fn conflict_crosses_constraint(
-        &self,
-        p: &[f64; 3],
-        index: u64,
-        start: TetId,
-        seen: &mut Vec<TetId>,
-    ) -> bool {
-        seen.clear();
-        seen.push(start);
+    /// The conflict region of point `p` (with perturbation index `index`):
+    /// the tetrahedra in conflict with it reachable from `start` (a
+    /// tetrahedron in conflict, e.g. one containing `p`) without crossing a
+    /// constrained face, collected in `out` (cleared first). Returns true
+    /// when a tetrahedron across a constrained face of the region is also in
+    /// conflict, i.e. the unconstrained Delaunay cavity would cross the
+    /// surface. Exact, with the same perturbed predicate as the kernel.
+    /// Cost: O(region²) for the membership tests, regions being small.
+    pub fn conflict_region(&self, p: &[f64; 3], index: u64, start: TetId, out: &mut Vec<TetId>) -> bool {
+        out.clear();
+        out.push(start);
+        let mut crosses = false;
         let mut k = 0;
-        while k < seen.len() {
-            let t = seen[k];
+        while k < out.len() {
+            let t = out[k];
             k += 1;
             for i in 0..4 {
                 let n = self.adj(t, i);
@@ -320,18 +316,30 @@ impl TetMesh {
                     continue;
                 }
                 if self.is_constrained(t, i) {
-                    // Both sides of a constrained face in conflict.
-                    if self.conflict_point(n.tet(), p, index) == Sign::Positive {
-                        return true;
+                    if !crosses && self.conflict_point(n.tet(), p, index) == Sign::Positive {
+                        crosses = true;
                     }
                     continue;
                 }
-                if !seen.contains(&n.tet()) && self.conflict_point(n.tet(), p, index) == Sign::Positive {
-                    seen.push(n.tet());
+                if !out.contains(&n.tet()) && self.conflict_point(n.tet(), p, index) == Sign::Positive {
+                    out.push(n.tet());
                 }
             }
         }
-        false
+        crosses
+    }
+
+    /// True when the Delaunay conflict region of `p` reaches across a
+    /// constrained face (see [`TetMesh::conflict_region`]): inserting `p`
+    /// would need a constrained cavity. `seen` is scratch space.
+    pub fn conflict_crosses_constraint(
+        &self,
+        p: &[f64; 3],
+        index: u64,
+        start: TetId,
+        seen: &mut Vec<TetId>,
+    ) -> bool {
+        self.conflict_region(p, index, start, seen)
     }
 
     /// [`TetMesh::conflict`] for a point not (yet) in the mesh, perturbed with

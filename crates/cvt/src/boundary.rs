@@ -244,6 +244,10 @@ impl BoundaryIndex {
             if out == Crossing::Complex {
                 return;
             }
+            if matches!(out, Crossing::Plane(_, id) if id == self.plane[k]) {
+                // Same plane as a face already met: cannot change the answer.
+                return;
+            }
             let t = &self.tris[k];
             let tlo = t[0].min(t[1]).min(t[2]);
             let thi = t[0].max(t[1]).max(t[2]);

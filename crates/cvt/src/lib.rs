@@ -5,7 +5,11 @@
 //!   stored boundary tetrahedralization, with Voronoi cell mass centres
 //!   computed by the §4.2 (Figure 2) decomposition under `rho = H^-5`,
 //!   restricted to the vertex's region ([`Restriction`]), and the §4.3
-//!   boundary treatment in the fixed-boundary mode.
+//!   boundary treatment in the fixed-boundary mode. The projection/merge
+//!   mode of §4.3 is not applied: a candidate near a movable boundary
+//!   vertex yields [`NearBoundary::MoveBoundary`] internally and is dropped
+//!   (counted in [`DropCounts::near_movable`]); applying the move needs the
+//!   boundary tetrahedralization to be re-recovered upstream.
 //! * [`cell_moments_of`]: one vertex's cell moments, for tests and tools.
 //! * [`planar`]: the 2D CVDT.
 
@@ -21,14 +25,23 @@ pub use lloyd::{cell_moments_of, lloyd, DropCounts, IterationRecord, LloydConfig
 pub use quad::Moments;
 
 /// How a Voronoi cell that reaches past its region is restricted to it
-/// (§4.2; see the `cell` module documentation for the exact rules).
+/// (§4.2). The cell of a vertex is the signed sum of the Figure 2
+/// sub-tetrahedra `(z, edge midpoint, face circumcentre, tetrahedron
+/// circumcentre)`; a sub-tetrahedron lying in the region (decided by exact
+/// or conservative tests) is always kept whole.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Restriction {
-    /// The paper's rule: drop every sub-tetrahedron of the Figure 2
-    /// decomposition with a circumcentre located outside the region.
+    /// The paper's rule: a sub-tetrahedron is dropped whole when its face
+    /// circumcentre or its tetrahedron circumcentre lies outside the
+    /// vertex's region (located in the current mesh; outside the hull
+    /// counts as outside), kept whole otherwise. A heuristic: the cells
+    /// neither tile the domain nor stay inside it.
     PaperRule,
-    /// The exact restricted Voronoi cell: sub-tetrahedra clipped against
-    /// the region's tetrahedra.
+    /// The exact restricted Voronoi cell `V ∩ R`: sub-tetrahedra crossing
+    /// the region's boundary are clipped (by the one boundary plane they
+    /// cross, or against every region tetrahedron they meet). Exact up to
+    /// the rounding of the constructions; the cells of all vertices tile
+    /// the domain when the mesh is Delaunay.
     #[default]
     Clip,
     /// No restriction (the plain dual cell, possibly reaching outside).

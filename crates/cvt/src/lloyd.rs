@@ -4,7 +4,8 @@
 //! Voronoi cell under `rho = H^-exponent` ([`crate::cell`]), with the energy
 //! `F = Σ_i ∫_{V_i} rho |x - z_i|^2` of the current generators — every
 //! vertex of the mesh, fixed ones included, since the constrained CVT
-//! functional (Definition 3.2) sums over all generators; (2) §4.3: a centre
+//! functional (Definition 3.2) sums over all generators (only the free
+//! ones without [`LloydConfig::full_energy`]); (2) §4.3: a centre
 //! outside its vertex's region or near a fixed boundary vertex is dropped
 //! ([`crate::boundary`]); (3) the paper's "reinsertion into the stored
 //! boundary tetrahedralization": `Delaunay::from_mesh(boundary.clone())`

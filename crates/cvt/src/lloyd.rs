@@ -189,6 +189,8 @@ fn vertex_region(mesh: &TetMesh, v: VertId) -> u32 {
 
 /// The moments of `v`'s cell in `mesh` about `v` (restricted to `v`'s
 /// region for an interior vertex, to the whole domain for a boundary one).
+/// Builds the per-iteration dual data and boundary index each call (O(mesh)):
+/// for tests and tools, not loops.
 pub fn cell_moments_of(mesh: &TetMesh, v: VertId, sizing: &SizingField, cfg: &LloydConfig) -> Moments {
     let duals = tet_duals(mesh);
     let sel = if mesh.vert_kind(v) == VertKind::Interior {

@@ -6,16 +6,20 @@ use anyhow::{bail, Result};
 
 mod bench;
 mod fig1;
+mod snapshots;
+mod tables;
 
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("help") | None => {
-            println!("cargo xtask <task>\n\ntasks:\n  bench delaunay [--quick] [--no-compare]   kernel throughput and memory\n  fig1    planar CVDTs of Figure 1 -> docs/fig1-*.svg\n  help    this text");
+            println!("cargo xtask <task>\n\ntasks:\n  bench delaunay [--quick] [--no-compare]   kernel throughput and memory\n  fig1    planar CVDTs of Figure 1 -> docs/fig1-*.svg\n  tables [--quick]   Tables I-III of the paper -> docs/tables.md\n  snapshots          regenerate the insta snapshots and show what changed\n  help    this text");
             Ok(())
         }
         Some("bench") => bench::run(&args[1..]),
         Some("fig1") => fig1::run(),
+        Some("tables") => tables::run_tables(&args[1..]),
+        Some("snapshots") => snapshots::run(),
         Some(other) => bail!("unknown xtask `{other}`; run `cargo xtask help`"),
     }
 }

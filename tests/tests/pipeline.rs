@@ -1,0 +1,150 @@
+//! End-to-end properties of the pipeline on the project's fixtures: the
+//! initial mesh is exactly constrained Delaunay (the pipeline verifies every
+//! stage with `TetMesh::check`), conforms to the input surface (boundary
+//! faces tile the input area; region volumes equal the enclosed volumes),
+//! later stages keep validity and raise quality, and runs are deterministic.
+
+use cvdt_pipeline::{case, run, to_volume_mesh, Config, Input, Stage};
+use cvdt_sizing::SizingSpec;
+use cvdt_tetmesh::EXTERIOR;
+use glam::DVec3;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+fn fixture(name: &str) -> (Input, Config) {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../fixtures")
+        .join(name);
+    case::load(&p).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+fn signed_volume_of_surface(points: &[DVec3], tris: &[[u32; 3]]) -> f64 {
+    tris.iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| points[i as usize]);
+            a.dot(b.cross(c)) / 6.0
+        })
+        .sum()
+}
+
+fn area(points: &[DVec3], tris: &[[u32; 3]]) -> f64 {
+    tris.iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| points[i as usize]);
+            (b - a).cross(c - a).length() / 2.0
+        })
+        .sum()
+}
+
+/// Volume per region and the exported boundary area.
+fn measure(
+    outcome_mesh: &cvdt_tetmesh::TetMesh,
+    face_refs: &std::collections::HashMap<[cvdt_tetmesh::VertId; 3], i32>,
+) -> (BTreeMap<u32, f64>, f64) {
+    let mut vol = BTreeMap::new();
+    for t in outcome_mesh.domain_tets() {
+        *vol.entry(outcome_mesh.region(t)).or_insert(0.0) += outcome_mesh.volume(t);
+    }
+    let vm = to_volume_mesh(outcome_mesh, face_refs);
+    (vol, area(&vm.points, &vm.triangles))
+}
+
+#[test]
+fn cube_initial_mesh_conforms_and_matches_the_paper_count() {
+    let (input, mut config) = fixture("paper1_cube.ron");
+    config.until = Stage::Initial;
+    let out = run(&input, &config, &mut |_| {}).expect("meshing");
+    let (vol, bnd_area) = measure(&out.initial.mesh, &out.face_refs);
+    assert_eq!(vol.len(), 1);
+    assert!((vol[&1] - 1.0).abs() < 1e-9, "volume {}", vol[&1]);
+    let input_area = area(&input.points, &input.triangles);
+    assert!(
+        (bnd_area - input_area).abs() < 1e-9 * input_area,
+        "{bnd_area} vs {input_area}"
+    );
+    // Every boundary face of the export has a surface id (it is a subface
+    // of an input triangle).
+    let vm = to_volume_mesh(&out.initial.mesh, &out.face_refs);
+    assert!(vm.tri_refs.iter().all(|&r| r > 0));
+    let n = out.initial.stats.elements() as f64;
+    assert!((n - 7263.0).abs() < 0.25 * 7263.0, "{n} elements, paper 7263");
+}
+
+#[test]
+fn cavity_is_a_hole_and_inclusions_are_regions() {
+    // The shell: the cavity gets no tetrahedra.
+    let (input, mut config) = fixture("shell.ron");
+    config.until = Stage::Initial;
+    config.sizing = Some(SizingSpec::Constant(0.25));
+    let out = run(&input, &config, &mut |_| {}).expect("meshing shell");
+    let (vol, _) = measure(&out.initial.mesh, &out.face_refs);
+    let want = signed_volume_of_surface(&input.points, &input.triangles);
+    assert_eq!(vol.keys().copied().collect::<Vec<_>>(), vec![1]);
+    assert!((vol[&1] - want).abs() < 1e-9 * want, "{} vs {want}", vol[&1]);
+    // Nine inclusions: ten regions, total volume 1.
+    let (input, mut config) = fixture("paper3_inclusions.ron");
+    config.until = Stage::Initial;
+    config.sizing = Some(SizingSpec::Constant(0.15));
+    let out = run(&input, &config, &mut |_| {}).expect("meshing inclusions");
+    let (vol, _) = measure(&out.initial.mesh, &out.face_refs);
+    assert_eq!(vol.len(), 10);
+    let total: f64 = vol.values().sum();
+    assert!((total - 1.0).abs() < 1e-9, "{total}");
+    let inclusions = vol.values().filter(|&&v| (v - 0.002097).abs() < 1e-5).count();
+    assert_eq!(inclusions, 9, "{vol:?}");
+    assert!(out
+        .initial
+        .mesh
+        .domain_tets()
+        .all(|t| out.initial.mesh.region(t) != EXTERIOR));
+}
+
+#[test]
+fn all_stages_stay_valid_and_improve_quality() {
+    let (input, mut config) = fixture("torus.ron");
+    config.sizing = Some(SizingSpec::Constant(0.3));
+    config.lloyd.max_iters = 4;
+    config.baseline = true;
+    // run() verifies each stage with the exact checker (Delaunay for the
+    // initial and CCVDT meshes, combinatorics and orientation after flips).
+    let out = run(&input, &config, &mut |_| {}).expect("meshing torus");
+    let names: Vec<&str> = out.stages.iter().map(|(k, _)| *k).collect();
+    assert_eq!(names, ["ccvdt", "ccvdt_local", "local"]);
+    let q0 = out.initial.stats.q_avg();
+    let ccvdt = &out.stages[0].1.stats;
+    let ccvdt_local = &out.stages[1].1.stats;
+    assert!(ccvdt.q_avg() > q0, "CCVDT {} vs initial {q0}", ccvdt.q_avg());
+    assert!(ccvdt_local.q_min() >= ccvdt.q_min());
+    let want = signed_volume_of_surface(&input.points, &input.triangles);
+    for (k, s) in &out.stages {
+        let (vol, _) = measure(&s.mesh, &out.face_refs);
+        let v: f64 = vol.values().sum();
+        assert!((v - want).abs() < 1e-9 * want, "{k}: volume {v} vs {want}");
+    }
+}
+
+#[test]
+fn same_input_same_bytes_whatever_the_thread_count() {
+    let (input, mut config) = fixture("paper1_cube.ron");
+    config.sizing = Some(SizingSpec::Constant(0.2));
+    config.lloyd.max_iters = 4;
+    let run_in = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let out = run(&input, &config, &mut |_| {}).expect("meshing");
+            let (_, last) = out.final_stage();
+            let vm = to_volume_mesh(&last.mesh, &out.face_refs);
+            let mut bytes = Vec::new();
+            cvdt_io::medit::write_mesh_to(&mut bytes, &vm).unwrap();
+            bytes
+        })
+    };
+    let a = run_in(1);
+    let b = run_in(2);
+    let c = run_in(2);
+    assert!(!a.is_empty());
+    assert!(a == b && b == c, "output differs between runs or thread counts");
+}

@@ -107,7 +107,7 @@ impl Default for LloydOptions {
     fn default() -> Self {
         LloydOptions {
             max_iters: 200,
-            tol: 1e-4,
+            tol: 1e-5,
             density_exponent: cvdt_sizing::DEFAULT_DENSITY_EXPONENT,
             paper_rule: false,
         }

@@ -51,7 +51,7 @@ impl Default for RecoveryOptions {
     fn default() -> Self {
         RecoveryOptions {
             max_rounds: 200,
-            max_steiner_ratio: 4.0,
+            max_steiner_ratio: 50.0,
         }
     }
 }
@@ -122,6 +122,8 @@ struct State<'a> {
     scratch: Vec<TetId>,
     steiner_edge: usize,
     steiner_face: usize,
+    /// Give up beyond this many Steiner points.
+    limit: usize,
 }
 
 /// Recover every triangle of `surface` in the Delaunay tetrahedralization of
@@ -170,8 +172,9 @@ pub fn recover(surface: &Surface, opts: &RecoveryOptions) -> Result<Recovered, R
         scratch: Vec::new(),
         steiner_edge: 0,
         steiner_face: 0,
+        limit: (opts.max_steiner_ratio * points.len() as f64) as usize + 100,
     };
-    let limit = (opts.max_steiner_ratio * points.len() as f64) as usize + 100;
+    let limit = st.limit;
     let mut rounds = 0;
     let mut subfaces: Vec<Vec<[VertId; 3]>> = vec![Vec::new(); tris.len()];
     loop {
@@ -287,10 +290,35 @@ impl State<'_> {
             }
             any = true;
             for (e, a, b) in splits {
-                let m = (self.mesh().point(a) + self.mesh().point(b)) * 0.5;
+                let m = self.split_point(e, a, b);
                 self.insert_on_edge(e, m)?;
             }
+            if self.steiner_edge + self.steiner_face > self.limit {
+                return Ok(true);
+            }
         }
+    }
+
+    /// Where to split the subsegment `(a, b)` of input edge `e`: its
+    /// midpoint, except next to an endpoint of the input edge, where the
+    /// split is at a power-of-two distance from that endpoint (Ruppert's
+    /// and Shewchuk's concentric shells): subsegments of edges meeting at a
+    /// small angle then have equal lengths around the shared vertex and stop
+    /// encroaching on each other, so splitting terminates.
+    fn split_point(&self, e: u32, a: VertId, b: VertId) -> DVec3 {
+        let [u, w] = self.edges[e as usize];
+        let (pa, pb) = (self.mesh().point(a), self.mesh().point(b));
+        let a_end = a.0 == u || a.0 == w;
+        let b_end = b.0 == u || b.0 == w;
+        let (apex, other) = match (a_end, b_end) {
+            (true, false) => (pa, pb),
+            (false, true) => (pb, pa),
+            _ => return (pa + pb) * 0.5,
+        };
+        let len = (other - apex).length();
+        let shell = (len * 0.5).log2().round().exp2();
+        let t = (shell / len).clamp(0.25, 0.75);
+        apex + (other - apex) * t
     }
 
     fn insert_on_edge(&mut self, e: u32, p: DVec3) -> Result<(), RecoveryError> {
@@ -408,7 +436,7 @@ impl State<'_> {
                 let pb = frame.to_2d(self.mesh().point(w[1]));
                 let mid = (pa + pb) * 0.5;
                 if (cc - mid).length_squared() < (pb - pa).length_squared() * 0.25 {
-                    let m = (self.mesh().point(w[0]) + self.mesh().point(w[1])) * 0.5;
+                    let m = self.split_point(e, w[0], w[1]);
                     self.insert_on_edge(e, m)?;
                     return Ok(None);
                 }

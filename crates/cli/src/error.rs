@@ -34,11 +34,6 @@ impl CliError {
         CliError::BadInput(format!("{}: {defect}", path.display()))
     }
 
-    /// A subcommand that exists in the contract but is not built yet.
-    pub fn not_implemented(what: &str) -> CliError {
-        CliError::Internal(format!("{what} is not implemented yet"))
-    }
-
     /// The process exit status for this error.
     pub fn exit_status(&self) -> u8 {
         match self {
@@ -75,18 +70,15 @@ mod tests {
     fn exit_statuses_follow_the_contract() {
         assert_eq!(CliError::bad_input(Path::new("a.mesh"), "x").exit_status(), 1);
         assert_eq!(CliError::Usage("x".into()).exit_status(), 2);
-        assert_eq!(CliError::not_implemented("`cvdt mesh`").exit_status(), 3);
+        assert_eq!(CliError::Internal("x".into()).exit_status(), 3);
     }
 
     #[test]
     fn messages_name_the_file() {
         let e = CliError::bad_input(Path::new("dir/a.mesh"), "line 4: expected a number");
         assert_eq!(e.to_string(), "dir/a.mesh: line 4: expected a number");
-        let e = CliError::not_implemented("`cvdt mesh`");
-        assert_eq!(
-            e.to_string(),
-            "internal error: `cvdt mesh` is not implemented yet"
-        );
+        let e = CliError::Internal("the ccvdt mesh is invalid".into());
+        assert_eq!(e.to_string(), "internal error: the ccvdt mesh is invalid");
     }
 
     #[test]

@@ -152,7 +152,7 @@ pub enum Error {
     #[error("Lloyd iteration failed: {0}")]
     Lloyd(#[from] cvdt_cvt::Error),
     /// A stage produced an invalid mesh (a bug).
-    #[error("internal error: the {stage} mesh is invalid: {source}")]
+    #[error("the {stage} mesh is invalid (a bug in cvdt): {source}")]
     Invalid {
         /// The stage.
         stage: &'static str,

@@ -4,7 +4,6 @@
 //! with the arguments of DESIGN.md's command-line contract. Nothing is
 //! written to OUT or the stats file unless the whole run succeeded.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
@@ -13,6 +12,7 @@ use cvdt_pipeline::{
 };
 use cvdt_quality::Table;
 use cvdt_sizing::SizingSpec;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::error::CliError;
 
@@ -185,22 +185,44 @@ fn pipeline_error(input: &Path, e: PipelineError) -> CliError {
 
 /// Run the pipeline and write the outputs (all or nothing).
 fn mesh(input_path: &Path, input: &Input, config: &Config, args: &MeshArgs) -> Result<Outcome, CliError> {
-    let quiet = args.quiet || !std::io::stderr().is_terminal();
-    let mut progress = |p: Progress| {
-        if !quiet {
-            match p {
-                Progress::Stage(s) => eprintln!("cvdt: {s}..."),
-                Progress::Refine { inserted } => eprintln!("cvdt: {inserted} interior points"),
-                Progress::Lloyd { iteration, d, f } => {
-                    eprint!("\rcvdt: Lloyd iteration {iteration:4}  D = {d:.3e}  F = {f:.6e}   ");
-                }
+    let quiet = args.quiet;
+    // Progress on stderr (indicatif): a spinner per stage and a bar for the
+    // Lloyd iterations with D, F and the ETA; hidden with --quiet or when
+    // stderr is not a terminal.
+    let target = if quiet {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
+    };
+    let bar = ProgressBar::with_draw_target(None, target);
+    let lloyd_style = ProgressStyle::with_template("{prefix:>12} [{bar:30}] {pos}/{len} {msg} (ETA {eta})")
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> ");
+    let stage_style = ProgressStyle::with_template("{prefix:>12} {spinner} {msg}")
+        .unwrap_or_else(|_| ProgressStyle::default_spinner());
+    let max_iters = config.lloyd.max_iters as u64;
+    let mut progress = |p: Progress| match p {
+        Progress::Stage(s) => {
+            bar.set_style(stage_style.clone());
+            bar.set_prefix(s);
+            bar.set_message("");
+            bar.tick();
+        }
+        Progress::Refine { inserted } => bar.set_message(format!("{inserted} interior points")),
+        Progress::Lloyd { iteration, d, f } => {
+            if iteration == 1 {
+                bar.set_style(lloyd_style.clone());
+                bar.set_length(max_iters);
             }
+            bar.set_position(iteration as u64);
+            bar.set_message(format!("D = {d:.2e}  F = {f:.4e}"));
         }
     };
-    let outcome = pipeline::run(input, config, &mut progress).map_err(|e| pipeline_error(input_path, e))?;
-    if !quiet {
-        eprintln!();
-    }
+    let outcome = pipeline::run(input, config, &mut progress).map_err(|e| {
+        bar.finish_and_clear();
+        pipeline_error(input_path, e)
+    })?;
+    bar.finish_and_clear();
     let mut json = serde_json::Map::new();
     json.insert(
         "initial".into(),

@@ -290,13 +290,57 @@ impl Delaunay {
     /// rest of the kernel). Faces towards the outside are Delaunay by the
     /// Bowyer–Watson lemma (the outer tetrahedron is not in conflict and
     /// `p` strictly sees the face).
-    fn star_is_delaunay(&self, v: VertId, p: DVec3) -> bool {
+    fn star_is_delaunay(&mut self, v: VertId, p: DVec3) -> bool {
         let pa = p.to_array();
         let index = if self.keys.is_empty() {
             u64::from(v.0)
         } else {
             u64::from(self.keys[v.idx()])
         };
+        // Pairs of finite boundary faces sharing an edge: sort the
+        // (edge, face) list so that the faces of each edge are adjacent.
+        // Two distinct boundary faces share at most one edge (a triangle
+        // bounds at most one cavity tetrahedron), so every pair is met once.
+        let mut edges = std::mem::take(&mut self.star_edges);
+        edges.clear();
+        for (k, bf) in self.boundary.iter().enumerate() {
+            let f = self.mesh.face_verts(bf.tet(), bf.local());
+            if f.iter().any(|w| w.is_infinite()) {
+                continue;
+            }
+            for (a, b) in [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])] {
+                let (a, b) = (a.0.min(b.0), a.0.max(b.0));
+                edges.push(((u64::from(a) << 32) | u64::from(b), k as u32));
+            }
+        }
+        edges.sort_unstable();
+        let mut ok = true;
+        let mut g = 0;
+        'groups: while g < edges.len() {
+            let mut h = g + 1;
+            while h < edges.len() && edges[h].0 == edges[g].0 {
+                h += 1;
+            }
+            for x in g..h {
+                for y in x + 1..h {
+                    let fa = self.boundary[edges[x].1 as usize];
+                    let fb = self.boundary[edges[y].1 as usize];
+                    if !self.pair_is_delaunay(fa, fb, &pa, index) {
+                        ok = false;
+                        break 'groups;
+                    }
+                }
+            }
+            g = h;
+        }
+        self.star_edges = edges;
+        ok
+    }
+
+    /// For two cavity boundary faces sharing an edge: the apex of each lies
+    /// outside the sphere of the other's new tetrahedron (filtered, then
+    /// exact and perturbed).
+    fn pair_is_delaunay(&self, fa: TetFace, fb: TetFace, pa: &P3, index: u64) -> bool {
         let key = |w: VertId| -> u64 {
             if self.keys.is_empty() {
                 u64::from(w.0)
@@ -304,48 +348,30 @@ impl Delaunay {
                 u64::from(self.keys[w.idx()])
             }
         };
-        // The new tetrahedron on boundary face (t, i): t's vertices with
-        // vertex i replaced by p.
-        let faces: Vec<([VertId; 3], [VertId; 4], usize)> = self
-            .boundary
-            .iter()
-            .map(|bf| {
-                let (t, i) = (bf.tet(), bf.local());
-                let mut f = self.mesh.face_verts(t, i);
-                f.sort_unstable();
-                (f, self.mesh.tet(t), i)
-            })
-            .collect();
-        for (a, fa) in faces.iter().enumerate() {
-            if fa.0.iter().any(|w| w.is_infinite()) {
-                continue;
-            }
-            for fb in &faces[a + 1..] {
-                if fb.0.iter().any(|w| w.is_infinite()) {
-                    continue;
-                }
-                let shared = fa.0.iter().filter(|w| fb.0.contains(w)).count();
-                if shared != 2 {
-                    continue;
-                }
-                // Apexes: the vertex of each face not on the shared edge.
-                let apex_a = *fa.0.iter().find(|w| !fb.0.contains(w)).expect("apex");
-                let apex_b = *fb.0.iter().find(|w| !fa.0.contains(w)).expect("apex");
-                for (tet, i, apex) in [(fa.1, fa.2, apex_b), (fb.1, fb.2, apex_a)] {
-                    let pts: [&[f64; 3]; 4] =
-                        std::array::from_fn(|k| if k == i { &pa } else { self.mesh.p(tet[k]) });
+        let va = self.mesh.face_verts(fa.tet(), fa.local());
+        let vb = self.mesh.face_verts(fb.tet(), fb.local());
+        // Apexes: the vertex of each face not on the shared edge.
+        let apex_a = *va.iter().find(|w| !vb.contains(w)).expect("apex");
+        let apex_b = *vb.iter().find(|w| !va.contains(w)).expect("apex");
+        for (bf, apex) in [(fa, apex_b), (fb, apex_a)] {
+            let (tet, i) = (self.mesh.tet(bf.tet()), bf.local());
+            let pts: [&[f64; 3]; 4] = std::array::from_fn(|k| if k == i { pa } else { self.mesh.p(tet[k]) });
+            let e = self.mesh.p(apex);
+            let s = match insphere_filter(pts[0], pts[1], pts[2], pts[3], e) {
+                Some(s) => s,
+                None => {
                     let ix: [u64; 4] = std::array::from_fn(|k| if k == i { index } else { key(tet[k]) });
-                    let s = cvdt_predicates::insphere_sos(
+                    insphere_sos(
                         Indexed::new(pts[0], ix[0]),
                         Indexed::new(pts[1], ix[1]),
                         Indexed::new(pts[2], ix[2]),
                         Indexed::new(pts[3], ix[3]),
-                        Indexed::new(self.mesh.p(apex), key(apex)),
-                    );
-                    if s == Sign::Positive {
-                        return false;
-                    }
+                        Indexed::new(e, key(apex)),
+                    )
                 }
+            };
+            if s == Sign::Positive {
+                return false;
             }
         }
         true

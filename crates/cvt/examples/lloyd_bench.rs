@@ -97,7 +97,7 @@ fn main() {
         ..LloydConfig::default()
     };
     let (mut sc, mut sr) = (0.0, 0.0);
-    let out = lloyd(&boundary, &initial, &sizing, &cfg, &mut |r| {
+    let out = lloyd(&boundary, &initial, &sizing, &cfg, &mut |r, _| {
         println!(
             "it {} tets {} centroids {:.2} ms rebuild {:.2} ms total {:.2} ms F {:.9e}",
             r.iteration,

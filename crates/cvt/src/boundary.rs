@@ -5,14 +5,12 @@
 //! projected onto the nearest boundary face (the closest point on the
 //! triangles of the mesh boundary, found by a local breadth-first search
 //! over the tetrahedra within that distance); `B`, the vertex of that face
-//! nearest to the projection, decides. If `B` is
-//! [`VertKind::Fixed`] (every surface vertex in the fixed-boundary mode) the
-//! candidate is deleted. Otherwise the paper moves `B` to the projection of
-//! the midpoint of `B` and the projection; that needs the boundary
-//! tetrahedralization to be re-recovered, which this crate does not own, so
-//! the decision [`NearBoundary::MoveBoundary`] is returned to the driver,
-//! which currently deletes the candidate and counts it separately (the
-//! extension point for the projection/merge mode).
+//! nearest to the projection, decides. If `B` is fixed (the driver's
+//! `movable` test: every vertex in the fixed-boundary mode, corners,
+//! Steiner points, curved parts) the candidate is deleted. Otherwise the
+//! decision [`NearBoundary::MoveBoundary`] goes back to the driver, which
+//! moves `B` to the projection of the midpoint of `B` and the projection
+//! and re-recovers the boundary ([`crate::surface_move`]).
 
 use crate::cell::RegionSel;
 use cvdt_predicates::{orient3d, Sign};
@@ -28,7 +26,7 @@ pub enum NearBoundary {
     /// Delete the candidate: the nearest boundary vertex is fixed.
     Drop,
     /// Delete the candidate and move the (movable) boundary vertex `vertex`
-    /// towards `projection` (§4.3 projection and merging; not applied yet).
+    /// towards `projection` (§4.3 projection and merging).
     MoveBoundary {
         /// The boundary vertex `B`.
         vertex: VertId,
@@ -39,19 +37,26 @@ pub enum NearBoundary {
 
 /// The §4.3 decision for a candidate `c` inside region `sel`: the nearest
 /// point of the region's boundary within `radius` ([`BoundaryIndex`]), and
-/// `B`, the vertex of that boundary face nearest to it.
+/// `B`, the vertex of that boundary face nearest to it. `movable(B)`
+/// overrides the vertex kind when given.
 pub(crate) fn decide(
     mesh: &TetMesh,
     index: &BoundaryIndex,
     c: DVec3,
     sel: RegionSel,
     radius: f64,
+    movable: Option<&(dyn Fn(VertId) -> bool + Sync)>,
 ) -> NearBoundary {
     if radius <= 0.0 {
         return NearBoundary::Keep;
     }
     match index.nearest(c, sel, radius) {
         None => NearBoundary::Keep,
+        Some((q, b)) if movable.is_some_and(|m| m(b)) => NearBoundary::MoveBoundary {
+            vertex: b,
+            projection: q,
+        },
+        Some(_) if movable.is_some() => NearBoundary::Drop,
         Some((q, b)) => match mesh.vert_kind(b) {
             VertKind::Fixed | VertKind::Interior => NearBoundary::Drop,
             VertKind::FeatureEdge | VertKind::Surface(_) => NearBoundary::MoveBoundary {

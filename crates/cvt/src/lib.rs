@@ -5,11 +5,11 @@
 //!   stored boundary tetrahedralization, with Voronoi cell mass centres
 //!   computed by the §4.2 (Figure 2) decomposition under `rho = H^-5`,
 //!   restricted to the vertex's region ([`Restriction`]), and the §4.3
-//!   boundary treatment in the fixed-boundary mode. The projection/merge
-//!   mode of §4.3 is not applied: a candidate near a movable boundary
-//!   vertex yields [`NearBoundary::MoveBoundary`] internally and is dropped
-//!   (counted in [`DropCounts::near_movable`]); applying the move needs the
-//!   boundary tetrahedralization to be re-recovered upstream.
+//!   boundary treatment: candidates outside or near a fixed boundary
+//!   vertex are dropped; near a movable one (given the input surface,
+//!   [`Boundary::surface`]) the boundary vertex moves by projection/merge
+//!   within its planar patch or along its straight feature line and the
+//!   boundary tetrahedralization is re-recovered ([`Mobility`]).
 //! * [`cell_moments_of`]: one vertex's cell moments, for tests and tools.
 //! * [`planar`]: the 2D CVDT.
 
@@ -19,10 +19,14 @@ mod clip;
 mod lloyd;
 pub mod planar;
 mod quad;
+mod surface_move;
 
 pub use boundary::NearBoundary;
-pub use lloyd::{cell_moments_of, lloyd, DropCounts, IterationRecord, LloydConfig, LloydOutcome};
+pub use lloyd::{
+    cell_moments_of, lloyd, Boundary, DropCounts, IterationRecord, LloydConfig, LloydOutcome, SurfaceInput,
+};
 pub use quad::Moments;
+pub use surface_move::Mobility;
 
 /// How a Voronoi cell that reaches past its region is restricted to it
 /// (§4.2). The cell of a vertex is the signed sum of the Figure 2

@@ -7,7 +7,12 @@
 //! functional (Definition 3.2) sums over all generators (only the free
 //! ones without [`LloydConfig::full_energy`]); (2) §4.3: a centre
 //! outside its vertex's region or near a fixed boundary vertex is dropped
-//! ([`crate::boundary`]); (3) the paper's "reinsertion into the stored
+//! ([`crate::boundary`]); a centre near a movable boundary vertex `B` is
+//! dropped too and `B` moves by projection/merge within its planar patch
+//! or along its straight feature line, after which the boundary
+//! tetrahedralization is rebuilt from the moved surface
+//! ([`crate::surface_move`]; needs [`Boundary::surface`], off with
+//! [`LloydConfig::fixed_boundary`]); (3) the paper's "reinsertion into the stored
 //! boundary tetrahedralization": `Delaunay::from_mesh(boundary.clone())`
 //! and constrained insertion of all new points in BRIO/Hilbert order; a
 //! point the kernel rejects (a duplicate, on a constrained face, or with its
@@ -24,13 +29,49 @@
 use crate::boundary::{decide, BoundaryIndex, NearBoundary};
 use crate::cell::{cell_moments, tet_duals, CellScratch, RegionSel};
 use crate::quad::Moments;
+use crate::surface_move::{Mobility, SurfaceState};
 use crate::{Error, Restriction};
+use cvdt_boundary_recovery::surface::{Surface, SurfaceOptions};
+use cvdt_boundary_recovery::RecoveryOptions;
 use cvdt_delaunay3d::{locate, sort::brio_order, Delaunay, Inserted, Location};
 use cvdt_sizing::SizingField;
 use cvdt_tetmesh::{TetId, TetMesh, VertId, VertKind, EXTERIOR};
 use glam::DVec3;
 use rayon::prelude::*;
+use std::collections::HashMap;
 use std::time::Instant;
+
+/// The boundary the iteration works on: the conforming boundary
+/// tetrahedralization, and optionally the input surface it was recovered
+/// from (needed for the §4.3 projection/merge moves; without it the
+/// boundary is fixed).
+#[derive(Clone, Copy, Debug)]
+pub struct Boundary<'a> {
+    /// The boundary tetrahedralization (constrained faces, regions set);
+    /// with a surface, its first vertices are the surface points, in order
+    /// (as `cvdt_boundary_recovery::recover` numbers them).
+    pub mesh: &'a TetMesh,
+    /// The input surface, to move boundary vertices on.
+    pub surface: Option<SurfaceInput<'a>>,
+}
+
+/// The input surface and the options to re-validate and re-recover it with
+/// after boundary vertices moved.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceInput<'a> {
+    /// The validated input surface `mesh` was recovered from.
+    pub surface: &'a Surface,
+    /// The options it was validated with.
+    pub options: &'a SurfaceOptions,
+    /// The options it was recovered with.
+    pub recovery: &'a RecoveryOptions,
+}
+
+impl<'a> From<&'a TetMesh> for Boundary<'a> {
+    fn from(mesh: &'a TetMesh) -> Self {
+        Boundary { mesh, surface: None }
+    }
+}
 
 /// Options of [`lloyd`].
 #[derive(Clone, Debug, PartialEq)]
@@ -64,6 +105,17 @@ pub struct LloydConfig {
     /// Lloyd's iteration never increases. Off: `energy` holds only the
     /// free cells' part and the iteration is faster. Default true.
     pub full_energy: bool,
+    /// Keep every surface vertex where it is (the paper's first run of
+    /// Example 2): a centre near the boundary is always dropped. Default
+    /// false: §4.3 projection/merge within planar patches and along
+    /// straight feature lines (when [`Boundary::surface`] is given).
+    pub fixed_boundary: bool,
+    /// A moved boundary vertex keeps every triangle around it at least
+    /// this high, in units of `h = min(H, mean link edge)`. Default 0.2.
+    pub move_clearance: f64,
+    /// A moved boundary vertex stays at least this far from its surface
+    /// neighbours, in units of `h`. Default 0.3.
+    pub move_separation: f64,
 }
 
 impl Default for LloydConfig {
@@ -76,6 +128,9 @@ impl Default for LloydConfig {
             boundary_distance: 0.25,
             seed: 0x5EED,
             full_energy: true,
+            fixed_boundary: false,
+            move_clearance: 0.2,
+            move_separation: 0.3,
         }
     }
 }
@@ -87,8 +142,9 @@ pub struct DropCounts {
     pub outside: usize,
     /// The mass centre lay near the boundary, next to a fixed vertex.
     pub near_fixed: usize,
-    /// The mass centre lay near a movable boundary vertex; the §4.3
-    /// projection/merge move is not implemented, so it was dropped too.
+    /// The mass centre lay near a movable boundary vertex: it was projected
+    /// and dropped, the vertex moved (§4.3 projection/merge) unless the
+    /// move was refused ([`IterationRecord::moves_refused`]).
     pub near_movable: usize,
     /// The kernel rejected the point (duplicate or on a constrained face).
     pub rejected: usize,
@@ -134,6 +190,18 @@ pub struct IterationRecord {
     pub centroid_seconds: f64,
     /// Seconds spent rebuilding the constrained Delaunay mesh.
     pub rebuild_seconds: f64,
+    /// Candidates projected onto the surface next to a movable vertex
+    /// (each is also counted in `dropped.near_movable`).
+    pub projected: usize,
+    /// Boundary vertices moved by projection/merge.
+    pub boundary_moved: usize,
+    /// Projection/merge moves refused (no room in the vertex's star, a
+    /// neighbour moved already, the vertex moved already, or the rebuilt
+    /// surface failed validation or recovery and the moves were undone).
+    pub moves_refused: usize,
+    /// Seconds spent moving boundary vertices and re-recovering the
+    /// boundary.
+    pub boundary_seconds: f64,
 }
 
 /// The result of [`lloyd`].
@@ -149,6 +217,18 @@ pub struct LloydOutcome {
     pub converged: bool,
     /// Drops over all iterations.
     pub dropped: DropCounts,
+    /// Boundary vertex moves over all iterations.
+    pub boundary_moved: usize,
+    /// The final boundary tetrahedralization (the input one unless
+    /// boundary vertices moved); its vertices are the first of `mesh`.
+    pub boundary: TetMesh,
+    /// After boundary moves: the surface id of every boundary face of
+    /// `mesh` (sorted vertex triple). `None`: the boundary faces are those
+    /// of the input boundary mesh.
+    pub face_refs: Option<HashMap<[VertId; 3], i32>>,
+    /// The surface points at the end (moved ones included), when a surface
+    /// was given.
+    pub surface_points: Option<Vec<DVec3>>,
 }
 
 /// What happens to one vertex this iteration.
@@ -162,11 +242,12 @@ enum Fate {
     Stay,
     /// Drop, with the cause.
     Drop(u8),
+    /// Drop, and move the boundary vertex `b` towards `q` (§4.3).
+    Project(VertId, DVec3),
 }
 
 const DROP_OUTSIDE: u8 = 0;
 const DROP_NEAR_FIXED: u8 = 1;
-const DROP_NEAR_MOVABLE: u8 = 2;
 
 struct VertexResult {
     moments: Moments,
@@ -215,44 +296,91 @@ pub fn cell_moments_of(mesh: &TetMesh, v: VertId, sizing: &SizingField, cfg: &Ll
 }
 
 /// Run the constrained Lloyd iteration from `initial` (the boundary mesh
-/// `boundary` plus interior vertices, boundary vertex ids shared), calling
-/// `progress` after every iteration. See the module documentation.
-pub fn lloyd(
-    boundary: &TetMesh,
+/// plus interior vertices, boundary vertex ids shared), calling
+/// `progress` with each iteration's record and resulting mesh. See the
+/// module documentation.
+pub fn lloyd<'a>(
+    boundary: impl Into<Boundary<'a>>,
     initial: &TetMesh,
     sizing: &SizingField,
     cfg: &LloydConfig,
-    progress: &mut dyn FnMut(&IterationRecord),
+    progress: &mut dyn FnMut(&IterationRecord, &TetMesh),
 ) -> Result<LloydOutcome, Error> {
-    if initial.num_points() < boundary.num_points() {
+    let input: Boundary<'a> = boundary.into();
+    if initial.num_points() < input.mesh.num_points() {
         return Err(Error::NotAnExtension {
-            boundary: boundary.num_points(),
+            boundary: input.mesh.num_points(),
             initial: initial.num_points(),
         });
     }
     let non_negative = |x: f64| x >= 0.0 && x.is_finite();
-    if !non_negative(cfg.tol) || !cfg.density_exponent.is_finite() || !non_negative(cfg.boundary_distance) {
+    if !non_negative(cfg.tol)
+        || !cfg.density_exponent.is_finite()
+        || !non_negative(cfg.boundary_distance)
+        || !non_negative(cfg.move_clearance)
+        || !non_negative(cfg.move_separation)
+    {
         return Err(Error::Config(
-            "tol and boundary_distance must be >= 0, the exponent finite",
+            "tol, boundary_distance and the move margins must be >= 0, the exponent finite",
         ));
     }
-    let nb = boundary.num_points();
-    let index = BoundaryIndex::new(boundary);
+    let mut state = match input.surface {
+        Some(s) if !cfg.fixed_boundary => {
+            let pts = s.surface.points();
+            if input.mesh.num_points() < pts.len()
+                || pts
+                    .iter()
+                    .enumerate()
+                    .any(|(v, p)| input.mesh.point(VertId(v as u32)) != *p)
+            {
+                return Err(Error::Config(
+                    "the boundary mesh does not start with the surface points",
+                ));
+            }
+            Some(SurfaceState::new(
+                s.surface,
+                s.options.clone(),
+                s.recovery.clone(),
+                false,
+            ))
+        }
+        _ => None,
+    };
+    let mut bmesh = input.mesh.clone();
+    let mut face_refs = None;
+    let mut nb = bmesh.num_points();
+    let mut index = BoundaryIndex::new(&bmesh);
     let mut mesh = initial.clone();
     let mut records = Vec::new();
     let mut total = DropCounts::default();
+    let mut boundary_moved = 0;
     let mut converged = false;
     let mut iterations = 0;
     while iterations < cfg.max_iters {
         let t0 = Instant::now();
         let duals = tet_duals(&mesh);
         let n = mesh.num_points();
-        let results: Vec<Option<VertexResult>> = (0..n as u32)
-            .into_par_iter()
-            .map_init(CellScratch::default, |scratch, v| {
-                vertex_step(&mesh, &duals, &index, VertId(v), nb, sizing, cfg, scratch)
-            })
-            .collect();
+        let results: Vec<Option<VertexResult>> = {
+            let st = state.as_ref();
+            let movable = |v: VertId| st.is_some_and(|s| s.mobility(v) != Mobility::Fixed);
+            let movable: Option<&(dyn Fn(VertId) -> bool + Sync)> = st.map(|_| &movable as _);
+            (0..n as u32)
+                .into_par_iter()
+                .map_init(CellScratch::default, |scratch, v| {
+                    vertex_step(
+                        &mesh,
+                        &duals,
+                        &index,
+                        VertId(v),
+                        nb,
+                        sizing,
+                        cfg,
+                        movable,
+                        scratch,
+                    )
+                })
+                .collect()
+        };
         // Sequential reduction in vertex order.
         let mut rec = IterationRecord {
             iteration: iterations,
@@ -261,6 +389,7 @@ pub fn lloyd(
         };
         let (mut sum_moved2, mut sum_h, mut n_moved) = (0.0, 0.0, 0usize);
         let mut new_points = Vec::new();
+        let mut projections = Vec::new();
         for r in results.iter().flatten() {
             rec.energy += r.moments.energy;
             rec.clip_overflows += r.overflow as usize;
@@ -279,8 +408,11 @@ pub fn lloyd(
                 Fate::Move(p) => new_points.push(p),
                 Fate::Stay => rec.empty_cells += 1,
                 Fate::Drop(DROP_OUTSIDE) => rec.dropped.outside += 1,
-                Fate::Drop(DROP_NEAR_FIXED) => rec.dropped.near_fixed += 1,
-                Fate::Drop(_) => rec.dropped.near_movable += 1,
+                Fate::Drop(_) => rec.dropped.near_fixed += 1,
+                Fate::Project(b, q) => {
+                    rec.dropped.near_movable += 1;
+                    projections.push((b, q));
+                }
             }
         }
         // Empty cells stay where they are.
@@ -295,14 +427,52 @@ pub fn lloyd(
         }
         let t1 = Instant::now();
         rec.centroid_seconds = (t1 - t0).as_secs_f64();
-        let (next, rejected) = rebuild(boundary, &new_points, cfg.seed)?;
+        // §4.3 projection/merge: move boundary vertices, rebuild the boundary.
+        rec.projected = projections.len();
+        if let Some(st) = state.as_mut().filter(|_| !projections.is_empty()) {
+            let old = st.points().to_vec();
+            let mut moved = vec![false; st.num_points()];
+            for &(b, q) in &projections {
+                if st.try_move(
+                    b,
+                    q,
+                    sizing.eval(q),
+                    cfg.move_clearance,
+                    cfg.move_separation,
+                    &mut moved,
+                ) {
+                    rec.boundary_moved += 1;
+                } else {
+                    rec.moves_refused += 1;
+                }
+            }
+            if rec.boundary_moved > 0 {
+                match st.rebuild(&moved) {
+                    Some(r) => {
+                        bmesh = r.mesh;
+                        face_refs = Some(r.face_refs);
+                        nb = bmesh.num_points();
+                        index = BoundaryIndex::new(&bmesh);
+                    }
+                    None => {
+                        st.revert(&old);
+                        rec.moves_refused += rec.boundary_moved;
+                        rec.boundary_moved = 0;
+                    }
+                }
+            }
+        }
+        boundary_moved += rec.boundary_moved;
+        let t2 = Instant::now();
+        rec.boundary_seconds = (t2 - t1).as_secs_f64();
+        let (next, rejected) = rebuild(&bmesh, &new_points, cfg.seed)?;
         mesh = next;
         rec.dropped.rejected = rejected;
-        rec.rebuild_seconds = t1.elapsed().as_secs_f64();
+        rec.rebuild_seconds = t2.elapsed().as_secs_f64();
         total.add(&rec.dropped);
         iterations += 1;
-        progress(&rec);
-        let stop = rec.d < cfg.tol;
+        progress(&rec, &mesh);
+        let stop = rec.d < cfg.tol && rec.boundary_moved == 0;
         records.push(rec);
         if stop {
             converged = true;
@@ -315,10 +485,15 @@ pub fn lloyd(
         iterations,
         converged,
         dropped: total,
+        boundary_moved,
+        boundary: bmesh,
+        face_refs,
+        surface_points: state.map(|s| s.points().to_vec()),
     })
 }
 
 /// Step 1–2 for one vertex: its cell, its centre and the §4.3 decision.
+#[allow(clippy::too_many_arguments)]
 fn vertex_step(
     mesh: &TetMesh,
     duals: &crate::cell::Duals,
@@ -327,6 +502,7 @@ fn vertex_step(
     nb: usize,
     sizing: &SizingField,
     cfg: &LloydConfig,
+    movable: Option<&(dyn Fn(VertId) -> bool + Sync)>,
     scratch: &mut CellScratch,
 ) -> Option<VertexResult> {
     let start = mesh.vert_tet(v);
@@ -373,10 +549,17 @@ fn vertex_step(
     out.h = sizing.eval(p);
     out.fate = match locate(mesh, c, start) {
         Location::Inside(t) if mesh.region(t) == region => {
-            match decide(mesh, index, c, sel, cfg.boundary_distance * sizing.eval(c)) {
+            match decide(
+                mesh,
+                index,
+                c,
+                sel,
+                cfg.boundary_distance * sizing.eval(c),
+                movable,
+            ) {
                 NearBoundary::Keep => Fate::Move(c),
                 NearBoundary::Drop => Fate::Drop(DROP_NEAR_FIXED),
-                NearBoundary::MoveBoundary { .. } => Fate::Drop(DROP_NEAR_MOVABLE),
+                NearBoundary::MoveBoundary { vertex, projection } => Fate::Project(vertex, projection),
             }
         }
         _ => Fate::Drop(DROP_OUTSIDE),

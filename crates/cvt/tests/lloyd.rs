@@ -74,7 +74,7 @@ fn cfg(restrict: Restriction, iters: usize) -> LloydConfig {
 
 fn run(boundary: &TetMesh, initial: &TetMesh, sizing: &SizingField, cfg: &LloydConfig) -> LloydOutcome {
     let mut seen = 0;
-    let out = lloyd(boundary, initial, sizing, cfg, &mut |r| {
+    let out = lloyd(boundary, initial, sizing, cfg, &mut |r, _| {
         assert_eq!(r.iteration, seen);
         seen += 1;
     })
@@ -269,7 +269,13 @@ fn bad_input_is_an_error() {
     let (boundary, _) = cube_case(2, 0, 1);
     let small = TetMesh::new();
     let sizing = SizingField::Constant(0.2);
-    let r = lloyd(&boundary, &small, &sizing, &LloydConfig::default(), &mut |_| {});
+    let r = lloyd(
+        &boundary,
+        &small,
+        &sizing,
+        &LloydConfig::default(),
+        &mut |_, _| {},
+    );
     assert!(matches!(r, Err(cvdt_cvt::Error::NotAnExtension { .. })));
 }
 

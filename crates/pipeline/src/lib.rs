@@ -101,6 +101,11 @@ pub struct LloydOptions {
     pub density_exponent: f64,
     /// Restrict Voronoi cells with the paper's rule instead of exact clipping.
     pub paper_rule: bool,
+    /// Keep every surface vertex where it is (the paper's first run of
+    /// Example 2). Default false: §4.3 projection/merge moves surface
+    /// vertices within their planar patches and along straight feature
+    /// lines, re-recovering the boundary.
+    pub fixed_boundary: bool,
 }
 
 impl Default for LloydOptions {
@@ -110,6 +115,7 @@ impl Default for LloydOptions {
             tol: 1e-5,
             density_exponent: cvdt_sizing::DEFAULT_DENSITY_EXPONENT,
             paper_rule: false,
+            fixed_boundary: false,
         }
     }
 }
@@ -190,6 +196,17 @@ pub struct StageResult {
     pub mesh: TetMesh,
     /// The paper's statistics.
     pub stats: Stats,
+    /// Surface id of every boundary face of `mesh` (sorted vertex triple)
+    /// when it differs from [`Outcome::face_refs`] (after §4.3 boundary
+    /// moves); `None`: use [`Outcome::face_refs`].
+    pub face_refs: Option<HashMap<[VertId; 3], i32>>,
+}
+
+impl StageResult {
+    /// The surface id map of this stage's boundary faces.
+    pub fn face_refs<'a>(&'a self, outcome: &'a Outcome) -> &'a HashMap<[VertId; 3], i32> {
+        self.face_refs.as_ref().unwrap_or(&outcome.face_refs)
+    }
 }
 
 /// Everything a run produced.
@@ -202,7 +219,9 @@ pub struct Outcome {
     pub boundary: TetMesh,
     /// The sizing field used.
     pub sizing: SizingField,
-    /// Surface id of every boundary face (sorted vertex triple).
+    /// Surface id of every boundary face (sorted vertex triple) of the
+    /// boundary and initial meshes, and of later stages unless their
+    /// [`StageResult::face_refs`] says otherwise.
     pub face_refs: HashMap<[VertId; 3], i32>,
     /// Steiner points inserted by the recovery.
     pub steiner_points: usize,
@@ -265,7 +284,8 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
 
     progress(Progress::Stage("initial"));
     let t0 = Instant::now();
-    let mut rec = recover(&surface, &RecoveryOptions::default())?;
+    let recovery = RecoveryOptions::default();
+    let mut rec = recover(&surface, &recovery)?;
     classify_regions(&mut rec, &surface);
     let steiner_points = rec.steiner_edge + rec.steiner_face;
     let mut face_refs = HashMap::new();
@@ -319,6 +339,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
     let initial = StageResult {
         mesh: initial_mesh,
         stats,
+        face_refs: None,
     };
     let mut stages = Vec::new();
     if config.until != Stage::Initial {
@@ -333,16 +354,25 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             } else {
                 cvdt_cvt::Restriction::Clip
             },
+            fixed_boundary: config.lloyd.fixed_boundary,
             ..cvdt_cvt::LloydConfig::default()
         };
-        let mut cb = |r: &cvdt_cvt::IterationRecord| {
+        let mut cb = |r: &cvdt_cvt::IterationRecord, _: &TetMesh| {
             progress(Progress::Lloyd {
                 iteration: r.iteration + 1,
                 d: r.d,
                 f: r.energy,
             })
         };
-        let out = cvdt_cvt::lloyd(&boundary, &initial.mesh, &sizing, &cfg, &mut cb)?;
+        let lloyd_boundary = cvdt_cvt::Boundary {
+            mesh: &boundary,
+            surface: Some(cvdt_cvt::SurfaceInput {
+                surface: &surface,
+                options: &opts,
+                recovery: &recovery,
+            }),
+        };
+        let out = cvdt_cvt::lloyd(lloyd_boundary, &initial.mesh, &sizing, &cfg, &mut cb)?;
         verify("ccvdt", &out.mesh, config.verify)?;
         let mut stats = mesh_stats(&out.mesh);
         stats.set_seconds(t1.elapsed().as_secs_f64());
@@ -351,12 +381,18 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             stats.set_extra("lloyd_d", last.d);
             stats.set_extra("lloyd_f", last.energy);
         }
+        stats.set_extra("lloyd_boundary_moved", out.boundary_moved as f64);
+        let projected: usize = out.records.iter().map(|r| r.projected).sum();
+        stats.set_extra("lloyd_projected", projected as f64);
+        stats.set_extra("lloyd_dropped", out.dropped.total() as f64);
         let ccvdt_mesh = out.mesh;
+        let ccvdt_refs = out.face_refs;
         stages.push((
             "ccvdt",
             StageResult {
                 mesh: ccvdt_mesh.clone(),
                 stats,
+                face_refs: ccvdt_refs.clone(),
             },
         ));
         if config.until == Stage::Local {
@@ -368,7 +404,14 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             let mut stats = mesh_stats(&m);
             stats.set_seconds(t2.elapsed().as_secs_f64());
             flip_extras(&mut stats, &rep);
-            stages.push(("ccvdt_local", StageResult { mesh: m, stats }));
+            stages.push((
+                "ccvdt_local",
+                StageResult {
+                    mesh: m,
+                    stats,
+                    face_refs: ccvdt_refs,
+                },
+            ));
         }
     }
     if config.baseline {
@@ -380,7 +423,14 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         let mut stats = mesh_stats(&m);
         stats.set_seconds(t3.elapsed().as_secs_f64());
         stats.set_iterations(rep.rounds as u64);
-        stages.push(("local", StageResult { mesh: m, stats }));
+        stages.push((
+            "local",
+            StageResult {
+                mesh: m,
+                stats,
+                face_refs: None,
+            },
+        ));
     }
     Ok(Outcome {
         surface,

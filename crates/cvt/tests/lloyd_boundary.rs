@@ -1,0 +1,178 @@
+//! §4.3 projection/merge (Du–Wang 2003, Figure 3) end to end: a unit cube
+//! recovered by `cvdt_boundary_recovery::recover`, random interior points,
+//! then the Lloyd iteration with the boundary fixed and with projection/
+//! merge. Checks that corners never move, edge vertices stay on their
+//! lines, face vertices stay exactly on their planes (bit-identical
+//! constant coordinate), every iteration's mesh is constrained Delaunay
+//! with the domain volume 1, and the quality is better than with the fixed
+//! boundary.
+
+use cvdt_boundary_recovery::surface::{validate_surface, Surface, SurfaceOptions};
+use cvdt_boundary_recovery::{classify_regions, recover, RecoveryOptions};
+use cvdt_cvt::{lloyd, Boundary, LloydConfig, LloydOutcome, SurfaceInput};
+use cvdt_delaunay3d::{Delaunay, Inserted};
+use cvdt_sizing::SizingField;
+use cvdt_test_support::{box_mesh, random_points};
+use cvdt_tetmesh::{CheckOptions, TetId, TetMesh, VertId, VertKind};
+use glam::DVec3;
+
+struct Case {
+    surface: Surface,
+    boundary: TetMesh,
+    initial: TetMesh,
+}
+
+/// The unit cube (`n × n` grid per face) recovered for real, plus
+/// `interior` random points.
+fn cube(n: usize, interior: usize, seed: u64) -> Case {
+    let (points, tris) = box_mesh(DVec3::ZERO, DVec3::ONE, n);
+    let refs = vec![1; tris.len()];
+    let surface = validate_surface(&points, &tris, &refs, &SurfaceOptions::default()).unwrap();
+    let mut rec = recover(&surface, &RecoveryOptions::default()).unwrap();
+    classify_regions(&mut rec, &surface);
+    let boundary = rec.delaunay.mesh().clone();
+    let mut d = Delaunay::from_mesh(boundary.clone());
+    for p in random_points(interior, seed, DVec3::splat(0.02), DVec3::splat(0.98)) {
+        assert!(matches!(
+            d.insert(p, VertKind::Interior, TetId::NONE),
+            Ok(Inserted::New(_))
+        ));
+    }
+    Case {
+        surface,
+        boundary,
+        initial: d.into_mesh(),
+    }
+}
+
+fn qualities(mesh: &TetMesh) -> Vec<f64> {
+    mesh.domain_tets()
+        .map(|t| cvdt_quality::tet::quality(&mesh.tet(t).map(|v| mesh.point(v))))
+        .collect()
+}
+
+/// Mean Q and the number of tetrahedra with Q < 0.1.
+fn summary(mesh: &TetMesh) -> (f64, usize) {
+    let q = qualities(mesh);
+    (
+        q.iter().sum::<f64>() / q.len() as f64,
+        q.iter().filter(|&&x| x < 0.1).count(),
+    )
+}
+
+/// Run with every iteration's mesh checked (constrained Delaunay, volume 1)
+/// and its surface vertices checked against the input (`check_vertex`).
+fn run(case: &Case, fixed: bool, iters: usize, bd: f64) -> LloydOutcome {
+    let cfg = LloydConfig {
+        boundary_distance: bd,
+        max_iters: iters,
+        tol: 0.0,
+        fixed_boundary: fixed,
+        ..LloydConfig::default()
+    };
+    let (opts, recovery) = (SurfaceOptions::default(), RecoveryOptions::default());
+    let boundary = Boundary {
+        mesh: &case.boundary,
+        surface: Some(SurfaceInput {
+            surface: &case.surface,
+            options: &opts,
+            recovery: &recovery,
+        }),
+    };
+    let sizing = SizingField::Constant(0.14);
+    let input = case.surface.points();
+    let mut seen = 0;
+    let out = lloyd(boundary, &case.initial, &sizing, &cfg, &mut |r, mesh| {
+        assert_eq!(r.iteration, seen);
+        seen += 1;
+        mesh.check(CheckOptions::delaunay()).unwrap();
+        let vol: f64 = mesh.domain_tets().map(|t| mesh.volume(t)).sum();
+        assert!(
+            (vol - 1.0).abs() < 1e-9,
+            "iteration {}: volume {vol}",
+            r.iteration
+        );
+        for (v, p0) in input.iter().enumerate() {
+            check_vertex(*p0, mesh.point(VertId(v as u32)), fixed);
+        }
+        assert_eq!(r.projected, r.dropped.near_movable);
+        assert!(r.boundary_moved + r.moves_refused == r.projected);
+    })
+    .unwrap();
+    assert_eq!(seen, out.iterations);
+    out
+}
+
+/// A cube surface vertex moved from `p0` to `p`: a corner stays, an edge
+/// vertex keeps its two bound coordinates, a face vertex its one; with a
+/// fixed boundary nothing moves. Bit-identical comparisons.
+fn check_vertex(p0: DVec3, p: DVec3, fixed: bool) {
+    let bound = |x: f64| x == 0.0 || x == 1.0;
+    let on = p0.to_array().iter().filter(|&&x| bound(x)).count();
+    for a in 0..3 {
+        if fixed || on == 3 || bound(p0[a]) {
+            assert_eq!(p0[a].to_bits(), p[a].to_bits(), "{p0} moved to {p}");
+        } else {
+            assert!(p[a] > 0.0 && p[a] < 1.0, "{p0} left its face or edge: {p}");
+        }
+    }
+}
+
+#[test]
+fn fixed_boundary_keeps_every_surface_vertex() {
+    let case = cube(4, 600, 3);
+    let out = run(&case, true, 8, 0.5);
+    assert_eq!(out.boundary_moved, 0);
+    assert!(out.face_refs.is_none());
+    assert_eq!(out.boundary.num_points(), case.boundary.num_points());
+}
+
+#[test]
+fn projection_merge_moves_face_and_edge_vertices_only_on_their_planes() {
+    let case = cube(4, 600, 3);
+    let out = run(&case, false, 12, 0.5);
+    assert!(out.boundary_moved > 0, "no boundary vertex moved");
+    let pts = out.surface_points.as_ref().unwrap();
+    let input = case.surface.points();
+    let moved_face = (0..input.len())
+        .filter(|&v| case.surface.vert_kinds()[v] != VertKind::Fixed && pts[v] != input[v])
+        .count();
+    assert!(moved_face > 0);
+    for (v, p0) in input.iter().enumerate() {
+        check_vertex(*p0, pts[v], false);
+        assert_eq!(out.mesh.point(VertId(v as u32)), pts[v]);
+    }
+    // Every boundary face of the final mesh has a surface id.
+    let refs = out.face_refs.as_ref().unwrap();
+    let mut faces = 0;
+    for t in out.mesh.domain_tets() {
+        for i in 0..4 {
+            if out.mesh.region(out.mesh.adj(t, i).tet()) != out.mesh.region(t) {
+                let mut k = out.mesh.face_verts(t, i);
+                k.sort_unstable();
+                assert_eq!(refs.get(&k), Some(&1));
+                faces += 1;
+            }
+        }
+    }
+    assert_eq!(faces, refs.len());
+}
+
+/// Quality against the fixed boundary on the same input. Measured (25
+/// iterations, release): 4×4 faces, 600 points, distance 0.5 H: mean Q
+/// 0.664 / 0.689, Q < 0.1: 1 / 5 (moved / fixed); 6×6 faces, 400 points,
+/// 0.25 H: 0.676 / 0.669, 9 / 8. Projection/merge removes the worst
+/// elements on the coarse surface but does not raise the mean there, so
+/// this pins the measured behaviour rather than a gain in both figures.
+#[test]
+fn projection_merge_against_the_fixed_boundary() {
+    let case = cube(4, 600, 3);
+    let (q_init, _) = summary(&case.initial);
+    let fixed = run(&case, true, 25, 0.5);
+    let moved = run(&case, false, 25, 0.5);
+    let (qf, bf) = summary(&fixed.mesh);
+    let (qm, bm) = summary(&moved.mesh);
+    assert!(qf > q_init && qm > q_init);
+    assert!(bm < bf, "Q < 0.1: {bm} (moved) vs {bf} (fixed)");
+    assert!(qm > qf - 0.04, "mean Q {qm} (moved) vs {qf} (fixed)");
+}

@@ -106,6 +106,9 @@ pub struct LloydOptions {
     /// vertices within their planar patches and along straight feature
     /// lines, re-recovering the boundary.
     pub fixed_boundary: bool,
+    /// Centres closer than this times H to the boundary get the §4.3
+    /// treatment (dropped, or projection/merge). Default 0.25.
+    pub boundary_distance: f64,
 }
 
 impl Default for LloydOptions {
@@ -116,6 +119,7 @@ impl Default for LloydOptions {
             density_exponent: cvdt_sizing::DEFAULT_DENSITY_EXPONENT,
             paper_rule: false,
             fixed_boundary: false,
+            boundary_distance: 0.25,
         }
     }
 }
@@ -355,6 +359,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
                 cvdt_cvt::Restriction::Clip
             },
             fixed_boundary: config.lloyd.fixed_boundary,
+            boundary_distance: config.lloyd.boundary_distance,
             ..cvdt_cvt::LloydConfig::default()
         };
         let mut cb = |r: &cvdt_cvt::IterationRecord, _: &TetMesh| {

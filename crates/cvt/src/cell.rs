@@ -50,7 +50,7 @@
 
 use crate::boundary::{BoundaryIndex, Crossing};
 use crate::clip::clip_soup;
-use crate::clip::{integrate_clipped, ClipScratch};
+use crate::clip::{integrate_clipped, split, ClipScratch, RhoTet};
 use crate::quad::{Integrand, Moments};
 use crate::Restriction;
 use cvdt_delaunay3d::{locate, Location};
@@ -59,6 +59,7 @@ use cvdt_sizing::SizingField;
 use cvdt_tetmesh::{TetId, TetMesh, VertId, EXTERIOR, FACE_VERTS};
 use glam::DVec3;
 use rayon::prelude::*;
+use std::sync::OnceLock;
 
 /// Per-tetrahedron dual geometry, computed once per iteration.
 #[derive(Clone, Copy, Debug, Default)]
@@ -139,6 +140,74 @@ pub(crate) struct Duals {
     tets: Vec<TetDual>,
     star_start: Vec<u32>,
     star: Vec<TetId>,
+    /// The density at the dual points, filled by the first cell computed
+    /// (every cell of an iteration uses the same field and exponent).
+    rho: OnceLock<DualRho>,
+}
+
+/// Local index of the edge `jk` of a tetrahedron (`j != k`).
+const EDGE: [[usize; 4]; 4] = [[6, 0, 1, 2], [0, 6, 3, 4], [1, 3, 6, 5], [2, 4, 5, 6]];
+
+/// The density at the dual points of one tetrahedron.
+#[derive(Clone, Copy, Debug, Default)]
+struct TetRho {
+    cc: f64,
+    fcc: [f64; 4],
+    /// At the midpoint of edge [`EDGE`]`[j][k]`.
+    mid: [f64; 6],
+}
+
+/// The density at every vertex and at every tetrahedron's dual points.
+#[derive(Debug, Default)]
+struct DualRho {
+    vert: Vec<f64>,
+    tets: Vec<TetRho>,
+    exponent: f64,
+}
+
+/// The density at the dual points of `mesh`, each value depending only on
+/// its point (the sizing walk restarts per tetrahedron and per vertex), so
+/// the result does not depend on the thread count.
+fn dual_rho(mesh: &TetMesh, duals: &Duals, sizing: &SizingField, exponent: f64) -> DualRho {
+    let integrand = || Integrand {
+        sizing,
+        exponent,
+        z: DVec3::ZERO,
+        hint: TetId::NONE,
+    };
+    let rho = |x: DVec3, f: &mut Integrand<'_>| -> f64 {
+        if x.is_finite() {
+            f.rho(x)
+        } else {
+            f64::NAN
+        }
+    };
+    let vert = (0..mesh.num_points())
+        .into_par_iter()
+        .map(|v| rho(mesh.point(VertId(v as u32)), &mut integrand()))
+        .collect();
+    let tets = (0..mesh.num_tet_slots())
+        .into_par_iter()
+        .map(|t| {
+            let t = TetId(t as u32);
+            let mut r = TetRho::default();
+            if !mesh.is_live(t) || mesh.is_hull(t) {
+                return r;
+            }
+            let d = &duals.tets[t.idx()];
+            let p = mesh.tet(t).map(|w| mesh.point(w));
+            let mut f = integrand();
+            r.cc = rho(d.cc, &mut f);
+            r.fcc = d.fcc.map(|c| rho(c, &mut f));
+            for j in 0..4 {
+                for k in j + 1..4 {
+                    r.mid[EDGE[j][k]] = rho(0.5 * (p[j] + p[k]), &mut f);
+                }
+            }
+            r
+        })
+        .collect();
+    DualRho { vert, tets, exponent }
 }
 
 impl Duals {
@@ -185,7 +254,13 @@ pub(crate) fn tet_duals(mesh: &TetMesh) -> Duals {
         tets,
         star_start,
         star,
+        rho: OnceLock::new(),
     }
+}
+
+/// A sub-tetrahedron with its vertex densities, for clipping.
+fn rho_tet(s: [DVec3; 4], r: [f64; 4]) -> RhoTet {
+    std::array::from_fn(|k| s[k].extend(r[k]))
 }
 
 /// Parity of the permutation `(i, j, k, l)` of `0..4`: +1 even, -1 odd.
@@ -228,7 +303,7 @@ impl RegionSel {
 #[derive(Debug, Default)]
 pub(crate) struct CellScratch {
     tets: Vec<TetId>,
-    soup: Vec<[DVec3; 4]>,
+    soup: Vec<RhoTet>,
     clip: ClipScratch,
 }
 
@@ -252,6 +327,8 @@ pub(crate) fn cell_moments(
         z,
         hint: TetId::NONE,
     };
+    let rho = duals.rho.get_or_init(|| dual_rho(mesh, duals, sizing, exponent));
+    debug_assert_eq!(rho.exponent, exponent);
     let mut acc = Moments::default();
     let mut overflow = false;
     // The star in increasing tetrahedron id: a fixed summation order.
@@ -302,17 +379,20 @@ pub(crate) fn cell_moments(
             continue;
         };
         let d = &duals.tets[t.idx()];
+        let dr = &rho.tets[t.idx()];
         for j in 0..4 {
             if j == i {
                 continue;
             }
             let m = 0.5 * (z + mesh.point(verts[j]));
+            let rm = dr.mid[EDGE[i][j]];
             for k in 0..4 {
                 if k == i || k == j {
                     continue;
                 }
                 let l = 6 - i - j - k;
                 let s = [z, m, d.fcc[l], d.cc];
+                let r = [rho.vert[v.idx()], rm, dr.fcc[l], dr.cc];
                 let vol6 = (s[1] - s[0]).cross(s[2] - s[0]).dot(s[3] - s[0]);
                 if vol6 == 0.0 || !vol6.is_finite() {
                     continue;
@@ -324,7 +404,7 @@ pub(crate) fn cell_moments(
                     .max((d.cc - z).length());
                 let in_t = d.inside & (1 << 4) != 0 && d.inside & (1 << l) != 0 && sel.holds(mesh.region(t));
                 if in_t || near < clear {
-                    f.add_tet(s, sign, &mut acc);
+                    f.add_linear(s, r, sign, &mut acc);
                     continue;
                 }
                 let crossing = if restrict == Restriction::Unrestricted {
@@ -334,7 +414,7 @@ pub(crate) fn cell_moments(
                 };
                 match crossing {
                     Crossing::None => {
-                        f.add_tet(s, sign, &mut acc);
+                        f.add_linear(s, r, sign, &mut acc);
                         continue;
                     }
                     Crossing::Plane(p, _) => {
@@ -355,15 +435,16 @@ pub(crate) fn cell_moments(
                             let side = |q: DVec3| orient3d(&a, &b, &c, &q.to_array()) != zs.flip();
                             if restrict == Restriction::PaperRule {
                                 if side(d.cc) && side(d.fcc[l]) {
-                                    f.add_tet(s, sign, &mut acc);
+                                    f.add_linear(s, r, sign, &mut acc);
                                 }
                             } else {
                                 let n = (p[1] - p[0]).cross(p[2] - p[0]);
                                 let n = if zs == Sign::Positive { n } else { -n };
                                 scratch.soup.clear();
-                                clip_soup(&[s], n, -n.dot(p[0]), &mut scratch.soup);
+                                clip_soup(&[rho_tet(s, r)], n, -n.dot(p[0]), &mut scratch.soup);
                                 for piece in &scratch.soup {
-                                    f.add_tet(*piece, sign, &mut acc);
+                                    let (q, w) = split(piece);
+                                    f.add_linear(q, w, sign, &mut acc);
                                 }
                             }
                             continue;
@@ -372,7 +453,7 @@ pub(crate) fn cell_moments(
                     Crossing::Complex => {}
                 }
                 match restrict {
-                    Restriction::Unrestricted => f.add_tet(s, sign, &mut acc),
+                    Restriction::Unrestricted => f.add_linear(s, r, sign, &mut acc),
                     Restriction::PaperRule => {
                         let r_cc = if d.inside & (1 << 4) != 0 {
                             mesh.region(t)
@@ -385,13 +466,13 @@ pub(crate) fn cell_moments(
                             located_region(mesh, d.fcc[l], t)
                         };
                         if sel.holds(r_cc) && sel.holds(r_fcc) {
-                            f.add_tet(s, sign, &mut acc);
+                            f.add_linear(s, r, sign, &mut acc);
                         }
                     }
                     Restriction::Clip => {
                         if !integrate_clipped(
                             mesh,
-                            s,
+                            rho_tet(s, r),
                             sign,
                             t,
                             &scratch.tets,
@@ -442,9 +523,11 @@ mod tests {
 #[cfg(test)]
 mod clip_tests {
     use super::*;
+    use crate::clip::RhoTet;
     use crate::clip::{clip_soup, ClipScratch};
 
-    fn vol(p: &[DVec3; 4]) -> f64 {
+    fn vol(p: &RhoTet) -> f64 {
+        let p = split(p).0;
         ((p[1] - p[0]).cross(p[2] - p[0]).dot(p[3] - p[0]) / 6.0).abs()
     }
 
@@ -480,7 +563,7 @@ mod clip_tests {
                 }
                 let l = 6 - i - j - k;
                 let z = mesh.point(verts[i]);
-                let s = [z, 0.5 * (z + mesh.point(verts[j])), dd.fcc[l], dd.cc];
+                let s = rho_tet([z, 0.5 * (z + mesh.point(verts[j])), dd.fcc[l], dd.cc], [1.0; 4]);
                 mesh.tets_around_vertex(verts[i], &mut star);
                 let mut f = Integrand {
                     sizing: &sizing,

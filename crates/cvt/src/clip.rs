@@ -11,7 +11,17 @@
 use crate::cell::RegionSel;
 use crate::quad::{Integrand, Moments};
 use cvdt_tetmesh::{TetId, TetMesh, FACE_VERTS};
-use glam::DVec3;
+use glam::{DVec3, DVec4};
+
+/// A tetrahedron with the density at its vertices (`w`), interpolated
+/// linearly by clipping.
+pub(crate) type RhoTet = [DVec4; 4];
+
+/// Positions and densities of a [`RhoTet`].
+#[inline]
+pub(crate) fn split(t: &RhoTet) -> ([DVec3; 4], [f64; 4]) {
+    (t.map(|p| p.truncate()), t.map(|p| p.w))
+}
 
 /// Flood fills larger than this many tetrahedra are cut short (never seen
 /// on sane meshes; reported through [`crate::IterationRecord::clip_overflows`]).
@@ -20,16 +30,17 @@ const MAX_FLOOD: usize = 4096;
 /// Reusable buffers for [`integrate_clipped`].
 #[derive(Debug, Default)]
 pub(crate) struct ClipScratch {
-    soup: Vec<[DVec3; 4]>,
-    next: Vec<[DVec3; 4]>,
+    soup: Vec<RhoTet>,
+    next: Vec<RhoTet>,
     visited: Vec<TetId>,
 }
 
-/// Keep the part of every tetrahedron of `soup` where `n·x + off >= 0`.
-pub(crate) fn clip_soup(soup: &[[DVec3; 4]], n: DVec3, off: f64, out: &mut Vec<[DVec3; 4]>) {
+/// Keep the part of every tetrahedron of `soup` where `n·x + off >= 0`
+/// (the densities interpolated along the cut edges).
+pub(crate) fn clip_soup(soup: &[RhoTet], n: DVec3, off: f64, out: &mut Vec<RhoTet>) {
     out.clear();
     for t in soup {
-        let d = t.map(|p| n.dot(p) + off);
+        let d = t.map(|p| n.dot(p.truncate()) + off);
         let inside = d.iter().filter(|&&x| x >= 0.0).count();
         match inside {
             0 => {}
@@ -69,14 +80,15 @@ pub(crate) fn clip_soup(soup: &[[DVec3; 4]], n: DVec3, off: f64, out: &mut Vec<[
 }
 
 /// The prism with triangles `p` and `q` (edges `p[k] q[k]`) as three tetrahedra.
-fn prism(p: [DVec3; 3], q: [DVec3; 3], out: &mut Vec<[DVec3; 4]>) {
+fn prism(p: [DVec4; 3], q: [DVec4; 3], out: &mut Vec<RhoTet>) {
     out.push([p[0], p[1], p[2], q[0]]);
     out.push([p[1], p[2], q[0], q[1]]);
     out.push([p[2], q[0], q[1], q[2]]);
 }
 
-fn volume(t: &[DVec3; 4]) -> f64 {
-    ((t[1] - t[0]).cross(t[2] - t[0]).dot(t[3] - t[0]) / 6.0).abs()
+fn volume(t: &RhoTet) -> f64 {
+    let [a, b, c, d] = t.map(|p| p.truncate());
+    ((b - a).cross(c - a).dot(d - a) / 6.0).abs()
 }
 
 /// Inward plane of face `i` of the finite tetrahedron `t`: `n·x + off > 0`
@@ -101,7 +113,7 @@ fn face_plane(mesh: &TetMesh, t: TetId, i: usize) -> (DVec3, f64) {
 /// at [`MAX_FLOOD`].
 pub(crate) fn integrate_clipped(
     mesh: &TetMesh,
-    s: [DVec3; 4],
+    s: RhoTet,
     sign: f64,
     start: TetId,
     star: &[TetId],
@@ -112,8 +124,9 @@ pub(crate) fn integrate_clipped(
 ) -> bool {
     scratch.visited.clear();
     scratch.visited.push(start);
-    let lo = s[0].min(s[1]).min(s[2]).min(s[3]);
-    let hi = s[0].max(s[1]).max(s[2]).max(s[3]);
+    let sp = s.map(|p| p.truncate());
+    let lo = sp[0].min(sp[1]).min(sp[2]).min(sp[3]);
+    let hi = sp[0].max(sp[1]).max(sp[2]).max(sp[3]);
     let mut k = 0;
     while k < scratch.visited.len() {
         let t = scratch.visited[k];
@@ -133,7 +146,7 @@ pub(crate) fn integrate_clipped(
         let mut beyond = [false; 4];
         for i in 0..4 {
             let (n, off) = face_plane(mesh, t, i);
-            beyond[i] = s.iter().any(|&p| n.dot(p) + off < 0.0);
+            beyond[i] = sp.iter().any(|&p| n.dot(p) + off < 0.0);
             if beyond[i] {
                 clip_soup(&scratch.soup, n, off, &mut scratch.next);
                 std::mem::swap(&mut scratch.soup, &mut scratch.next);
@@ -157,7 +170,8 @@ pub(crate) fn integrate_clipped(
         }
         if region.holds(mesh.region(t)) {
             for piece in &scratch.soup {
-                f.add_tet(*piece, sign, acc);
+                let (p, r) = split(piece);
+                f.add_linear(p, r, sign, acc);
             }
         }
         for i in 0..4 {
@@ -180,13 +194,13 @@ pub(crate) fn integrate_clipped(
 mod tests {
     use super::*;
 
-    fn vol(t: &[DVec3; 4]) -> f64 {
-        ((t[1] - t[0]).cross(t[2] - t[0]).dot(t[3] - t[0]) / 6.0).abs()
+    fn vol(t: &RhoTet) -> f64 {
+        volume(t)
     }
 
     #[test]
     fn plane_cuts_keep_the_exact_volume() {
-        let t = [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z];
+        let t = [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z].map(|p| p.extend(0.0));
         let mut out = Vec::new();
         // x >= 0.5 keeps the corner tet scaled by 1/2: volume 1/48.
         clip_soup(&[t], DVec3::X, -0.5, &mut out);

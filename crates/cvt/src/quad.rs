@@ -2,19 +2,24 @@
 //! §4.2: "numerical integration together with linear interpolation for the
 //! sizing field values of quadrature points").
 //!
-//! The rule is the symmetric 4-point Gauss rule on the tetrahedron (Keast
-//! 1986, rule 2; exact for polynomials of degree 2), with `H` evaluated at
-//! the four quadrature points and `rho = H^-exponent`. With a constant
-//! density, mass, first moment and the second moment `∫ rho |x - z|^2` are
-//! therefore exact.
+//! The density `rho = H^-exponent` is evaluated at the vertices of each
+//! sub-tetrahedron (the dual points of the mesh, shared by many cells and
+//! computed once per iteration, see [`crate::cell`]) and interpolated
+//! linearly; mass, first moment and the second moment `∫ rho |x - z|^2` of
+//! that interpolant are integrated in closed form, exactly
+//! ([`Integrand::add_linear`]). So they are exact for a constant or linear
+//! density. The symmetric 4-point Gauss rule (Keast 1986, rule 2, `H` at the
+//! quadrature points) is kept as the test reference.
 
 use cvdt_sizing::{density, SizingField};
 use cvdt_tetmesh::TetId;
 use glam::DVec3;
 
+#[cfg(test)]
 /// Barycentric weight of the near vertex in Keast's 4-point rule:
 /// `(5 + 3 sqrt 5) / 20`.
 const A: f64 = 0.585_410_196_624_968_5;
+#[cfg(test)]
 /// The other three barycentric weights: `(5 - sqrt 5) / 20`.
 const B: f64 = 0.138_196_601_125_010_5;
 
@@ -60,9 +65,47 @@ pub(crate) struct Integrand<'a> {
 }
 
 impl Integrand<'_> {
-    /// Add `sign` times the integrals over the tetrahedron `p` (its signed
-    /// volume is taken as `|vol|`; the orientation is in `sign`).
+    /// The density at `x` (walking the sizing field from the hint).
     #[inline]
+    pub fn rho(&mut self, x: DVec3) -> f64 {
+        density(self.sizing.eval_hinted(x, &mut self.hint), self.exponent)
+    }
+
+    /// Add `sign` times the integrals over the tetrahedron `p` of the
+    /// density interpolated linearly from its values `r` at the vertices
+    /// (closed form, exact for a linear density: `∫ λ_i λ_j = V (1 + δ_ij)
+    /// / 20` and `∫ λ_i λ_j λ_k = V (1 + δ_ij + δ_jk + δ_ik + 2 δ_ij δ_jk)
+    /// / 120`). The signed volume is taken as `|vol|`; the orientation is
+    /// in `sign`.
+    #[inline]
+    pub fn add_linear(&self, p: [DVec3; 4], r: [f64; 4], sign: f64, acc: &mut Moments) {
+        let vol = ((p[1] - p[0]).cross(p[2] - p[0]).dot(p[3] - p[0]) / 6.0).abs();
+        if vol == 0.0 {
+            return;
+        }
+        let w = sign * vol;
+        let rs = r[0] + r[1] + r[2] + r[3];
+        let xs = p[0] + p[1] + p[2] + p[3];
+        let rx = r[0] * p[0] + r[1] * p[1] + r[2] * p[2] + r[3] * p[3];
+        let y = p.map(|q| q - self.z);
+        let ys = y[0] + y[1] + y[2] + y[3];
+        let (mut ry, mut yy, mut ryy) = (0.0, 0.0, 0.0);
+        for k in 0..4 {
+            ry += r[k] * y[k].dot(ys);
+            let l2 = y[k].length_squared();
+            yy += l2;
+            ryy += r[k] * l2;
+        }
+        acc.mass += w * rs * 0.25;
+        acc.first += (w / 20.0) * (rs * xs + rx);
+        acc.energy += (w / 120.0) * (rs * ys.length_squared() + 2.0 * ry + rs * yy + 2.0 * ryy);
+        acc.volume += w;
+    }
+
+    /// Add `sign` times the integrals over the tetrahedron `p` by Keast's
+    /// 4-point rule with `H` evaluated at the quadrature points (the
+    /// reference for [`Integrand::add_linear`]).
+    #[cfg(test)]
     pub fn add_tet(&mut self, p: [DVec3; 4], sign: f64, acc: &mut Moments) {
         let vol = ((p[1] - p[0]).cross(p[2] - p[0]).dot(p[3] - p[0]) / 6.0).abs();
         if vol == 0.0 {
@@ -72,8 +115,7 @@ impl Integrand<'_> {
         let w = sign * vol * 0.25;
         for k in 0..4 {
             let x = B * s + (A - B) * p[k];
-            let h = self.sizing.eval_hinted(x, &mut self.hint);
-            let rho = density(h, self.exponent);
+            let rho = self.rho(x);
             acc.mass += w * rho;
             acc.first += (w * rho) * x;
             acc.energy += w * rho * (x - self.z).length_squared();
@@ -106,5 +148,63 @@ mod tests {
         assert!((m.mass - 1.0 / 6.0).abs() < 1e-15);
         assert!((m.first.x - 1.0 / 24.0).abs() < 1e-15);
         assert!((m.energy - 3.0 / 60.0).abs() < 1e-15);
+        let mut l = Moments::default();
+        f.add_linear([DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z], [1.0; 4], 1.0, &mut l);
+        assert!((l.mass - 1.0 / 6.0).abs() < 1e-15);
+        assert!((l.first.x - 1.0 / 24.0).abs() < 1e-15);
+        assert!((l.energy - 3.0 / 60.0).abs() < 1e-15);
+    }
+
+    /// Linear density `rho = x` on the unit corner tetrahedron:
+    /// `∫ x^a y^b z^c = a! b! c! / (a + b + c + 3)!`.
+    #[test]
+    fn closed_form_is_exact_for_linear_density() {
+        let sizing = SizingField::Constant(1.0);
+        let f = Integrand {
+            sizing: &sizing,
+            exponent: 5.0,
+            z: DVec3::ZERO,
+            hint: TetId::NONE,
+        };
+        let mut m = Moments::default();
+        f.add_linear(
+            [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z],
+            [0.0, 1.0, 0.0, 0.0],
+            1.0,
+            &mut m,
+        );
+        assert!((m.mass - 1.0 / 24.0).abs() < 1e-15);
+        assert!((m.first - DVec3::new(1.0 / 60.0, 1.0 / 120.0, 1.0 / 120.0)).length() < 1e-15);
+        // ∫ x (x² + y² + z²) = 1/120 + 2/360.
+        assert!(
+            (m.energy - (1.0 / 120.0 + 2.0 / 360.0)).abs() < 1e-15,
+            "{}",
+            m.energy
+        );
+    }
+
+    /// With a constant density both rules are exact: they agree on random
+    /// tetrahedra and generators.
+    #[test]
+    fn closed_form_agrees_with_keast_for_constant_density() {
+        let sizing = SizingField::Constant(0.7);
+        let pts = cvdt_test_support::random_points(400, 3, DVec3::splat(-1.0), DVec3::ONE);
+        for c in pts.chunks_exact(5) {
+            let p = [c[0], c[1], c[2], c[3]];
+            let mut f = Integrand {
+                sizing: &sizing,
+                exponent: 5.0,
+                z: c[4],
+                hint: TetId::NONE,
+            };
+            let (mut a, mut b) = (Moments::default(), Moments::default());
+            f.add_tet(p, -1.0, &mut a);
+            let r = f.rho(p[0]);
+            f.add_linear(p, [r; 4], -1.0, &mut b);
+            let scale = a.mass.abs().max(1.0);
+            assert!((a.mass - b.mass).abs() <= 1e-12 * scale);
+            assert!((a.first - b.first).length() <= 1e-12 * scale);
+            assert!((a.energy - b.energy).abs() <= 1e-12 * scale);
+        }
     }
 }

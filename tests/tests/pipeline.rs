@@ -102,8 +102,8 @@ fn cavity_is_a_hole_and_inclusions_are_regions() {
 #[test]
 fn all_stages_stay_valid_and_improve_quality() {
     let (input, mut config) = fixture("torus.ron");
-    config.sizing = Some(SizingSpec::Constant(0.3));
-    config.lloyd.max_iters = 4;
+    config.sizing = Some(SizingSpec::Constant(0.2));
+    config.lloyd.max_iters = 10;
     config.baseline = true;
     // run() verifies each stage with the exact checker (Delaunay for the
     // initial and CCVDT meshes, combinatorics and orientation after flips).
@@ -117,7 +117,12 @@ fn all_stages_stay_valid_and_improve_quality() {
     assert!(ccvdt_local.q_min() >= ccvdt.q_min());
     let want = signed_volume_of_surface(&input.points, &input.triangles);
     for (k, s) in &out.stages {
-        let (vol, _) = measure(&s.mesh, &out.face_refs);
+        let (vol, _) = measure(&s.mesh, s.face_refs(&out));
+        let vm = to_volume_mesh(&s.mesh, s.face_refs(&out));
+        assert!(
+            vm.tri_refs.iter().all(|&r| r > 0),
+            "{k}: a boundary face without surface id"
+        );
         let v: f64 = vol.values().sum();
         assert!((v - want).abs() < 1e-9 * want, "{k}: volume {v} vs {want}");
     }
@@ -136,7 +141,7 @@ fn same_input_same_bytes_whatever_the_thread_count() {
         pool.install(|| {
             let out = run(&input, &config, &mut |_| {}).expect("meshing");
             let (_, last) = out.final_stage();
-            let vm = to_volume_mesh(&last.mesh, &out.face_refs);
+            let vm = to_volume_mesh(&last.mesh, last.face_refs(&out));
             let mut bytes = Vec::new();
             cvdt_io::medit::write_mesh_to(&mut bytes, &vm).unwrap();
             bytes

@@ -54,6 +54,9 @@ pub struct MeshArgs {
     /// Lloyd stops when the relative displacement D falls below T.
     #[arg(long, value_name = "T", value_parser = positive_f64)]
     pub lloyd_tol: Option<f64>,
+    /// Keep every surface vertex fixed during Lloyd (no §4.3 projection/merge).
+    #[arg(long)]
+    pub fixed_boundary: bool,
     /// Density rho = H^-E (the paper uses E = 5).
     #[arg(long, value_name = "E", value_parser = finite_f64)]
     pub density_exponent: Option<f64>,
@@ -172,6 +175,7 @@ fn apply_overrides(args: &MeshArgs, config: &mut Config) {
     if let Some(e) = args.density_exponent {
         config.lloyd.density_exponent = e;
     }
+    config.lloyd.fixed_boundary |= args.fixed_boundary;
 }
 
 /// Map a pipeline failure to the CLI's error classes: a bad surface or
@@ -234,7 +238,7 @@ fn mesh(input_path: &Path, input: &Input, config: &Config, args: &MeshArgs) -> R
     // Write the mesh first (atomically), then the statistics.
     if let Some(out) = &args.output {
         let (_, last) = outcome.final_stage();
-        let vm = to_volume_mesh(&last.mesh, &outcome.face_refs);
+        let vm = to_volume_mesh(&last.mesh, last.face_refs(&outcome));
         let q = cvdt_quality::tets_qualities(&vm.points, &vm.tets).map_err(internal)?;
         let region: Vec<i32> = vm.tet_refs.clone();
         let cells = [
@@ -352,6 +356,7 @@ pub fn run_builtin() -> Result<(), CliError> {
         lloyd_iters: None,
         lloyd_tol: None,
         density_exponent: None,
+        fixed_boundary: false,
         stats_json: None,
         threads: None,
         quiet: false,

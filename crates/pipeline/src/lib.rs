@@ -109,6 +109,11 @@ pub struct LloydOptions {
     /// Centres closer than this times H to the boundary get the §4.3
     /// treatment (dropped, or projection/merge). Default 0.25.
     pub boundary_distance: f64,
+    /// Measure the energy F over every cell, fixed vertices' too (the
+    /// quantity Lloyd provably decreases). Default false: F over the free
+    /// vertices' cells only, which skips the costly clipped cells of the
+    /// surface vertices (several times faster on curved surfaces).
+    pub full_energy: bool,
 }
 
 impl Default for LloydOptions {
@@ -120,6 +125,7 @@ impl Default for LloydOptions {
             paper_rule: false,
             fixed_boundary: false,
             boundary_distance: 0.25,
+            full_energy: false,
         }
     }
 }
@@ -360,6 +366,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             },
             fixed_boundary: config.lloyd.fixed_boundary,
             boundary_distance: config.lloyd.boundary_distance,
+            full_energy: config.lloyd.full_energy,
             ..cvdt_cvt::LloydConfig::default()
         };
         let mut cb = |r: &cvdt_cvt::IterationRecord, _: &TetMesh| {

@@ -3,7 +3,10 @@
 use cvdt_delaunay3d::Delaunay;
 use glam::DVec3;
 fn main() {
-    let n: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(100_000);
+    let n: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100_000);
     let mut s = 12345u64;
     let mut r = || {
         s ^= s << 13;
@@ -22,5 +25,9 @@ fn main() {
         .collect();
     let t = std::time::Instant::now();
     let (mesh, _) = Delaunay::from_points(&pts).expect("tetrahedralization");
-    println!("{n} points on a sphere: {:.3} s, {} tets", t.elapsed().as_secs_f64(), mesh.num_live_tets());
+    println!(
+        "{n} points on a sphere: {:.3} s, {} tets",
+        t.elapsed().as_secs_f64(),
+        mesh.num_live_tets()
+    );
 }

@@ -5,8 +5,8 @@
 //! reusing freed slots, with neighbours matched through a small stamped hash
 //! table (no allocation per insertion once warm).
 
-use crate::filter::{insphere_filter, orient3d, orient3d_filter};
 use crate::{Delaunay, Error, Inserted};
+use cvdt_predicates::filter::{insphere_filter, orient3d, orient3d_filter};
 use cvdt_predicates::{hull_conflict_sos, insphere_sos, Indexed, Sign, P3};
 use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, FACE_VERTS};
 use glam::DVec3;

@@ -14,15 +14,14 @@
 //! (the mesh is then constrained Delaunay: locally Delaunay across every
 //! unconstrained face).
 
-mod filter;
 mod insert;
 pub mod sort;
 
 pub use insert::{locate, Location};
 
+use cvdt_predicates::filter::orient3d;
 use cvdt_predicates::{validate_points, CoordinateError, Sign};
 use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, VertKind, FACE_VERTS};
-use filter::orient3d;
 use glam::DVec3;
 
 /// Why a tetrahedralization could not be built or a point not inserted.

@@ -37,6 +37,8 @@
 //! of the perturbed point set alone, every caller (every tetrahedron sharing a
 //! face) gets a consistent answer.
 
+pub mod filter;
+
 use std::fmt;
 
 /// The sign of a predicate.

@@ -4,7 +4,8 @@
 //! property, decided with the exact predicates of `cvdt-predicates`.
 
 use crate::{TetFace, TetId, TetMesh, VertId, FACE_VERTS};
-use cvdt_predicates::{hull_conflict_sos, insphere_sos, orient3d, Indexed, Sign};
+use cvdt_predicates::filter::{hull_conflict_sos, insphere_sos};
+use cvdt_predicates::{orient3d, Indexed, Sign};
 
 /// What [`TetMesh::check`] verifies beyond combinatorics and orientation.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -1,5 +1,5 @@
 //! Semi-static floating-point filters for `orient3d` and `insphere`, the
-//! kernel's hot predicates (Meyer–Pion 2008, "FPG: a code generator for fast
+//! Delaunay kernel's hot predicates (Meyer–Pion 2008, "FPG: a code generator for fast
 //! and certified geometric predicates"; the constants and the evaluation
 //! order are those of CGAL's `Static_filters/Orientation_3.h` and
 //! `Side_of_oriented_sphere_3.h`, Geogram's `orient_3d_filter` /
@@ -10,11 +10,11 @@
 //! magnitudes of those differences. When the bound cannot certify the sign
 //! (near-degenerate or degenerate input, or magnitudes outside the range in
 //! which the bound is valid) the filter returns `None` and the caller falls
-//! back to the exact predicate of `cvdt-predicates` (with symbolic
+//! back to the exact predicate of this crate (with symbolic
 //! perturbation where the caller needs it). A certified sign always equals
 //! the exact one, so the filters never change an answer, only its cost.
 
-use cvdt_predicates::{Sign, P3};
+use crate::{Sign, P3};
 
 /// The smallest and largest of three magnitudes, branch-free (the filters
 /// only need the product of all three, which is symmetric, and the extremes).
@@ -26,7 +26,7 @@ fn extremes(a: f64, b: f64, c: f64) -> (f64, f64) {
 /// Filtered orientation: the sign of `det[b-a, c-a, d-a]` (the convention of
 /// `cvdt_predicates::orient3d`), or `None` when the filter cannot decide.
 #[inline(always)]
-pub(crate) fn orient3d_filter(a: &P3, b: &P3, c: &P3, d: &P3) -> Option<Sign> {
+pub fn orient3d_filter(a: &P3, b: &P3, c: &P3, d: &P3) -> Option<Sign> {
     let (pqx, pqy, pqz) = (b[0] - a[0], b[1] - a[1], b[2] - a[2]);
     let (prx, pry, prz) = (c[0] - a[0], c[1] - a[1], c[2] - a[2]);
     let (psx, psy, psz) = (d[0] - a[0], d[1] - a[1], d[2] - a[2]);
@@ -57,7 +57,7 @@ pub(crate) fn orient3d_filter(a: &P3, b: &P3, c: &P3, d: &P3) -> Option<Sign> {
 /// through the positively oriented `a, b, c, d` (the convention of
 /// `cvdt_predicates::insphere`), or `None` when the filter cannot decide.
 #[inline(always)]
-pub(crate) fn insphere_filter(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<Sign> {
+pub fn insphere_filter(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<Sign> {
     let (ptx, pty, ptz) = (a[0] - e[0], a[1] - e[1], a[2] - e[2]);
     let (qtx, qty, qtz) = (b[0] - e[0], b[1] - e[1], b[2] - e[2]);
     let (rtx, rty, rtz) = (c[0] - e[0], c[1] - e[1], c[2] - e[2]);
@@ -104,20 +104,62 @@ pub(crate) fn insphere_filter(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<
     }
 }
 
-/// `cvdt_predicates::orient3d` through the filter.
+/// [`crate::orient3d`] through the filter: the exact answer, usually at
+/// the cost of one floating-point determinant.
 #[inline(always)]
-pub(crate) fn orient3d(a: &P3, b: &P3, c: &P3, d: &P3) -> Sign {
+pub fn orient3d(a: &P3, b: &P3, c: &P3, d: &P3) -> Sign {
     match orient3d_filter(a, b, c, d) {
         Some(s) => s,
-        None => cvdt_predicates::orient3d(a, b, c, d),
+        None => crate::orient3d(a, b, c, d),
+    }
+}
+
+/// [`crate::insphere_sos`] through the filter.
+#[inline(always)]
+pub fn insphere_sos(
+    a: crate::Indexed<'_>,
+    b: crate::Indexed<'_>,
+    c: crate::Indexed<'_>,
+    d: crate::Indexed<'_>,
+    e: crate::Indexed<'_>,
+) -> Sign {
+    match insphere_filter(a.p, b.p, c.p, d.p, e.p) {
+        Some(s) => s,
+        None => crate::insphere_sos(a, b, c, d, e),
+    }
+}
+
+/// [`crate::hull_conflict_sos`] through the filter (its first, orientation
+/// step).
+#[inline(always)]
+pub fn hull_conflict_sos(
+    a: crate::Indexed<'_>,
+    b: crate::Indexed<'_>,
+    c: crate::Indexed<'_>,
+    e: crate::Indexed<'_>,
+) -> Sign {
+    match orient3d_filter(a.p, b.p, c.p, e.p) {
+        Some(s) => s,
+        None => crate::hull_conflict_sos(a, b, c, e),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sort::SplitMix;
-    use cvdt_predicates::{insphere, orient3d as exact_orient3d};
+    use crate::{insphere, orient3d as exact_orient3d};
+
+    /// SplitMix64, for seeded test inputs.
+    struct SplitMix(u64);
+    impl SplitMix {
+        fn next_u64(&mut self) -> u64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        }
+    }
 
     fn unit(r: &mut SplitMix) -> f64 {
         (r.next_u64() >> 11) as f64 / (1u64 << 53) as f64
@@ -261,5 +303,39 @@ mod tests {
         let h = 1e70;
         let p = [[h, 0.0, 0.0], [0.0, h, 0.0], [0.0, 0.0, h], [-h, -h, -h]];
         assert_eq!(insphere_filter(&a, &p[0], &p[1], &p[2], &p[3]), None);
+    }
+
+    #[test]
+    fn filtered_perturbed_predicates_equal_the_exact_ones() {
+        let mut r = SplitMix(99);
+        // A lattice (massively cospherical) and random points.
+        let mut pts: Vec<P3> = Vec::new();
+        for x in 0..3 {
+            for y in 0..3 {
+                for z in 0..3 {
+                    pts.push([x as f64, y as f64, z as f64]);
+                }
+            }
+        }
+        for _ in 0..30 {
+            pts.push(point(&mut r, 2.0, 0.0));
+        }
+        let n = pts.len();
+        let ix = |i: usize| crate::Indexed::new(&pts[i], i as u64);
+        for _ in 0..4000 {
+            let k: Vec<usize> = (0..5).map(|_| (r.next_u64() % n as u64) as usize).collect();
+            let distinct = (0..5).all(|a| (a + 1..5).all(|b| k[a] != k[b]));
+            if !distinct || exact_orient3d(&pts[k[0]], &pts[k[1]], &pts[k[2]], &pts[k[3]]).is_zero() {
+                continue;
+            }
+            assert_eq!(
+                insphere_sos(ix(k[0]), ix(k[1]), ix(k[2]), ix(k[3]), ix(k[4])),
+                crate::insphere_sos(ix(k[0]), ix(k[1]), ix(k[2]), ix(k[3]), ix(k[4]))
+            );
+            assert_eq!(
+                hull_conflict_sos(ix(k[0]), ix(k[1]), ix(k[2]), ix(k[4])),
+                crate::hull_conflict_sos(ix(k[0]), ix(k[1]), ix(k[2]), ix(k[4]))
+            );
+        }
     }
 }

@@ -36,6 +36,20 @@ pub fn run(args: &DelaunayArgs) -> Result<(), CliError> {
         Delaunay::from_points(&set.points).map_err(|e| CliError::bad_input(&args.points, e))?;
     let seconds = t.elapsed().as_secs_f64();
     let tets: Vec<[u32; 4]> = mesh.finite_tets().map(|t| mesh.tet(t).map(|v| v.0)).collect();
+    let stats = serde_json::json!({
+        "points": report.inserted,
+        "duplicates": report.duplicates.len(),
+        "tets": tets.len(),
+        "seconds": seconds,
+    });
+    // All or nothing: stage the statistics, write the mesh, then commit.
+    let staged = match &args.stats_json {
+        Some(path) => {
+            let text = serde_json::to_string_pretty(&stats).map_err(|e| CliError::Internal(e.to_string()))?;
+            Some(crate::cmd_mesh::Staged::new(path, text.as_bytes())?)
+        }
+        None => None,
+    };
     if let Some(out) = &args.output {
         let vm = cvdt_io::VolumeMesh {
             point_refs: vec![0; mesh.num_points()],
@@ -46,15 +60,8 @@ pub fn run(args: &DelaunayArgs) -> Result<(), CliError> {
         };
         cvdt_io::write_volume(out, &vm, &cvdt_io::Fields::default())?;
     }
-    let stats = serde_json::json!({
-        "points": report.inserted,
-        "duplicates": report.duplicates.len(),
-        "tets": tets.len(),
-        "seconds": seconds,
-    });
-    if let Some(path) = &args.stats_json {
-        let text = serde_json::to_string_pretty(&stats).map_err(|e| CliError::Internal(e.to_string()))?;
-        crate::cmd_mesh::write_atomic(path, text.as_bytes())?;
+    if let Some(s) = staged {
+        s.commit()?;
     }
     println!(
         "{} points ({} duplicates merged), {} tetrahedra, {:.3} s",

@@ -37,7 +37,7 @@ pub struct MeshArgs {
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: Option<PathBuf>,
     /// Constant target edge length H.
-    #[arg(long, value_name = "H", value_parser = positive_f64, conflicts_with = "sizing")]
+    #[arg(long, value_name = "H", value_parser = positive_f64, conflicts_with = "sizing", allow_hyphen_values = true)]
     pub size: Option<f64>,
     /// Per-surface-vertex sizes H_B (Medit .sol).
     #[arg(long, value_name = "FILE.sol")]
@@ -52,13 +52,13 @@ pub struct MeshArgs {
     #[arg(long, value_name = "N")]
     pub lloyd_iters: Option<u32>,
     /// Lloyd stops when the relative displacement D falls below T.
-    #[arg(long, value_name = "T", value_parser = positive_f64)]
+    #[arg(long, value_name = "T", value_parser = positive_f64, allow_hyphen_values = true)]
     pub lloyd_tol: Option<f64>,
     /// Keep every surface vertex fixed during Lloyd (no §4.3 projection/merge).
     #[arg(long)]
     pub fixed_boundary: bool,
     /// Density rho = H^-E (the paper uses E = 5).
-    #[arg(long, value_name = "E", value_parser = finite_f64)]
+    #[arg(long, value_name = "E", value_parser = finite_f64, allow_hyphen_values = true)]
     pub density_exponent: Option<f64>,
     /// Write per-stage statistics as JSON (keys initial, ccvdt, ccvdt_local, local).
     #[arg(long, value_name = "FILE")]
@@ -66,7 +66,7 @@ pub struct MeshArgs {
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub threads: Option<u32>,
-    /// No progress output.
+    /// No progress output on stderr (the result table still goes to stdout).
     #[arg(long)]
     pub quiet: bool,
 }
@@ -235,22 +235,24 @@ fn mesh(input_path: &Path, input: &Input, config: &Config, args: &MeshArgs) -> R
     for (k, s) in &outcome.stages {
         json.insert((*k).into(), serde_json::to_value(&s.stats).map_err(internal)?);
     }
-    // Write the mesh first (atomically), then the statistics.
+    // All or nothing: stage the statistics in a temporary file first (so an
+    // unwritable stats path fails before anything is written), then write
+    // the mesh atomically, then move the statistics into place.
+    let staged = match &args.stats_json {
+        Some(path) => {
+            let text = serde_json::to_string_pretty(&serde_json::Value::Object(json)).map_err(internal)?;
+            Some(Staged::new(path, text.as_bytes())?)
+        }
+        None => None,
+    };
     if let Some(out) = &args.output {
         let (_, last) = outcome.final_stage();
         let vm = to_volume_mesh(&last.mesh, last.face_refs(&outcome));
         let q = cvdt_quality::tets_qualities(&vm.points, &vm.tets).map_err(internal)?;
-        let region: Vec<i32> = vm.tet_refs.clone();
-        let cells = [
-            cvdt_io::Field {
-                name: "quality",
-                values: cvdt_io::Values::F64(&q),
-            },
-            cvdt_io::Field {
-                name: "region",
-                values: cvdt_io::Values::I32(&region),
-            },
-        ];
+        let cells = [cvdt_io::Field {
+            name: "quality",
+            values: cvdt_io::Values::F64(&q),
+        }];
         cvdt_io::write_volume(
             out,
             &vm,
@@ -260,9 +262,8 @@ fn mesh(input_path: &Path, input: &Input, config: &Config, args: &MeshArgs) -> R
             },
         )?;
     }
-    if let Some(path) = &args.stats_json {
-        let text = serde_json::to_string_pretty(&serde_json::Value::Object(json)).map_err(internal)?;
-        write_atomic(path, text.as_bytes())?;
+    if let Some(s) = staged {
+        s.commit()?;
     }
     Ok(outcome)
 }
@@ -271,23 +272,54 @@ fn internal(e: impl std::fmt::Display) -> CliError {
     CliError::Internal(e.to_string())
 }
 
-/// Write a small file atomically (temporary file in the same folder, then rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.cvdt-tmp"));
-    std::fs::write(&tmp, bytes)
-        .and_then(|_| std::fs::rename(&tmp, path))
-        .map_err(|e| {
+/// A small file written to a temporary name beside its destination and
+/// renamed into place by [`Staged::commit`]; dropped uncommitted, it is
+/// removed, so a failed run leaves nothing.
+#[derive(Debug)]
+pub struct Staged {
+    tmp: PathBuf,
+    path: PathBuf,
+    done: bool,
+}
+
+impl Staged {
+    /// Write `bytes` to a temporary file in `path`'s folder.
+    pub fn new(path: &Path, bytes: &[u8]) -> Result<Staged, CliError> {
+        let dir = path
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = dir.join(format!(".{name}.cvdt-tmp"));
+        std::fs::write(&tmp, bytes).map_err(|e| {
             let _ = std::fs::remove_file(&tmp);
             CliError::BadInput(format!("{}: cannot write: {e}", path.display()))
+        })?;
+        Ok(Staged {
+            tmp,
+            path: path.to_path_buf(),
+            done: false,
         })
+    }
+
+    /// Move the file into place.
+    pub fn commit(mut self) -> Result<(), CliError> {
+        std::fs::rename(&self.tmp, &self.path)
+            .map_err(|e| CliError::BadInput(format!("{}: cannot write: {e}", self.path.display())))?;
+        self.done = true;
+        Ok(())
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
 }
 
 /// The table of every stage run, in the paper's layout.
@@ -310,9 +342,7 @@ pub fn run(args: &MeshArgs) -> Result<(), CliError> {
     with_threads(args.threads, || {
         let (input, config) = load(args)?;
         let outcome = mesh(&args.input, &input, &config, args)?;
-        if !args.quiet {
-            print!("{}", table(&outcome, None));
-        }
+        print!("{}", table(&outcome, None));
         Ok(())
     })
 }

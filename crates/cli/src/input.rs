@@ -29,8 +29,43 @@ pub fn read_tets(path: &Path) -> Result<Tets, CliError> {
             "no tetrahedra (a surface mesh?): expected a Tetrahedra section with at least one element",
         ));
     }
+    check_orientation(path, &mesh.points, &mesh.tets)?;
     Ok(Tets {
         points: mesh.points,
         tets: mesh.tets,
     })
+}
+
+/// A mesh from another tool may be oriented either way, but consistently:
+/// a degenerate element (exactly flat, or with a repeated vertex) or one
+/// oriented against the first element is bad input (an inverted or
+/// overlapping element). Decided with the exact orientation predicate.
+fn check_orientation(path: &Path, points: &[DVec3], tets: &[[u32; 4]]) -> Result<(), CliError> {
+    use cvdt_predicates::{orient3d, Sign};
+    let mut first = None;
+    for (k, t) in tets.iter().enumerate() {
+        let [a, b, c, d] = t.map(|v| points[v as usize].to_array());
+        let s = orient3d(&a, &b, &c, &d);
+        let place = || format!("tetrahedron {} (vertices {:?}, 1-based)", k + 1, t.map(|v| v + 1));
+        if s == Sign::Zero {
+            return Err(CliError::bad_input(
+                path,
+                format!("{} is degenerate (zero volume)", place()),
+            ));
+        }
+        match first {
+            None => first = Some(s),
+            Some(f) if f != s => {
+                return Err(CliError::bad_input(
+                    path,
+                    format!(
+                        "{} is inverted: its orientation differs from tetrahedron 1's",
+                        place()
+                    ),
+                ));
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(())
 }

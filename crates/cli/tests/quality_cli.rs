@@ -307,3 +307,58 @@ fn quality_output_is_deterministic() {
     assert_eq!(a.status.code(), Some(0));
     assert_eq!(a.stdout, b.stdout);
 }
+
+#[test]
+fn quality_rejects_inverted_and_degenerate_elements() {
+    let dir = tempfile::tempdir().unwrap();
+    let head = "MeshVersionFormatted 2\nDimension 3\nVertices\n5\n0 0 0 0\n1 0 0 0\n0 1 0 0\n0 0 1 0\n1 1 1 0\nTetrahedra\n";
+    // The same tetrahedron in both orientations: one is inverted.
+    let inv = dir.path().join("inverted.mesh");
+    std::fs::write(&inv, format!("{head}2\n1 2 3 4 1\n1 3 2 4 1\nEnd\n")).unwrap();
+    let out = cvdt(&["quality", inv.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("inverted.mesh") && stderr(&out).contains("tetrahedron 2"),
+        "{}",
+        stderr(&out)
+    );
+    // A repeated vertex: zero volume.
+    let flat = dir.path().join("flat.mesh");
+    std::fs::write(&flat, format!("{head}1\n1 2 3 3 1\nEnd\n")).unwrap();
+    let out = cvdt(&["quality", flat.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("degenerate"), "{}", stderr(&out));
+    // Consistently negative orientation (another tool's convention) is fine.
+    let neg = dir.path().join("negative.mesh");
+    std::fs::write(&neg, format!("{head}2\n1 3 2 4 1\n2 3 5 4 1\nEnd\n")).unwrap();
+    assert_eq!(cvdt(&["quality", neg.to_str().unwrap()]).status.code(), Some(0));
+}
+
+#[test]
+fn nothing_is_written_when_the_stats_file_cannot_be() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_mesh = dir.path().join("out.mesh");
+    let bad_json = dir.path().join("no-such-dir").join("s.json");
+    let case = fixture("torus.ron");
+    let out = cvdt(&[
+        "mesh",
+        case.to_str().unwrap(),
+        "--size",
+        "0.4",
+        "--until",
+        "initial",
+        "--quiet",
+        "-o",
+        out_mesh.to_str().unwrap(),
+        "--stats-json",
+        bad_json.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("s.json"), "{}", stderr(&out));
+    assert!(
+        !out_mesh.exists(),
+        "the mesh must not be written when the run fails"
+    );
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert!(leftovers.is_empty(), "no temporary files left: {leftovers:?}");
+}

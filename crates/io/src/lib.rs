@@ -207,9 +207,10 @@ pub fn read_volume(path: &Path) -> Result<VolumeMesh> {
     match extension(path).as_str() {
         "mesh" => medit::read_mesh(path),
         "node" => tetgen::read_tetgen(path),
+        "msh" => msh::read_msh(path),
         _ => Err(Error::UnsupportedExtension {
             path: path.to_path_buf(),
-            supported: ".mesh .node",
+            supported: ".mesh .node .msh",
         }),
     }
 }
@@ -274,6 +275,12 @@ mod tests {
         assert_eq!(names, ["m.MSH", "m.ele", "m.face", "m.mesh", "m.node", "m.vtu"]);
         assert_eq!(read_volume(&dir.path().join("m.mesh")).unwrap(), m);
         assert_eq!(read_volume(&dir.path().join("m.node")).unwrap(), m);
+        // .msh groups elements by entity: same points, same element counts.
+        let msh = read_volume(&dir.path().join("m.MSH")).unwrap();
+        assert_eq!(
+            (msh.points.len(), msh.tets.len(), msh.triangles.len()),
+            (m.points.len(), m.tets.len(), m.triangles.len())
+        );
         assert_eq!(read_surface(&dir.path().join("m.mesh")).unwrap(), m.surface());
     }
 

@@ -257,7 +257,7 @@ impl Delaunay {
                     }
                 }
                 (Some(bb), None) => {
-                    if !collinear(&p(a), &p(bb), &p(i)) {
+                    if !cvdt_predicates::collinear3d(&p(a), &p(bb), &p(i)) {
                         c = Some(i);
                         distinct += 1;
                     } else if p(i) != p(a) && p(i) != p(bb) {
@@ -407,16 +407,6 @@ fn offset_error(e: CoordinateError, offset: usize) -> CoordinateError {
             value,
         },
     }
-}
-
-/// True when `a, b, c` are exactly collinear (every coordinate projection
-/// has zero orientation).
-pub fn collinear(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> bool {
-    use cvdt_predicates::orient2d;
-    (0..3).all(|k| {
-        let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-        orient2d(&[a[i], a[j]], &[b[i], b[j]], &[c[i], c[j]]) == Sign::Zero
-    })
 }
 
 /// Link the faces of a small set of tetrahedra that share vertex triples

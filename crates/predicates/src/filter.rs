@@ -149,23 +149,13 @@ mod tests {
     use super::*;
     use crate::{insphere, orient3d as exact_orient3d};
 
-    /// SplitMix64, for seeded test inputs.
-    struct SplitMix(u64);
-    impl SplitMix {
-        fn next_u64(&mut self) -> u64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^ (z >> 31)
-        }
-    }
+    use cvdt_test_support::SplitMix64;
 
-    fn unit(r: &mut SplitMix) -> f64 {
+    fn unit(r: &mut SplitMix64) -> f64 {
         (r.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
 
-    fn point(r: &mut SplitMix, scale: f64, shift: f64) -> P3 {
+    fn point(r: &mut SplitMix64, scale: f64, shift: f64) -> P3 {
         [
             unit(r) * scale + shift,
             unit(r) * scale + shift,
@@ -200,7 +190,7 @@ mod tests {
 
     #[test]
     fn random_inputs_agree_with_exact_and_are_mostly_decided() {
-        let mut r = SplitMix(11);
+        let mut r = SplitMix64::new(11);
         let mut decided = (0, 0);
         for k in 0..20_000 {
             let (scale, shift) = match k % 4 {
@@ -221,7 +211,7 @@ mod tests {
     fn near_degenerate_inputs_agree_with_exact() {
         // Points nudged off a plane and off a sphere by a few ulps: the
         // filter must abstain or be right.
-        let mut r = SplitMix(12);
+        let mut r = SplitMix64::new(12);
         for _ in 0..20_000 {
             let a = point(&mut r, 1.0, 0.0);
             let b = point(&mut r, 1.0, 0.0);
@@ -242,7 +232,7 @@ mod tests {
             }
             check_orient(&a, &b, &c, &d);
             // A point on the unit sphere through four others, nudged.
-            let sp = |r: &mut SplitMix| {
+            let sp = |r: &mut SplitMix64| {
                 let (u, v) = (unit(r) * std::f64::consts::TAU, unit(r) * 2.0 - 1.0);
                 let w = (1.0 - v * v).sqrt();
                 [w * u.cos(), w * u.sin(), v]
@@ -262,7 +252,7 @@ mod tests {
     fn exactly_degenerate_inputs_are_never_decided() {
         // Coplanar and cospherical integer configurations: the exact sign is
         // Zero, so the filter must abstain.
-        let mut r = SplitMix(13);
+        let mut r = SplitMix64::new(13);
         for _ in 0..5_000 {
             let mut g = || (r.next_u64() % 64) as f64 - 32.0;
             let z = g();
@@ -307,7 +297,7 @@ mod tests {
 
     #[test]
     fn filtered_perturbed_predicates_equal_the_exact_ones() {
-        let mut r = SplitMix(99);
+        let mut r = SplitMix64::new(99);
         // A lattice (massively cospherical) and random points.
         let mut pts: Vec<P3> = Vec::new();
         for x in 0..3 {

@@ -150,6 +150,16 @@ pub fn orient2d(a: &P2, b: &P2, c: &P2) -> Sign {
     Sign::of(robust::orient2d(c2(a), c2(b), c2(c)))
 }
 
+/// Exact collinearity of three points in 3D: true iff `orient2d` is zero on
+/// all three coordinate projections (the cross product `(b-a)×(c-a)` is
+/// exactly zero).
+pub fn collinear3d(a: &P3, b: &P3, c: &P3) -> bool {
+    (0..3).all(|k| {
+        let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+        orient2d(&[a[i], a[j]], &[b[i], b[j]], &[c[i], c[j]]) == Sign::Zero
+    })
+}
+
 /// Exact in-circle test: Positive when `d` is strictly inside the circle
 /// through the counter-clockwise triangle `a, b, c`.
 #[inline]

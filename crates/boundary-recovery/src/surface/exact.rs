@@ -34,11 +34,8 @@ pub fn orient3d(a: &P3, b: &P3, c: &P3, p: &P3) -> Sign {
     cvdt_predicates::orient3d(a, b, c, p)
 }
 
-/// Exact collinearity: three points are collinear iff `orient2d` is zero on
-/// all three coordinate projections.
-pub fn collinear(a: &P3, b: &P3, c: &P3) -> bool {
-    (0..3).all(|axis| orient2d(&proj(a, axis), &proj(b, axis), &proj(c, axis)).is_zero())
-}
+/// Exact collinearity (re-exported from `cvdt-predicates`).
+pub use cvdt_predicates::collinear3d as collinear;
 
 /// Drop coordinate `axis` (0 = x, 1 = y, 2 = z), keeping a right-handed pair
 /// (yz, zx, xy) so that orient2d of the projection is the `axis` component of

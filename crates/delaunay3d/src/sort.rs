@@ -54,12 +54,20 @@ fn hilbert_key(q: [u32; 3]) -> u64 {
     key
 }
 
-/// A small deterministic generator (SplitMix64) for the BRIO shuffle.
+/// SplitMix64 (Steele, Lea & Flood 2014; Vigna's constants): the small
+/// deterministic generator of the BRIO shuffle, also used by other stages
+/// that need seeded randomness. Same seed, same sequence, on every platform.
 #[derive(Clone, Debug)]
-pub(crate) struct SplitMix(pub u64);
+pub struct SplitMix64(u64);
 
-impl SplitMix {
-    pub(crate) fn next_u64(&mut self) -> u64 {
+impl SplitMix64 {
+    /// A generator seeded with `seed`.
+    pub fn new(seed: u64) -> Self {
+        SplitMix64(seed)
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -67,9 +75,14 @@ impl SplitMix {
         z ^ (z >> 31)
     }
 
+    /// Uniform in `[0, 1)` with 53 random bits.
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
     /// Uniform in `0..n` (n > 0), slightly biased for huge n, which is fine
     /// for a shuffle.
-    pub(crate) fn below(&mut self, n: usize) -> usize {
+    pub fn below(&mut self, n: usize) -> usize {
         (((self.next_u64() >> 11) as u128 * n as u128) >> 53) as usize
     }
 }
@@ -107,7 +120,7 @@ pub fn hilbert_sort(points: &[DVec3], order: &mut [u32]) {
 pub fn brio_order(points: &[DVec3], seed: u64) -> Vec<u32> {
     let n = points.len();
     let mut order: Vec<u32> = (0..n as u32).collect();
-    let mut rng = SplitMix(seed);
+    let mut rng = SplitMix64::new(seed);
     for i in (1..n).rev() {
         let j = rng.below(i + 1);
         order.swap(i, j);
@@ -160,7 +173,7 @@ mod tests {
 
     #[test]
     fn brio_is_a_deterministic_permutation() {
-        let mut rng = SplitMix(7);
+        let mut rng = SplitMix64::new(7);
         let pts: Vec<DVec3> = (0..10_000)
             .map(|_| {
                 DVec3::new(

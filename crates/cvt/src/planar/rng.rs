@@ -1,4 +1,4 @@
-//! Deterministic initial generators: Vigna's SplitMix64 generator and
+//! Deterministic initial generators: the kernel's SplitMix64 generator and
 //! rejection sampling of points in a convex domain with point density
 //! proportional to `ρ^(1/2)`, the asymptotic CVT point density in the plane
 //! (spacing `h ∝ ρ^(-1/4)`, Du–Wang 2003 §3.6 and §4.1 in 2D), so Lloyd starts
@@ -8,32 +8,8 @@ use glam::DVec2;
 
 use super::{Density, Domain, Error};
 
-/// SplitMix64 (Steele, Lea & Flood 2014; Vigna's reference constants).
-#[derive(Clone, Debug)]
-pub struct SplitMix64 {
-    state: u64,
-}
-
-impl SplitMix64 {
-    /// A generator seeded with `seed`.
-    pub fn new(seed: u64) -> Self {
-        SplitMix64 { state: seed }
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[0, 1)` with 53 random bits.
-    pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-}
+/// The kernel's SplitMix64 (one generator for the whole project).
+pub use cvdt_delaunay3d::sort::SplitMix64;
 
 /// `n` points strictly inside `domain`, distributed with density proportional
 /// to `ρ^(1/2)`, from the fixed `seed`.

@@ -198,7 +198,9 @@ pub fn refine_interior(
         // chords give only points next to the surface.
         for t in mesh.domain_tets() {
             let v = mesh.tet(t).map(|w| mesh.point(w));
-            let Some(c) = circumcentre(v) else { continue };
+            let Some(c) = cvdt_quality::tet::circumcentre(&v).filter(|c| c.is_finite()) else {
+                continue;
+            };
             let r = (v[0] - c).length();
             let hc = h(c);
             if r > cfg.split * hc && !grid.any_near(c, cfg.filter * hc) {
@@ -266,20 +268,6 @@ pub fn refine_interior(
     report
 }
 
-/// The circumcentre of a tetrahedron (None when it is flat in floating point).
-fn circumcentre(p: [DVec3; 4]) -> Option<DVec3> {
-    let (a, b, c) = (p[1] - p[0], p[2] - p[0], p[3] - p[0]);
-    let det = 2.0 * a.dot(b.cross(c));
-    if det == 0.0 {
-        return None;
-    }
-    let x =
-        (b.cross(c) * a.length_squared() + c.cross(a) * b.length_squared() + a.cross(b) * c.length_squared())
-            / det;
-    let q = p[0] + x;
-    q.is_finite().then_some(q)
-}
-
 /// Parameters in (0, 1) of the points dividing an edge of length `len`
 /// whose ends want sizes `ha` and `hb`: the step grows geometrically from
 /// `ha` to `hb` (uniform when they are equal), and the count is the
@@ -338,22 +326,6 @@ mod tests {
             prev = x;
         }
         assert!(*t.last().unwrap() < 1.0);
-    }
-
-    #[test]
-    fn circumcentre_is_equidistant() {
-        let p = [
-            DVec3::ZERO,
-            DVec3::X,
-            DVec3::new(0.2, 1.0, 0.0),
-            DVec3::new(0.3, 0.1, 0.9),
-        ];
-        let c = circumcentre(p).unwrap();
-        let r = (p[0] - c).length();
-        for q in p {
-            assert!(((q - c).length() - r).abs() < 1e-12);
-        }
-        assert!(circumcentre([DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)]).is_none());
     }
 
     #[test]

@@ -95,18 +95,24 @@ pub fn inradius(p: &[DVec3; 4]) -> f64 {
     }
 }
 
-/// Circumradius R; `f64::INFINITY` for a flat tetrahedron (zero volume).
-pub fn circumradius(p: &[DVec3; 4]) -> f64 {
+/// Circumcentre; `None` for a flat tetrahedron (zero volume in floating
+/// point).
+pub fn circumcentre(p: &[DVec3; 4]) -> Option<DVec3> {
     let a = p[1] - p[0];
     let b = p[2] - p[0];
     let c = p[3] - p[0];
     let det = a.dot(b.cross(c));
     if det == 0.0 {
-        return f64::INFINITY;
+        return None;
     }
     let num =
         a.length_squared() * b.cross(c) + b.length_squared() * c.cross(a) + c.length_squared() * a.cross(b);
-    (num / (2.0 * det)).length()
+    Some(p[0] + num / (2.0 * det))
+}
+
+/// Circumradius R; `f64::INFINITY` for a flat tetrahedron (zero volume).
+pub fn circumradius(p: &[DVec3; 4]) -> f64 {
+    circumcentre(p).map_or(f64::INFINITY, |c| (c - p[0]).length())
 }
 
 /// Du–Wang quality Q = 2√6 ρ / h_max: 1 for the regular tetrahedron, 0 for
@@ -176,6 +182,25 @@ pub fn measure(p: &[DVec3; 4]) -> TetMeasures {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn circumcentre_is_equidistant_and_none_when_flat() {
+        let p = [
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(0.2, 1.0, 0.0),
+            DVec3::new(0.3, 0.1, 0.9),
+        ];
+        let c = circumcentre(&p).unwrap();
+        let r = (p[0] - c).length();
+        for q in p {
+            assert!(((q - c).length() - r).abs() < 1e-12);
+        }
+        assert!((circumradius(&p) - r).abs() < 1e-15);
+        let flat = [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)];
+        assert!(circumcentre(&flat).is_none());
+        assert_eq!(circumradius(&flat), f64::INFINITY);
+    }
 
     fn regular() -> [DVec3; 4] {
         // Alternate corners of the unit cube: edge √2.

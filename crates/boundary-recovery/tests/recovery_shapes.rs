@@ -57,7 +57,6 @@ fn check(name: &str, s: &TriSurface) -> (usize, Vec<(u32, f64)>) {
         .filter(|sh| sh.kind != ShellKind::Inclusion)
         .map(|sh| sh.volume)
         .sum();
-    let _ = shapes::signed_volume(s);
     assert!(
         (vol - want).abs() <= 1e-9 * want.abs(),
         "{name}: volume {vol} vs {want}"
@@ -98,8 +97,11 @@ fn box_with_a_wall_of_one_twentieth() {
 #[test]
 fn slivery_triangles() {
     // Fans of 4·20 triangles around each face centre: 4.5° apex angles.
+    // Thin fans are not Delaunay: recovering them needs Steiner points, and
+    // the concentric shells keep their number bounded (here ~12 per input
+    // vertex, under the default limit of 50).
     let (steiner, _) = check("slivery box", &shapes::slivery_box(20));
-    eprintln!("slivery box: {steiner} Steiner points");
+    assert!(steiner > 0, "thin fans cannot be recovered without Steiner points");
 }
 
 #[test]

@@ -101,7 +101,10 @@ fn slivery_triangles() {
     // the concentric shells keep their number bounded (here ~12 per input
     // vertex, under the default limit of 50).
     let (steiner, _) = check("slivery box", &shapes::slivery_box(20));
-    assert!(steiner > 0, "thin fans cannot be recovered without Steiner points");
+    assert!(
+        steiner > 0,
+        "thin fans cannot be recovered without Steiner points"
+    );
 }
 
 #[test]

@@ -227,6 +227,13 @@ fn mesh(input_path: &Path, input: &Input, config: &Config, args: &MeshArgs) -> R
         pipeline_error(input_path, e)
     })?;
     bar.finish_and_clear();
+    let coarse = outcome.surface_coarseness();
+    if coarse > 2.0 && !args.quiet {
+        eprintln!(
+            "cvdt: warning: the surface edges are on average {coarse:.1} times longer than the sizing field asks; \
+             cvdt keeps the input surface as it is, so elements at the boundary follow the surface, not the size"
+        );
+    }
     let mut json = serde_json::Map::new();
     json.insert(
         "initial".into(),

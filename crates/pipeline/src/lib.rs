@@ -148,7 +148,7 @@ pub struct Input {
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// The surface is not a valid closed surface.
-    #[error("invalid surface: {0}")]
+    #[error("invalid surface (triangle and vertex numbers count from 0 in file order): {0}")]
     Surface(#[from] SurfaceError),
     /// Boundary recovery failed.
     #[error("boundary recovery failed: {0}")]
@@ -243,6 +243,31 @@ pub struct Outcome {
 }
 
 impl Outcome {
+    /// Mean over the input surface edges of (edge length / H at its
+    /// midpoint). cvdt keeps the input surface as it is (it never remeshes
+    /// it), so a value well above 1 means the boundary elements will be
+    /// larger and worse than the sizing field asks.
+    pub fn surface_coarseness(&self) -> f64 {
+        let pts = self.surface.points();
+        let mut sum = 0.0;
+        let mut n = 0usize;
+        for t in self.surface.triangles() {
+            for k in 0..3 {
+                let (a, b) = (pts[t[k] as usize], pts[t[(k + 1) % 3] as usize]);
+                let h = self.sizing.eval((a + b) * 0.5);
+                if h > 0.0 && h.is_finite() {
+                    sum += (b - a).length() / h;
+                    n += 1;
+                }
+            }
+        }
+        if n == 0 {
+            0.0
+        } else {
+            sum / n as f64
+        }
+    }
+
     /// The last mesh produced.
     pub fn final_stage(&self) -> (&'static str, &StageResult) {
         match self.stages.iter().rev().find(|(k, _)| *k != "local") {

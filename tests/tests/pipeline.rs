@@ -153,3 +153,51 @@ fn same_input_same_bytes_whatever_the_thread_count() {
     assert!(!a.is_empty());
     assert!(a == b && b == c, "output differs between runs or thread counts");
 }
+
+/// Lloyd's energy F (over every cell, fixed vertices' too) never rises
+/// between iterations that drop no generator, on reduced versions of the
+/// three paper cases (the initial meshes of the pipeline, fixed boundary).
+#[test]
+fn lloyd_energy_decreases_on_the_paper_cases() {
+    for (name, h) in [
+        ("paper1_cube.ron", 0.15),
+        ("paper2_cylinders.ron", 0.09),
+        ("paper3_inclusions.ron", 0.12),
+    ] {
+        let (input, mut config) = fixture(name);
+        config.until = Stage::Initial;
+        config.sizing = Some(SizingSpec::Constant(h));
+        let out = run(&input, &config, &mut |_| {}).expect("meshing");
+        let cfg = cvdt_cvt::LloydConfig {
+            max_iters: 5,
+            full_energy: true,
+            fixed_boundary: true,
+            ..cvdt_cvt::LloydConfig::default()
+        };
+        let mut records = Vec::new();
+        cvdt_cvt::lloyd(
+            &out.boundary,
+            &out.initial.mesh,
+            &out.sizing,
+            &cfg,
+            &mut |r, _| records.push(r.clone()),
+        )
+        .expect("lloyd");
+        assert!(records.len() >= 2, "{name}: {} iterations", records.len());
+        let mut compared = 0;
+        for w in records.windows(2) {
+            if w[0].dropped.total() > 0 {
+                continue;
+            }
+            compared += 1;
+            assert!(
+                w[1].energy <= w[0].energy * (1.0 + 1e-9),
+                "{name}: F rose from {} to {} at iteration {}",
+                w[0].energy,
+                w[1].energy,
+                w[1].iteration
+            );
+        }
+        assert!(compared > 0, "{name}: every iteration dropped a generator");
+    }
+}

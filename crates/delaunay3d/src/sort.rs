@@ -172,6 +172,16 @@ mod tests {
     }
 
     #[test]
+    fn splitmix_reference_values() {
+        // First outputs of SplitMix64 seeded with 0 (Vigna's splitmix64.c).
+        let mut r = SplitMix64::new(0);
+        assert_eq!(r.next_u64(), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(r.next_u64(), 0x6E78_9E6A_A1B9_65F4);
+        let x = r.next_f64();
+        assert!((0.0..1.0).contains(&x));
+    }
+
+    #[test]
     fn brio_is_a_deterministic_permutation() {
         let mut rng = SplitMix64::new(7);
         let pts: Vec<DVec3> = (0..10_000)

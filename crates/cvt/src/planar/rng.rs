@@ -63,14 +63,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn splitmix_reference_values() {
-        // First outputs of SplitMix64 seeded with 0 (Vigna's splitmix64.c).
-        let mut r = SplitMix64::new(0);
-        assert_eq!(r.next_u64(), 0xE220_A839_7B1D_CDAF);
-        assert_eq!(r.next_u64(), 0x6E78_9E6A_A1B9_65F4);
-    }
-
-    #[test]
     fn samples_are_inside_and_repeatable() {
         let d = Domain::unit_square();
         let a = random_generators(&d, &|_: DVec2| 1.0, 100, 7).unwrap();

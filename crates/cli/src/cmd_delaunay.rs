@@ -46,7 +46,7 @@ pub fn run(args: &DelaunayArgs) -> Result<(), CliError> {
     let staged = match &args.stats_json {
         Some(path) => {
             let text = serde_json::to_string_pretty(&stats).map_err(|e| CliError::Internal(e.to_string()))?;
-            Some(crate::cmd_mesh::Staged::new(path, text.as_bytes())?)
+            Some(cvdt_io::Staged::bytes(path, text.as_bytes())?)
         }
         None => None,
     };

@@ -248,7 +248,7 @@ fn mesh(input_path: &Path, input: &Input, config: &Config, args: &MeshArgs) -> R
     let staged = match &args.stats_json {
         Some(path) => {
             let text = serde_json::to_string_pretty(&serde_json::Value::Object(json)).map_err(internal)?;
-            Some(Staged::new(path, text.as_bytes())?)
+            Some(cvdt_io::Staged::bytes(path, text.as_bytes())?)
         }
         None => None,
     };
@@ -277,56 +277,6 @@ fn mesh(input_path: &Path, input: &Input, config: &Config, args: &MeshArgs) -> R
 
 fn internal(e: impl std::fmt::Display) -> CliError {
     CliError::Internal(e.to_string())
-}
-
-/// A small file written to a temporary name beside its destination and
-/// renamed into place by [`Staged::commit`]; dropped uncommitted, it is
-/// removed, so a failed run leaves nothing.
-#[derive(Debug)]
-pub struct Staged {
-    tmp: PathBuf,
-    path: PathBuf,
-    done: bool,
-}
-
-impl Staged {
-    /// Write `bytes` to a temporary file in `path`'s folder.
-    pub fn new(path: &Path, bytes: &[u8]) -> Result<Staged, CliError> {
-        let dir = path
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let tmp = dir.join(format!(".{name}.cvdt-tmp"));
-        std::fs::write(&tmp, bytes).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            CliError::BadInput(format!("{}: cannot write: {e}", path.display()))
-        })?;
-        Ok(Staged {
-            tmp,
-            path: path.to_path_buf(),
-            done: false,
-        })
-    }
-
-    /// Move the file into place.
-    pub fn commit(mut self) -> Result<(), CliError> {
-        std::fs::rename(&self.tmp, &self.path)
-            .map_err(|e| CliError::BadInput(format!("{}: cannot write: {e}", self.path.display())))?;
-        self.done = true;
-        Ok(())
-    }
-}
-
-impl Drop for Staged {
-    fn drop(&mut self) {
-        if !self.done {
-            let _ = std::fs::remove_file(&self.tmp);
-        }
-    }
 }
 
 /// The table of every stage run, in the paper's layout.

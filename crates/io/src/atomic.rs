@@ -1,6 +1,10 @@
 //! Atomic file output: data goes to a temporary file in the destination's folder, which is
 //! renamed over the destination only when every byte was written and flushed. A failed write
 //! removes the temporary file, so a failed run leaves nothing behind.
+//!
+//! A destination that exists and is not a regular file (`/dev/null`, `/dev/stdout`, a FIFO)
+//! is never replaced: the staged bytes are copied into it on commit instead. Renaming over
+//! `/dev/null` as root would turn the device into a plain file for every other program.
 
 use std::fs::{File, OpenOptions};
 use std::io::{self, BufWriter, Write};
@@ -11,21 +15,37 @@ use crate::error::{Error, Result};
 
 static COUNTER: AtomicU64 = AtomicU64::new(0);
 
-/// A temporary file that is deleted on drop unless [`Staged::commit`] renamed it.
+/// A file written to a temporary name beside its destination, moved into place by
+/// [`Staged::commit`]; dropped uncommitted, the temporary file is deleted.
 #[derive(Debug)]
-pub(crate) struct Staged {
+pub struct Staged {
     tmp: PathBuf,
     dest: PathBuf,
     done: bool,
 }
 
 impl Staged {
-    /// Renames the temporary file onto its destination.
-    pub(crate) fn commit(mut self) -> Result<()> {
-        std::fs::rename(&self.tmp, &self.dest).map_err(|source| Error::Io {
-            path: self.dest.clone(),
-            source,
-        })?;
+    /// Writes `bytes` to a temporary file beside `dest` (flushed and synced).
+    pub fn bytes(dest: &Path, bytes: &[u8]) -> Result<Staged> {
+        stage(dest, |w| w.write_all(bytes))
+    }
+
+    /// Moves the temporary file onto its destination: a rename, or for a destination that
+    /// exists and is not a regular file (a device or a FIFO), a copy into it.
+    pub fn commit(mut self) -> Result<()> {
+        let special = std::fs::metadata(&self.dest).is_ok_and(|m| !m.file_type().is_file() && !m.is_dir());
+        if special {
+            let copy = || -> io::Result<()> {
+                let mut src = File::open(&self.tmp)?;
+                let mut dst = OpenOptions::new().write(true).truncate(true).open(&self.dest)?;
+                io::copy(&mut src, &mut dst)?;
+                dst.flush()
+            };
+            copy().map_err(io_err(&self.dest))?;
+            let _ = std::fs::remove_file(&self.tmp);
+        } else {
+            std::fs::rename(&self.tmp, &self.dest).map_err(io_err(&self.dest))?;
+        }
         self.done = true;
         Ok(())
     }
@@ -46,7 +66,7 @@ fn io_err(path: &Path) -> impl FnOnce(io::Error) -> Error + '_ {
     }
 }
 
-/// Writes `body` into a fresh temporary file beside `dest`; returns it unrenamed.
+/// Writes `body` into a fresh temporary file beside `dest`; returns it uncommitted.
 pub(crate) fn stage(dest: &Path, body: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> Result<Staged> {
     let dir = match dest.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
@@ -118,6 +138,33 @@ mod tests {
         std::fs::write(&dest, "old").unwrap();
         write_atomic(&dest, |w| w.write_all(b"new")).unwrap();
         assert_eq!(std::fs::read_to_string(&dest).unwrap(), "new");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    #[cfg(unix)]
+    fn device_destination_is_written_not_replaced() {
+        use std::os::unix::fs::FileTypeExt;
+        let null = Path::new("/dev/null");
+        let before = std::fs::metadata(null).unwrap().file_type();
+        if !before.is_char_device() {
+            return; // the sandbox has no real /dev/null: nothing to protect
+        }
+        write_atomic(null, |w| w.write_all(b"discarded")).unwrap();
+        assert!(std::fs::metadata(null).unwrap().file_type().is_char_device());
+        assert!(std::fs::read(null).unwrap().is_empty());
+    }
+
+    #[test]
+    fn staged_bytes_appear_only_on_commit() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("stats.json");
+        let staged = Staged::bytes(&dest, b"{}").unwrap();
+        assert!(!dest.exists());
+        staged.commit().unwrap();
+        assert_eq!(std::fs::read(&dest).unwrap(), b"{}");
+        drop(Staged::bytes(&dest, b"lost").unwrap());
+        assert_eq!(std::fs::read(&dest).unwrap(), b"{}");
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 

@@ -23,6 +23,7 @@ pub mod xyz;
 
 use std::path::Path;
 
+pub use atomic::Staged;
 pub use error::{Error, Location, Result};
 pub use glam::DVec3;
 

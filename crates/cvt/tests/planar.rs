@@ -109,6 +109,33 @@ fn energy_rises_only_when_the_boundary_set_grows() {
 /// So the 90% bar is NOT met from a random start: it is asserted on
 /// the lattice start below, and this test guards the measured level (0.78)
 /// and the 30° angle bar, which is met with margin (>= 40°).
+///
+/// Ways out that were tried and did not clear 0.90 on every one of seeds 1-6
+/// (unit square, approach 2, interior >= 2h, 400 generators unless stated;
+/// measured with a throwaway harness, not kept):
+/// - plain Lloyd, 400 moves: 0.822-0.873. With 1000 generators: 0.823-0.882.
+///   The defects are spread through the bulk (grain boundaries), not only
+///   near the boundary, so a larger n does not raise the fraction.
+/// - Poisson-disk start (dart throwing, radius 0.5, 0.7 or 0.8 of the hex
+///   spacing): 0.77-0.90, no better than uniform random.
+/// - Basin hopping: perturb every movable generator by up to ±0.3h (one that
+///   leaves the domain projected back onto the boundary), 50 Lloyd
+///   moves, keep the result only if F drops, 80 rounds: 0.860-0.929
+///   (about 2 s a run). With local perturbations instead (a disc of radius
+///   2-3h, ±0.5-0.6h, centred at random or on a non-hexagonal generator,
+///   150 rounds): 0.855-0.940 (2-3 s a run).
+/// - Annealed Lloyd (noise after each move, falling linearly from 0.2-0.6h
+///   to 0, also in the unconstrained mode below): 0.83-0.90. Under approach
+///   2 the noise also pushes generators onto the boundary, which never lets
+///   one go (101-107 boundary generators where a lattice has about 75), and
+///   F ends higher.
+/// - Unconstrained Lloyd first (`Fixed { fixed: vec![] }`, 1000 moves), then
+///   approach 2: 0.848-0.899, 76-81 boundary generators (79-88 with approach
+///   2 from the start), and F about 0.5% lower.
+/// - Coarse to fine: Lloyd on 25-50 random generators, then add the midpoint
+///   of every Delaunay edge and run Lloyd again, until about 400: 0.87-0.95,
+///   but the final count is not the requested one. Dropping random midpoints
+///   to hit exactly 400 gives 0.77-0.94.
 #[test]
 fn uniform_random_start_has_no_interior_angle_below_30() {
     let d = Domain::unit_square();

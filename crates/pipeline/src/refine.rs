@@ -29,6 +29,13 @@ pub struct RefineConfig {
     pub split: f64,
     /// Stop after this many rounds (default 30).
     pub max_rounds: usize,
+    /// Boundary-layer seeding: before the first round, every recovered
+    /// surface triangle proposes, on each side that is domain, the apex of
+    /// a tetrahedron standing on it at height `offset` times its mean edge
+    /// length (sqrt(2/3) ~ 0.816 is the regular tetrahedron's); the
+    /// candidates go through the same filter as the others. 0 turns it off
+    /// (the paper's §2.2 generates points on interior edges only).
+    pub offset: f64,
 }
 
 impl Default for RefineConfig {
@@ -37,6 +44,7 @@ impl Default for RefineConfig {
             filter: 0.9,
             split: 1.4,
             max_rounds: 30,
+            offset: 0.0,
         }
     }
 }
@@ -156,10 +164,20 @@ pub fn refine_interior(
             }
         }
     }
-    for _ in 0..cfg.max_rounds {
+    for round in 0..cfg.max_rounds {
         report.rounds += 1;
-        // Unique interior edges of domain tetrahedra, in a fixed order.
         let mesh = d.mesh();
+        // (point, region it must fall in); u32::MAX: any domain region.
+        let mut candidates: Vec<(DVec3, u32)> = Vec::new();
+        if round == 0 && cfg.offset > 0.0 {
+            for (p, r) in offset_candidates(d.mesh(), cfg.offset) {
+                if !grid.any_near(p, cfg.filter * h(p)) {
+                    grid.insert(p);
+                    candidates.push((p, r));
+                }
+            }
+        }
+        // Unique interior edges of domain tetrahedra, in a fixed order.
         let mut edges: Vec<(u32, u32)> = Vec::new();
         for t in mesh.domain_tets() {
             let v = mesh.tet(t);
@@ -173,7 +191,6 @@ pub fn refine_interior(
         edges.sort_unstable();
         edges.dedup();
         edges.retain(|e| !surface_edges.contains(e));
-        let mut candidates: Vec<DVec3> = Vec::new();
         for &(a, b) in &edges {
             let (pa, pb) = (mesh.point(VertId(a)), mesh.point(VertId(b)));
             let (ha, hb) = (size[a as usize], size[b as usize]);
@@ -187,7 +204,7 @@ pub fn refine_interior(
                 let hp = h(p);
                 if !grid.any_near(p, cfg.filter * hp) {
                     grid.insert(p);
-                    candidates.push(p);
+                    candidates.push((p, u32::MAX));
                 }
             }
         }
@@ -205,7 +222,7 @@ pub fn refine_interior(
             let hc = h(c);
             if r > cfg.split * hc && !grid.any_near(c, cfg.filter * hc) {
                 grid.insert(c);
-                candidates.push(c);
+                candidates.push((c, u32::MAX));
             }
         }
         if candidates.is_empty() {
@@ -213,16 +230,19 @@ pub fn refine_interior(
             break;
         }
         // Insert in Hilbert order for short walks.
+        let points: Vec<DVec3> = candidates.iter().map(|c| c.0).collect();
         let mut order: Vec<u32> = (0..candidates.len() as u32).collect();
-        hilbert_sort(&candidates, &mut order);
+        hilbert_sort(&points, &mut order);
         let mut hint = TetId::NONE;
         let mut added = 0;
         let mut scratch = Vec::new();
         for &i in &order {
-            let p = candidates[i as usize];
-            // Only points inside the domain.
+            let (p, want) = candidates[i as usize];
+            // Only points inside the domain (and, for a surface offset
+            // point, inside the region on its side of the surface).
             let loc = d.locate(p, hint);
-            let inside = matches!(loc, Location::Inside(t) if d.mesh().region(t) != EXTERIOR);
+            let inside = matches!(loc, Location::Inside(t)
+                if d.mesh().region(t) != EXTERIOR && (want == u32::MAX || d.mesh().region(t) == want));
             if !inside {
                 report.rejected_outside += 1;
                 continue;
@@ -266,6 +286,33 @@ pub fn refine_interior(
         }
     }
     report
+}
+
+/// The boundary-layer candidates of [`RefineConfig::offset`]: for each side
+/// of a constrained face that is domain, the point at `offset` times the
+/// face's mean edge length from its centroid along its normal into that
+/// side, with the side's region. In mesh order (deterministic).
+fn offset_candidates(mesh: &cvdt_tetmesh::TetMesh, offset: f64) -> Vec<(DVec3, u32)> {
+    let mut out = Vec::new();
+    for t in mesh.domain_tets() {
+        for i in 0..4 {
+            if !mesh.is_constrained(t, i) {
+                continue;
+            }
+            // FACE_VERTS order is counter-clockwise seen from vertex i, so
+            // the right-hand normal points into t.
+            let [a, b, c] = mesh.face_verts(t, i).map(|w| mesh.point(w));
+            let n = (b - a).cross(c - a);
+            let len = n.length();
+            if len.is_nan() || len <= 0.0 {
+                continue;
+            }
+            let mean = ((b - a).length() + (c - b).length() + (a - c).length()) / 3.0;
+            let p = (a + b + c) / 3.0 + n * (offset * mean / len);
+            out.push((p, mesh.region(t)));
+        }
+    }
+    out
 }
 
 /// Parameters in (0, 1) of the points dividing an edge of length `len`
@@ -326,6 +373,49 @@ mod tests {
             prev = x;
         }
         assert!(*t.last().unwrap() < 1.0);
+    }
+
+    /// Boundary-layer seeding on a unit cube (3×3 quads per face, H = 0.2):
+    /// the seeded mesh is valid and constrained Delaunay (the pipeline
+    /// verifies it) with volume 1, and some of its interior vertices are
+    /// apexes of its surface triangles (the refinement never splits those,
+    /// so they are the triangles that were seeded); without seeding none
+    /// is.
+    #[test]
+    fn offset_seeding_puts_apexes_on_the_surface_triangles() {
+        let (points, triangles) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 3);
+        let input = crate::Input {
+            tri_refs: vec![1; triangles.len()],
+            points,
+            triangles,
+            point_sizes: None,
+        };
+        let run = |offset: f64| {
+            let config = crate::Config {
+                sizing: Some(cvdt_sizing::SizingSpec::Constant(0.2)),
+                until: crate::Stage::Initial,
+                refine: RefineConfig {
+                    offset,
+                    ..RefineConfig::default()
+                },
+                ..crate::Config::default()
+            };
+            let mesh = crate::run(&input, &config, &mut |_| {}).unwrap().initial.mesh;
+            let vol: f64 = mesh.domain_tets().map(|t| mesh.volume(t)).sum();
+            assert!((vol - 1.0).abs() < 1e-12, "volume {vol}");
+            let apexes = offset_candidates(&mesh, 0.8);
+            assert!(apexes
+                .iter()
+                .all(|(p, r)| *r == 1 && p.cmpgt(DVec3::ZERO).all() && p.cmplt(DVec3::ONE).all()));
+            (0..mesh.num_points() as u32)
+                .map(VertId)
+                .filter(|&v| mesh.vert_kind(v) == VertKind::Interior)
+                .filter(|&v| apexes.iter().any(|(p, _)| (*p - mesh.point(v)).length() < 1e-12))
+                .count()
+        };
+        let seeded = run(0.8);
+        assert!(seeded > 10, "{seeded} apexes");
+        assert_eq!(run(0.0), 0, "no apex without seeding");
     }
 
     #[test]

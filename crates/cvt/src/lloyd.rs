@@ -116,6 +116,18 @@ pub struct LloydConfig {
     /// A moved boundary vertex stays at least this far from its surface
     /// neighbours, in units of `h`. Default 0.3.
     pub move_separation: f64,
+    /// Surface relaxation (§3.4's second approach, within the geometry):
+    /// every movable surface vertex (axis-aligned planar patches and
+    /// straight feature lines, see [`crate::surface_move`]) also takes a
+    /// Lloyd step, towards the centre of its Voronoi cell restricted to the
+    /// domain, projected into its plane or line, whenever that move is
+    /// longer than `surface_relax_min · H`. Needs [`Boundary::surface`];
+    /// ignored with [`LloydConfig::fixed_boundary`]. Default false (the
+    /// paper moves surface points only by §4.3's projection/merge).
+    pub surface_relax: bool,
+    /// The shortest surface-relaxation move applied, in units of `H` at the
+    /// vertex. Default 0.02.
+    pub surface_relax_min: f64,
 }
 
 impl Default for LloydConfig {
@@ -131,6 +143,8 @@ impl Default for LloydConfig {
             fixed_boundary: false,
             move_clearance: 0.2,
             move_separation: 0.3,
+            surface_relax: false,
+            surface_relax_min: 0.02,
         }
     }
 }
@@ -193,8 +207,12 @@ pub struct IterationRecord {
     /// Candidates projected onto the surface next to a movable vertex
     /// (each is also counted in `dropped.near_movable`).
     pub projected: usize,
-    /// Boundary vertices moved by projection/merge.
+    /// Boundary vertices moved (by projection/merge or by surface
+    /// relaxation).
     pub boundary_moved: usize,
+    /// Of those, the ones moved by surface relaxation
+    /// ([`LloydConfig::surface_relax`]).
+    pub surface_relaxed: usize,
     /// Projection/merge moves refused (no room in the vertex's star, a
     /// neighbour moved already, the vertex moved already, or the rebuilt
     /// surface failed validation or recovery and the moves were undone).
@@ -244,6 +262,9 @@ enum Fate {
     Drop(u8),
     /// Drop, and move the boundary vertex `b` towards `q` (§4.3).
     Project(VertId, DVec3),
+    /// A movable surface vertex whose cell centre is this point
+    /// ([`LloydConfig::surface_relax`]).
+    Relax(DVec3),
 }
 
 const DROP_OUTSIDE: u8 = 0;
@@ -393,7 +414,7 @@ pub fn lloyd<'a>(
         for r in results.iter().flatten() {
             rec.energy += r.moments.energy;
             rec.clip_overflows += r.overflow as usize;
-            if matches!(r.fate, Fate::Fixed) {
+            if matches!(r.fate, Fate::Fixed | Fate::Relax(_)) {
                 continue;
             }
             rec.free_vertices += 1;
@@ -404,7 +425,7 @@ pub fn lloyd<'a>(
                 n_moved += 1;
             }
             match r.fate {
-                Fate::Fixed => {}
+                Fate::Fixed | Fate::Relax(_) => {}
                 Fate::Move(p) => new_points.push(p),
                 Fate::Stay => rec.empty_cells += 1,
                 Fate::Drop(DROP_OUTSIDE) => rec.dropped.outside += 1,
@@ -427,9 +448,31 @@ pub fn lloyd<'a>(
         }
         let t1 = Instant::now();
         rec.centroid_seconds = (t1 - t0).as_secs_f64();
+        // Surface relaxation moves, longest first (ties by vertex).
+        let mut relax: Vec<(f64, VertId, DVec3)> = Vec::new();
+        if let Some(st) = state.as_ref() {
+            for (v, r) in results.iter().enumerate() {
+                if let Some(VertexResult {
+                    fate: Fate::Relax(c), ..
+                }) = r
+                {
+                    let b = VertId(v as u32);
+                    let p = st.points()[v];
+                    let h = sizing.eval(p);
+                    let len = (*c - p).length();
+                    if len > cfg.surface_relax_min * h {
+                        relax.push((len / h, b, *c));
+                    }
+                }
+            }
+        }
+        relax.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1 .0.cmp(&b.1 .0)));
         // §4.3 projection/merge: move boundary vertices, rebuild the boundary.
         rec.projected = projections.len();
-        if let Some(st) = state.as_mut().filter(|_| !projections.is_empty()) {
+        if let Some(st) = state
+            .as_mut()
+            .filter(|_| !projections.is_empty() || !relax.is_empty())
+        {
             let old = st.points().to_vec();
             let mut moved = vec![false; st.num_points()];
             for &(b, q) in &projections {
@@ -444,6 +487,20 @@ pub fn lloyd<'a>(
                     rec.boundary_moved += 1;
                 } else {
                     rec.moves_refused += 1;
+                }
+            }
+            for &(_, b, c) in &relax {
+                let p = st.points()[b.idx()];
+                if st.try_relax(
+                    b,
+                    c,
+                    sizing.eval(p),
+                    cfg.move_clearance,
+                    cfg.move_separation,
+                    &mut moved,
+                ) {
+                    rec.boundary_moved += 1;
+                    rec.surface_relaxed += 1;
                 }
             }
             if rec.boundary_moved > 0 {
@@ -510,7 +567,8 @@ fn vertex_step(
         return None;
     }
     let free = v.idx() >= nb && mesh.vert_kind(v) == VertKind::Interior;
-    if !free && !cfg.full_energy {
+    let relax = !free && cfg.surface_relax && movable.is_some_and(|m| m(v));
+    if !free && !cfg.full_energy && !relax {
         return None;
     }
     let region = vertex_region(mesh, v);
@@ -538,6 +596,11 @@ fn vertex_step(
         h: 0.0,
     };
     if !free {
+        if relax {
+            if let Some(c) = moments.centroid().filter(|c| c.is_finite()) {
+                out.fate = Fate::Relax(c);
+            }
+        }
         return Some(out);
     }
     let p = mesh.point(v);

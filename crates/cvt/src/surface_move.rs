@@ -208,6 +208,49 @@ impl SurfaceState {
             return false;
         }
         let p0 = self.points[v as usize];
+        self.place(b, 0.5 * (p0 + q), h, clearance, separation, &link, moved)
+    }
+
+    /// Surface relaxation: move `b` towards `c` (the centre of its
+    /// restricted Voronoi cell), projected into its plane or line, checked
+    /// and shrunk as [`SurfaceState::try_move`] does. Returns true when it
+    /// moved.
+    pub(crate) fn try_relax(
+        &mut self,
+        b: VertId,
+        c: DVec3,
+        h: f64,
+        clearance: f64,
+        separation: f64,
+        moved: &mut [bool],
+    ) -> bool {
+        let v = b.0;
+        if self.mobility(b) == Mobility::Fixed || moved[v as usize] {
+            return false;
+        }
+        let link = self.link(v);
+        if link.iter().any(|&w| moved[w as usize]) {
+            return false;
+        }
+        self.place(b, c, h, clearance, separation, &link, moved)
+    }
+
+    /// `target`, in `b`'s plane or line, else halved towards `b` at most
+    /// four times, when the star stays valid (see the module docs).
+    #[allow(clippy::too_many_arguments)]
+    fn place(
+        &mut self,
+        b: VertId,
+        target: DVec3,
+        h: f64,
+        clearance: f64,
+        separation: f64,
+        link: &[u32],
+        moved: &mut [bool],
+    ) -> bool {
+        let v = b.0;
+        let mob = self.mobility(b);
+        let p0 = self.points[v as usize];
         let mean_link = link
             .iter()
             .map(|&w| (self.points[w as usize] - p0).length())
@@ -218,21 +261,21 @@ impl SurfaceState {
         } else {
             mean_link
         };
-        let mid = 0.5 * (p0 + q);
+        let raw = target;
         let mut target = p0;
         match mob {
             Mobility::Plane { axis } => {
-                target = mid;
+                target = raw;
                 target[axis as usize] = p0[axis as usize];
             }
-            Mobility::Line { axis } => target[axis as usize] = mid[axis as usize],
+            Mobility::Line { axis } => target[axis as usize] = raw[axis as usize],
             Mobility::Fixed => {}
         }
         for _ in 0..5 {
             if target == p0 || !target.is_finite() {
                 return false;
             }
-            if self.star_ok(v, target, clearance * h, separation * h, &link) {
+            if self.star_ok(v, target, clearance * h, separation * h, link) {
                 self.points[v as usize] = target;
                 moved[v as usize] = true;
                 return true;

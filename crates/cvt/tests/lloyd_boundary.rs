@@ -70,6 +70,16 @@ fn run(case: &Case, fixed: bool, iters: usize, bd: f64) -> LloydOutcome {
         fixed_boundary: fixed,
         ..LloydConfig::default()
     };
+    run_with(case, &cfg, &mut |_| {})
+}
+
+/// [`run`] with any configuration, and `each` called on every record.
+fn run_with(
+    case: &Case,
+    cfg: &LloydConfig,
+    each: &mut dyn FnMut(&cvdt_cvt::IterationRecord),
+) -> LloydOutcome {
+    let fixed = cfg.fixed_boundary;
     let (opts, recovery) = (SurfaceOptions::default(), RecoveryOptions::default());
     let boundary = Boundary {
         mesh: &case.boundary,
@@ -82,7 +92,7 @@ fn run(case: &Case, fixed: bool, iters: usize, bd: f64) -> LloydOutcome {
     let sizing = SizingField::Constant(0.14);
     let input = case.surface.points();
     let mut seen = 0;
-    let out = lloyd(boundary, &case.initial, &sizing, &cfg, &mut |r, mesh| {
+    let out = lloyd(boundary, &case.initial, &sizing, cfg, &mut |r, mesh| {
         assert_eq!(r.iteration, seen);
         seen += 1;
         mesh.check(CheckOptions::delaunay()).unwrap();
@@ -96,7 +106,8 @@ fn run(case: &Case, fixed: bool, iters: usize, bd: f64) -> LloydOutcome {
             check_vertex(*p0, mesh.point(VertId(v as u32)), fixed);
         }
         assert_eq!(r.projected, r.dropped.near_movable);
-        assert!(r.boundary_moved + r.moves_refused == r.projected);
+        assert!(r.boundary_moved - r.surface_relaxed + r.moves_refused == r.projected);
+        each(r);
     })
     .unwrap();
     assert_eq!(seen, out.iterations);
@@ -175,4 +186,51 @@ fn projection_merge_against_the_fixed_boundary() {
     assert!(qf > q_init && qm > q_init);
     assert!(bm < bf, "Q < 0.1: {bm} (moved) vs {bf} (fixed)");
     assert!(qm > qf - 0.04, "mean Q {qm} (moved) vs {qf} (fixed)");
+}
+
+/// Surface relaxation (`LloydConfig::surface_relax`) with §4.3 switched
+/// off: face and edge vertices take Lloyd steps inside their planes and
+/// lines (checked bit for bit by `run_with` at every iteration, with the
+/// mesh constrained Delaunay and of volume 1), and the whole energy F,
+/// which such steps decrease, never rises. Lower F is not higher quality:
+/// measured here (20 iterations, 5×5 faces, 500 points) mean Q is 0.679
+/// relaxed vs 0.695 with the surface kept, while on paper1_cube (200
+/// iterations) CCVDT gains 0.710 -> 0.718 and Q < 0.1 drops 26 -> 18; so
+/// the option stays off by default and no quality gain is asserted.
+#[test]
+fn surface_relaxation_moves_within_the_geometry_and_lowers_the_energy() {
+    let case = cube(5, 500, 7);
+    let base = LloydConfig {
+        boundary_distance: 0.0,
+        max_iters: 20,
+        tol: 0.0,
+        full_energy: true,
+        ..LloydConfig::default()
+    };
+    let relaxed_cfg = LloydConfig {
+        surface_relax: true,
+        ..base.clone()
+    };
+    let mut energies = Vec::new();
+    let mut relaxed = 0;
+    let out = run_with(&case, &relaxed_cfg, &mut |r| {
+        assert_eq!(
+            r.dropped,
+            cvdt_cvt::DropCounts::default(),
+            "no drops in this case"
+        );
+        energies.push(r.energy);
+        relaxed += r.surface_relaxed;
+    });
+    assert!(relaxed > 0, "no surface vertex moved");
+    for w in energies.windows(2) {
+        assert!(w[1] <= w[0] * (1.0 + 1e-9), "F rose: {} -> {}", w[0], w[1]);
+    }
+    let pts = out.surface_points.as_ref().unwrap();
+    let input = case.surface.points();
+    assert!((0..input.len()).any(|v| pts[v] != input[v]));
+    // Off, nothing relaxes.
+    run_with(&case, &LloydConfig { max_iters: 3, ..base }, &mut |r| {
+        assert_eq!(r.surface_relaxed, 0)
+    });
 }

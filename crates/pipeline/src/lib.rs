@@ -114,6 +114,11 @@ pub struct LloydOptions {
     /// vertices' cells only, which skips the costly clipped cells of the
     /// surface vertices (several times faster on curved surfaces).
     pub full_energy: bool,
+    /// Surface relaxation: surface vertices in axis-aligned planar patches
+    /// and on straight feature lines take Lloyd steps too, inside their
+    /// plane or line (the geometry is kept exactly; the input triangles are
+    /// not). Default false: only §4.3 moves surface vertices.
+    pub surface_relax: bool,
 }
 
 impl Default for LloydOptions {
@@ -126,6 +131,7 @@ impl Default for LloydOptions {
             fixed_boundary: false,
             boundary_distance: 0.25,
             full_energy: false,
+            surface_relax: false,
         }
     }
 }
@@ -392,6 +398,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             fixed_boundary: config.lloyd.fixed_boundary,
             boundary_distance: config.lloyd.boundary_distance,
             full_energy: config.lloyd.full_energy,
+            surface_relax: config.lloyd.surface_relax,
             ..cvdt_cvt::LloydConfig::default()
         };
         let mut cb = |r: &cvdt_cvt::IterationRecord, _: &TetMesh| {

@@ -128,6 +128,12 @@ pub struct LloydConfig {
     /// The shortest surface-relaxation move applied, in units of `H` at the
     /// vertex. Default 0.02.
     pub surface_relax_min: f64,
+    /// Let the rebuild accept constrained stars that are valid but not
+    /// locally Delaunay ([`cvdt_delaunay3d::Delaunay::set_accept_non_delaunay`]),
+    /// so that centres in regions where a constrained Delaunay
+    /// tetrahedralization does not exist are kept, not dropped. Default
+    /// false; [`IterationRecord::non_delaunay_stars`] counts them.
+    pub accept_non_delaunay: bool,
 }
 
 impl Default for LloydConfig {
@@ -145,6 +151,7 @@ impl Default for LloydConfig {
             move_separation: 0.3,
             surface_relax: false,
             surface_relax_min: 0.02,
+            accept_non_delaunay: false,
         }
     }
 }
@@ -213,6 +220,10 @@ pub struct IterationRecord {
     /// Of those, the ones moved by surface relaxation
     /// ([`LloydConfig::surface_relax`]).
     pub surface_relaxed: usize,
+    /// Stars the rebuild accepted although not locally Delaunay
+    /// ([`LloydConfig::accept_non_delaunay`]); 0: the rebuilt mesh is
+    /// constrained Delaunay.
+    pub non_delaunay_stars: usize,
     /// Projection/merge moves refused (no room in the vertex's star, a
     /// neighbour moved already, the vertex moved already, or the rebuilt
     /// surface failed validation or recovery and the moves were undone).
@@ -522,9 +533,10 @@ pub fn lloyd<'a>(
         boundary_moved += rec.boundary_moved;
         let t2 = Instant::now();
         rec.boundary_seconds = (t2 - t1).as_secs_f64();
-        let (next, rejected) = rebuild(&bmesh, &new_points, cfg.seed)?;
+        let (next, rejected, non_delaunay) = rebuild(&bmesh, &new_points, cfg.seed, cfg.accept_non_delaunay)?;
         mesh = next;
         rec.dropped.rejected = rejected;
+        rec.non_delaunay_stars = non_delaunay;
         rec.rebuild_seconds = t2.elapsed().as_secs_f64();
         total.add(&rec.dropped);
         iterations += 1;
@@ -631,10 +643,17 @@ fn vertex_step(
 }
 
 /// Step 3: the stored boundary tetrahedralization plus `points` inserted in
-/// BRIO order by constrained insertion. Returns the mesh and the number of
-/// points the kernel rejected.
-fn rebuild(boundary: &TetMesh, points: &[DVec3], seed: u64) -> Result<(TetMesh, usize), Error> {
+/// BRIO order by constrained insertion. Returns the mesh, the number of
+/// points the kernel rejected and the number of non-Delaunay stars it
+/// accepted (only with `accept_non_delaunay`).
+fn rebuild(
+    boundary: &TetMesh,
+    points: &[DVec3],
+    seed: u64,
+    accept_non_delaunay: bool,
+) -> Result<(TetMesh, usize, usize), Error> {
     let mut d = Delaunay::from_mesh(boundary.clone());
+    d.set_accept_non_delaunay(accept_non_delaunay);
     let order = brio_order(points, seed);
     let mut rejected = 0;
     for &i in &order {
@@ -647,5 +666,6 @@ fn rebuild(boundary: &TetMesh, points: &[DVec3], seed: u64) -> Result<(TetMesh, 
             Ok(Inserted::Duplicate(_)) | Err(_) => rejected += 1,
         }
     }
-    Ok((d.into_mesh(), rejected))
+    let non_delaunay = d.non_delaunay_stars();
+    Ok((d.into_mesh(), rejected, non_delaunay))
 }

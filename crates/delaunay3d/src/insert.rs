@@ -168,12 +168,22 @@ impl Delaunay {
         }
         self.next_stamp();
         self.find_cavity(t0, v, p);
-        if self.cavity_constrained && !(self.cavity_is_star_shaped(p) && self.star_is_delaunay(v, p)) {
-            self.clear_marks();
-            return Err(Error::Blocked {
-                point: p.to_array(),
-                tet: t0.0,
-            });
+        if self.cavity_constrained || self.non_delaunay_stars > 0 {
+            // A valid star first; then, for a cavity cut short by
+            // constraints, a locally Delaunay one (or, when accepted, a
+            // count of the stars that are not).
+            let mut ok = self.cavity_is_star_shaped(p);
+            if ok && self.cavity_constrained && !self.star_is_delaunay(v, p) {
+                ok = self.accept_non_delaunay;
+                self.non_delaunay_stars += usize::from(ok);
+            }
+            if !ok {
+                self.clear_marks();
+                return Err(Error::Blocked {
+                    point: p.to_array(),
+                    tet: t0.0,
+                });
+            }
         }
         self.fill_star(v);
         self.clear_marks();

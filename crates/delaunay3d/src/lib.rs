@@ -106,6 +106,12 @@ pub struct Delaunay {
     /// Bulk build: `vert_tet` is not maintained during insertion and is
     /// recomputed by one sweep at the end.
     bulk: bool,
+    /// Accept a constrained cavity whose star is valid but not locally
+    /// Delaunay ([`Delaunay::set_accept_non_delaunay`]).
+    accept_non_delaunay: bool,
+    /// Stars accepted that way; once non-zero every cavity is checked for a
+    /// valid star.
+    non_delaunay_stars: usize,
 }
 
 impl Delaunay {
@@ -130,7 +136,36 @@ impl Delaunay {
             keys: Vec::new(),
             cavity_constrained: false,
             bulk: false,
+            accept_non_delaunay: false,
+            non_delaunay_stars: 0,
         }
+    }
+
+    /// Whether constrained insertion may accept a cavity whose star is
+    /// valid (every boundary face strictly visible from the new point, no
+    /// constrained face inside) but not locally Delaunay between two new
+    /// tetrahedra. Default false: such a point is refused
+    /// ([`Error::Blocked`]) and the mesh stays constrained Delaunay.
+    ///
+    /// Why: a 3D constrained Delaunay tetrahedralization need not exist. A
+    /// region bounded by a slightly non-convex, nearly cospherical surface
+    /// (a sphere mesh whose triangulation is not its convex hull) has a
+    /// conflict region that is the whole region for every point inside, and
+    /// the star of any such point is non-Delaunay at the reflex edges: in
+    /// strict mode no point can ever be inserted there. Accepting these
+    /// stars keeps the mesh a valid conforming triangulation; it is then no
+    /// longer guaranteed Delaunay (count: [`Delaunay::non_delaunay_stars`]),
+    /// and from then on every cavity, constrained or not, is checked to
+    /// have a valid star before it is filled.
+    pub fn set_accept_non_delaunay(&mut self, on: bool) {
+        self.accept_non_delaunay = on;
+    }
+
+    /// Stars accepted although not locally Delaunay (see
+    /// [`Delaunay::set_accept_non_delaunay`]); 0 means the mesh is still
+    /// (constrained) Delaunay.
+    pub fn non_delaunay_stars(&self) -> usize {
+        self.non_delaunay_stars
     }
 
     /// The Delaunay tetrahedralization of `points`, which become vertices

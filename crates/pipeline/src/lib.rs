@@ -70,6 +70,17 @@ pub struct Config {
     pub local: LocalConfig,
     /// Verify every stage's mesh with the exact checker (default true).
     pub verify: bool,
+    /// Let interior refinement and the Lloyd rebuilds accept constrained
+    /// stars that are valid but not locally Delaunay, where strict
+    /// constrained Delaunay insertion refuses every point (a region bounded
+    /// by a slightly non-convex, nearly cospherical surface, such as some
+    /// sphere meshes: see `Delaunay::set_accept_non_delaunay`). The stage's
+    /// mesh is then checked for validity, not Delaunay, and its stats hold
+    /// `non_delaunay_stars`. Default true: it changes nothing where strict
+    /// insertion succeeds (paper1, paper2, torus, shell: identical meshes),
+    /// and on paper3_inclusions it fills the two inclusions strict mode
+    /// leaves empty (Q < 0.1 after CCVDT + Local: 219 -> 0).
+    pub accept_non_delaunay: bool,
 }
 
 impl Default for Config {
@@ -84,6 +95,7 @@ impl Default for Config {
             flips: FlipConfig::default(),
             local: LocalConfig::default(),
             verify: true,
+            accept_non_delaunay: true,
         }
     }
 }
@@ -283,7 +295,13 @@ impl Outcome {
     }
 }
 
-fn verify(stage: &'static str, mesh: &TetMesh, on: bool) -> Result<(), Error> {
+/// A stage's mesh is checked for (constrained) Delaunay unless the kernel
+/// accepted non-Delaunay stars in it ([`Config::accept_non_delaunay`]):
+/// then everything else is checked.
+fn verify(stage: &'static str, mesh: &TetMesh, on: bool, non_delaunay_stars: usize) -> Result<(), Error> {
+    if on && non_delaunay_stars > 0 {
+        return verify_closed(stage, mesh, on);
+    }
     if on {
         mesh.check(CheckOptions::delaunay())
             .map_err(|source| Error::Invalid { stage, source })?;
@@ -338,7 +356,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         }
     }
     let boundary = rec.delaunay.mesh().clone();
-    verify("boundary", &boundary, config.verify)?;
+    verify("boundary", &boundary, config.verify, 0)?;
 
     // Sizing: given in closed form, or per-vertex values interpolated over
     // the boundary tetrahedralization.
@@ -365,14 +383,19 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
     };
 
     let mut d = Delaunay::from_mesh(boundary.clone());
+    d.set_accept_non_delaunay(config.accept_non_delaunay);
     let h = |p: DVec3| sizing.eval(p);
     let report = refine_interior(&mut d, &h, &config.refine);
+    let non_delaunay = d.non_delaunay_stars();
     progress(Progress::Refine {
         inserted: report.inserted,
     });
     let initial_mesh = d.into_mesh();
-    verify("initial", &initial_mesh, config.verify)?;
+    verify("initial", &initial_mesh, config.verify, non_delaunay)?;
     let mut stats = mesh_stats(&initial_mesh);
+    if non_delaunay > 0 {
+        stats.set_extra("non_delaunay_stars", non_delaunay as f64);
+    }
     stats.set_seconds(t0.elapsed().as_secs_f64());
     stats.set_extra("steiner_points", steiner_points as f64);
     stats.set_extra("refine_rounds", report.rounds as f64);
@@ -399,6 +422,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             boundary_distance: config.lloyd.boundary_distance,
             full_energy: config.lloyd.full_energy,
             surface_relax: config.lloyd.surface_relax,
+            accept_non_delaunay: config.accept_non_delaunay,
             ..cvdt_cvt::LloydConfig::default()
         };
         let mut cb = |r: &cvdt_cvt::IterationRecord, _: &TetMesh| {
@@ -417,8 +441,12 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             }),
         };
         let out = cvdt_cvt::lloyd(lloyd_boundary, &initial.mesh, &sizing, &cfg, &mut cb)?;
-        verify("ccvdt", &out.mesh, config.verify)?;
+        let non_delaunay = out.records.last().map_or(0, |r| r.non_delaunay_stars);
+        verify("ccvdt", &out.mesh, config.verify, non_delaunay)?;
         let mut stats = mesh_stats(&out.mesh);
+        if non_delaunay > 0 {
+            stats.set_extra("non_delaunay_stars", non_delaunay as f64);
+        }
         stats.set_seconds(t1.elapsed().as_secs_f64());
         stats.set_iterations(out.iterations as u64);
         if let Some(last) = out.records.last() {

@@ -7,8 +7,12 @@
 //!
 //! ```text
 //! RAYON_NUM_THREADS=1 cargo run --release -p cvdt-cvt --example lloyd_bench -- \
-//!     [iters=5] [sizing=const|spheres] [restrict=clip|paper] [n=8] [interior=4000]
+//!     [iters=5] [sizing=const|spheres] [restrict=clip|paper] [n=8] [interior=4000] \
+//!     [energy=partial|full]
 //! ```
+//!
+//! `partial` (the pipeline's default) integrates only the free vertices'
+//! cells; `full` also the surface vertices' (the whole energy F).
 //!
 //! `spheres` is the sizing of `fixtures/paper3_inclusions.ron` (a ramp from
 //! nine spheres); `const` is `H = 0.063`.
@@ -82,6 +86,7 @@ fn main() {
     };
     let n: usize = arg(3, "8").parse().expect("n");
     let interior: usize = arg(4, "4000").parse().expect("interior");
+    let full_energy = arg(5, "partial") == "full";
     let (points, _) = box_mesh(DVec3::ZERO, DVec3::ONE, n);
     let boundary = closed_mesh(&points);
     let mut d = Delaunay::from_mesh(boundary.clone());
@@ -94,6 +99,7 @@ fn main() {
         max_iters: iters,
         tol: 0.0,
         restrict,
+        full_energy,
         ..LloydConfig::default()
     };
     let (mut sc, mut sr) = (0.0, 0.0);

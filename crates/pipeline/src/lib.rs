@@ -453,6 +453,22 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             stats.set_extra("lloyd_d", last.d);
             stats.set_extra("lloyd_f", last.energy);
         }
+        // Where the iteration's time goes (seconds in all, and per iteration
+        // in milliseconds): cells and centres, boundary moves with their
+        // re-recovery, the Delaunay rebuild.
+        let sum = |f: fn(&cvdt_cvt::IterationRecord) -> f64| out.records.iter().map(f).sum::<f64>();
+        let (cells, boundary_s, rebuild) = (
+            sum(|r| r.centroid_seconds),
+            sum(|r| r.boundary_seconds),
+            sum(|r| r.rebuild_seconds),
+        );
+        stats.set_extra("lloyd_cells_seconds", cells);
+        stats.set_extra("lloyd_boundary_seconds", boundary_s);
+        stats.set_extra("lloyd_rebuild_seconds", rebuild);
+        if out.iterations > 0 {
+            let ms = 1e3 / out.iterations as f64;
+            stats.set_extra("lloyd_ms_per_iteration", (cells + boundary_s + rebuild) * ms);
+        }
         stats.set_extra("lloyd_boundary_moved", out.boundary_moved as f64);
         let projected: usize = out.records.iter().map(|r| r.projected).sum();
         stats.set_extra("lloyd_projected", projected as f64);

@@ -82,6 +82,9 @@ pub(crate) struct BoundaryIndex {
     /// Plane of each triangle: equal ids mean exactly coplanar triangles
     /// (the converse may fail, which only costs a slower path).
     plane: Vec<u32>,
+    /// A ball around each triangle (centroid, largest vertex distance): a
+    /// lower bound of the distance from any point, to skip far triangles.
+    balls: Vec<(DVec3, f64)>,
     lo: DVec3,
     inv_cell: f64,
     dims: [usize; 3],
@@ -153,11 +156,20 @@ impl BoundaryIndex {
         }
         let cell_tris = pairs.into_iter().map(|(_, k)| k).collect();
         let plane = plane_ids(&tris);
+        let balls = tris
+            .iter()
+            .map(|t| {
+                let c = (t[0] + t[1] + t[2]) / 3.0;
+                let r = t.iter().map(|&p| (p - c).length()).fold(0.0, f64::max);
+                (c, r)
+            })
+            .collect();
         BoundaryIndex {
             tris,
             verts,
             sides,
             plane,
+            balls,
             lo,
             inv_cell,
             dims,
@@ -226,6 +238,13 @@ impl BoundaryIndex {
         }
         let mut best = reach;
         self.for_near(z - DVec3::splat(reach), z + DVec3::splat(reach), sel, |k| {
+            // Skip a triangle whose ball is farther than the best so far,
+            // with a margin far above the rounding of either distance, so
+            // that the minimum is the one the full search finds.
+            let (c, r) = self.balls[k];
+            if (c - z).length() - r > best * (1.0 + 1e-9) {
+                return;
+            }
             let (q, _) = closest_point_on_triangle(z, self.tris[k]);
             best = best.min((q - z).length());
         });

@@ -86,9 +86,27 @@ fn unit_from(p: DVec3, q: DVec3) -> (f64, DVec3) {
 }
 
 impl Primitive {
-    /// Distance from `p`.
+    /// Distance from `p`: the value of [`Primitive::distance_and_gradient`]
+    /// (the same arithmetic, bit for bit), without the gradient's
+    /// normalisations. Sizing evaluation calls this at every dual point of
+    /// every Lloyd iteration.
     pub fn distance(&self, p: DVec3) -> f64 {
-        self.distance_and_gradient(p).0
+        match self {
+            Primitive::Point(c) => (p - v(*c)).length(),
+            Primitive::Segment { .. } | Primitive::Line { .. } | Primitive::Box { .. } => {
+                self.distance_and_gradient(p).0
+            }
+            Primitive::Plane { point, normal } => {
+                let n = v(*normal).normalize();
+                n.dot(p - v(*point)).abs()
+            }
+            Primitive::HalfSpace { point, normal } => {
+                let n = v(*normal).normalize();
+                n.dot(p - v(*point)).max(0.0)
+            }
+            Primitive::Sphere { centre, radius } => ((p - v(*centre)).length() - radius).abs(),
+            Primitive::Union(parts) => parts.iter().map(|q| q.distance(p)).fold(f64::INFINITY, f64::min),
+        }
     }
 
     /// Distance from `p` and its gradient (unit length where defined, zero
@@ -444,6 +462,24 @@ mod tests {
             slope,
             h_max,
             d_max: f64::INFINITY,
+        }
+    }
+
+    /// The distance-only path gives the very value of the gradient path.
+    #[test]
+    fn distance_equals_the_distance_of_distance_and_gradient() {
+        let mut r = Rng(0x9e37_79b9_7f4a_7c15);
+        let mut all: Vec<Primitive> = primitives().into_iter().map(|(q, _)| q).collect();
+        all.push(Primitive::Union(all.clone()));
+        for q in &all {
+            for _ in 0..500 {
+                let p = r.point(-2.0, 2.0);
+                assert_eq!(
+                    q.distance(p).to_bits(),
+                    q.distance_and_gradient(p).0.to_bits(),
+                    "{q:?} at {p}"
+                );
+            }
         }
     }
 

@@ -370,6 +370,8 @@ pub(crate) fn cell_moments(
         };
         index.clearance(z, sel, reach) * (1.0 - 1e-9)
     };
+    // A NaN (far sliver circumcentres) compares false, as the distance did.
+    let clear2 = clear * clear;
     for &t in &scratch.tets {
         if mesh.is_hull(t) {
             continue;
@@ -380,11 +382,16 @@ pub(crate) fn cell_moments(
         };
         let d = &duals.tets[t.idx()];
         let dr = &rho.tets[t.idx()];
+        // Squared distances from z of the tetrahedron's dual points, for
+        // the clearance test of each sub-tetrahedron.
+        let cc2 = (d.cc - z).length_squared();
+        let fcc2 = d.fcc.map(|c| (c - z).length_squared());
         for j in 0..4 {
             if j == i {
                 continue;
             }
             let m = 0.5 * (z + mesh.point(verts[j]));
+            let m2 = (m - z).length_squared();
             let rm = dr.mid[EDGE[i][j]];
             for k in 0..4 {
                 if k == i || k == j {
@@ -398,12 +405,9 @@ pub(crate) fn cell_moments(
                     continue;
                 }
                 let sign = parity([i, j, k, l]) * vol6.signum();
-                let near = (m - z)
-                    .length()
-                    .max((d.fcc[l] - z).length())
-                    .max((d.cc - z).length());
+                let near2 = m2.max(fcc2[l]).max(cc2);
                 let in_t = d.inside & (1 << 4) != 0 && d.inside & (1 << l) != 0 && sel.holds(mesh.region(t));
-                if in_t || near < clear {
+                if in_t || near2 < clear2 {
                     f.add_linear(s, r, sign, &mut acc);
                     continue;
                 }

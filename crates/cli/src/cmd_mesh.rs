@@ -57,6 +57,10 @@ pub struct MeshArgs {
     /// Keep every surface vertex fixed during Lloyd (no §4.3 projection/merge).
     #[arg(long)]
     pub fixed_boundary: bool,
+    /// Lloyd over-relaxation factor in (0, 2): vertices move to z + W (c - z);
+    /// default 1.6, 1 is the paper's plain Lloyd.
+    #[arg(long, value_name = "W", value_parser = relaxation_f64, allow_hyphen_values = true)]
+    pub over_relaxation: Option<f64>,
     /// Density rho = H^-E (the paper uses E = 5).
     #[arg(long, value_name = "E", value_parser = finite_f64, allow_hyphen_values = true)]
     pub density_exponent: Option<f64>,
@@ -69,6 +73,16 @@ pub struct MeshArgs {
     /// No progress output on stderr (the result table still goes to stdout).
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// A number in (0, 2) (for clap).
+pub fn relaxation_f64(s: &str) -> Result<f64, String> {
+    let x: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+    if x > 0.0 && x < 2.0 {
+        Ok(x)
+    } else {
+        Err(format!("{s} is not in (0, 2)"))
+    }
 }
 
 /// A finite number (for clap).
@@ -174,6 +188,9 @@ fn apply_overrides(args: &MeshArgs, config: &mut Config) {
     }
     if let Some(e) = args.density_exponent {
         config.lloyd.density_exponent = e;
+    }
+    if let Some(w) = args.over_relaxation {
+        config.lloyd.over_relaxation = w;
     }
     config.lloyd.fixed_boundary |= args.fixed_boundary;
 }
@@ -344,6 +361,7 @@ pub fn run_builtin() -> Result<(), CliError> {
         lloyd_tol: None,
         density_exponent: None,
         fixed_boundary: false,
+        over_relaxation: None,
         stats_json: None,
         threads: None,
         quiet: false,

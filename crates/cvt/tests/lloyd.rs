@@ -179,6 +179,49 @@ fn energy_does_not_increase() {
     assert!(last.d < first.d);
 }
 
+/// Over-relaxation (ω in (0, 2)) is still a descent: F never rises for
+/// ω = 1.9 either, and the default ω = 1.6 reaches the tolerance in fewer
+/// iterations than plain Lloyd (ω = 1) on the same input, to about the
+/// same energy.
+#[test]
+fn over_relaxation_descends_and_converges_faster() {
+    let (boundary, initial) = cube_case(3, 200, 11);
+    let sizing = SizingField::Constant(0.15);
+    let with = |omega: f64, iters: usize, tol: f64| LloydConfig {
+        boundary_distance: 0.0,
+        over_relaxation: omega,
+        tol,
+        max_iters: iters,
+        ..LloydConfig::default()
+    };
+    let steep = run(&boundary, &initial, &sizing, &with(1.9, 12, 0.0));
+    assert_eq!(steep.dropped.total(), 0);
+    for w in steep.records.windows(2) {
+        assert!(
+            w[1].energy <= w[0].energy * (1.0 + 1e-9),
+            "F rose at {}",
+            w[1].iteration
+        );
+    }
+    let plain = run(&boundary, &initial, &sizing, &with(1.0, 300, 1e-4));
+    let fast = run(&boundary, &initial, &sizing, &with(1.6, 300, 1e-4));
+    assert!(plain.converged && fast.converged);
+    eprintln!(
+        "iterations: plain {}, over-relaxed {}",
+        plain.iterations, fast.iterations
+    );
+    assert!(fast.iterations < plain.iterations);
+    let (ep, ef) = (
+        plain.records.last().unwrap().energy,
+        fast.records.last().unwrap().energy,
+    );
+    assert!((ef - ep).abs() < 1e-2 * ep, "F {ef} vs {ep}");
+    for bad in [0.0, 2.0, f64::NAN] {
+        let r = lloyd(&boundary, &initial, &sizing, &with(bad, 1, 0.0), &mut |_, _| {});
+        assert!(matches!(r, Err(cvdt_cvt::Error::Config(_))), "{bad}");
+    }
+}
+
 fn check_final(boundary: &TetMesh, initial: &TetMesh, out: &LloydOutcome) {
     out.mesh.check(CheckOptions::delaunay()).unwrap();
     let (vb, vf) = (region_volume(boundary), region_volume(&out.mesh));

@@ -131,6 +131,12 @@ pub struct LloydOptions {
     /// plane or line (the geometry is kept exactly; the input triangles are
     /// not). Default false: only §4.3 moves surface vertices.
     pub surface_relax: bool,
+    /// Over-relaxation factor ω in (0, 2): free vertices move to
+    /// `z + ω (c - z)`; F still never rises (see
+    /// `cvdt_cvt::LloydConfig::over_relaxation`). Default 1.6, about 1.6×
+    /// fewer iterations than plain Lloyd (1.0, the paper's) for the same
+    /// quality on the paper cases.
+    pub over_relaxation: f64,
 }
 
 impl Default for LloydOptions {
@@ -144,6 +150,7 @@ impl Default for LloydOptions {
             boundary_distance: 0.25,
             full_energy: false,
             surface_relax: false,
+            over_relaxation: 1.6,
         }
     }
 }
@@ -423,6 +430,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             full_energy: config.lloyd.full_energy,
             surface_relax: config.lloyd.surface_relax,
             accept_non_delaunay: config.accept_non_delaunay,
+            over_relaxation: config.lloyd.over_relaxation,
             ..cvdt_cvt::LloydConfig::default()
         };
         let mut cb = |r: &cvdt_cvt::IterationRecord, _: &TetMesh| {

@@ -468,13 +468,10 @@ pub fn lloyd<'a>(
                 new_points.push(mesh.point(VertId(v as u32)));
             }
         }
-        if n_moved > 0 {
-            let hbar = sum_h / n_moved as f64;
-            rec.d = sum_moved2 / (n_moved as f64 * hbar * hbar);
-        }
-        let t1 = Instant::now();
-        rec.centroid_seconds = (t1 - t0).as_secs_f64();
-        // Surface relaxation moves, longest first (ties by vertex).
+        // Surface relaxation moves (the cell centre projected into the
+        // vertex's plane or line) longer than `surface_relax_min · H`,
+        // longest first (ties by vertex); they count in D like the free
+        // vertices' moves.
         let mut relax: Vec<(f64, VertId, DVec3)> = Vec::new();
         if let Some(st) = state.as_ref() {
             for (v, r) in results.iter().enumerate() {
@@ -485,14 +482,24 @@ pub fn lloyd<'a>(
                     let b = VertId(v as u32);
                     let p = st.points()[v];
                     let h = sizing.eval(p);
-                    let len = (*c - p).length();
+                    let target = st.in_place(b, *c);
+                    let len = (target - p).length();
                     if len > cfg.surface_relax_min * h {
-                        relax.push((len / h, b, *c));
+                        sum_moved2 += len * len;
+                        sum_h += h;
+                        n_moved += 1;
+                        relax.push((len / h, b, target));
                     }
                 }
             }
         }
         relax.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1 .0.cmp(&b.1 .0)));
+        if n_moved > 0 {
+            let hbar = sum_h / n_moved as f64;
+            rec.d = sum_moved2 / (n_moved as f64 * hbar * hbar);
+        }
+        let t1 = Instant::now();
+        rec.centroid_seconds = (t1 - t0).as_secs_f64();
         // §4.3 projection/merge: move boundary vertices, rebuild the boundary.
         rec.projected = projections.len();
         if let Some(st) = state
@@ -556,7 +563,9 @@ pub fn lloyd<'a>(
         total.add(&rec.dropped);
         iterations += 1;
         progress(&rec, &mesh);
-        let stop = rec.d < cfg.tol && rec.boundary_moved == 0;
+        // Relaxation moves are in D; §4.3 moves (which drop a centre)
+        // must have stopped.
+        let stop = rec.d < cfg.tol && rec.boundary_moved == rec.surface_relaxed;
         records.push(rec);
         if stop {
             converged = true;

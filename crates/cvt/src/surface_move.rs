@@ -211,6 +211,25 @@ impl SurfaceState {
         self.place(b, 0.5 * (p0 + q), h, clearance, separation, &link, moved)
     }
 
+    /// `c` moved into `b`'s plane or line (`b` itself when it is fixed):
+    /// the constant coordinates are `b`'s, bit for bit.
+    pub(crate) fn in_place(&self, b: VertId, c: DVec3) -> DVec3 {
+        let p0 = self.points[b.idx()];
+        match self.mobility(b) {
+            Mobility::Plane { axis } => {
+                let mut t = c;
+                t[axis as usize] = p0[axis as usize];
+                t
+            }
+            Mobility::Line { axis } => {
+                let mut t = p0;
+                t[axis as usize] = c[axis as usize];
+                t
+            }
+            Mobility::Fixed => p0,
+        }
+    }
+
     /// Surface relaxation: move `b` towards `c` (the centre of its
     /// restricted Voronoi cell), projected into its plane or line, checked
     /// and shrunk as [`SurfaceState::try_move`] does. Returns true when it

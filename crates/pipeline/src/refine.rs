@@ -16,6 +16,9 @@ use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
+/// The height of a regular tetrahedron over its edge length.
+const SQRT_2_3: f64 = 0.816_496_580_927_726;
+
 /// Options of the interior refinement.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -34,7 +37,12 @@ pub struct RefineConfig {
     /// a tetrahedron standing on it at height `offset` times its mean edge
     /// length (sqrt(2/3) ~ 0.816 is the regular tetrahedron's); the
     /// candidates go through the same filter as the others. 0 turns it off
-    /// (the paper's §2.2 generates points on interior edges only).
+    /// (the paper's §2.2 generates points on interior edges only). Default
+    /// sqrt(2/3): measured with `cvdt mesh fixtures/NAME.ron`, CCVDT + Local
+    /// mean Q / Q_min off -> on: paper1 0.727 / 0.394 -> 0.733 / 0.308,
+    /// paper2 0.710 / 0.296 -> 0.714 / 0.239, paper3 0.629 / 0.108 -> 0.630
+    /// / 0.167, torus 0.763 / 0.346 -> 0.765 / 0.201, shell 0.762 / 0.161 ->
+    /// 0.761 / 0.284 (CCVDT alone: +0.002 to +0.008 on every case).
     pub offset: f64,
 }
 
@@ -44,7 +52,7 @@ impl Default for RefineConfig {
             filter: 0.9,
             split: 1.4,
             max_rounds: 30,
-            offset: 0.0,
+            offset: SQRT_2_3,
         }
     }
 }

@@ -66,12 +66,47 @@ fn io_err(path: &Path) -> impl FnOnce(io::Error) -> Error + '_ {
     }
 }
 
-/// Writes `body` into a fresh temporary file beside `dest`; returns it uncommitted.
-pub(crate) fn stage(dest: &Path, body: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> Result<Staged> {
-    let dir = match dest.parent() {
+/// The folder a destination's temporary file goes to.
+fn folder_of(dest: &Path) -> PathBuf {
+    match dest.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
+    }
+}
+
+/// Checks, without writing anything, that `dest` can be an output file: it is not a folder,
+/// and the folder it goes in exists. Run before a long computation, this turns the failure
+/// that would come at the very end into an immediate one; every writer checks it again before
+/// staging, so a multi-file output never commits one file and then fails on the next.
+pub fn check_output_path(dest: &Path) -> Result<()> {
+    let refuse = |kind: io::ErrorKind, why: String| Error::Io {
+        path: dest.to_path_buf(),
+        source: io::Error::new(kind, why),
     };
+    if std::fs::metadata(dest).is_ok_and(|m| m.is_dir()) {
+        return Err(refuse(
+            io::ErrorKind::IsADirectory,
+            "is a folder, expected a file name".into(),
+        ));
+    }
+    let dir = folder_of(dest);
+    match std::fs::metadata(&dir) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(_) => Err(refuse(
+            io::ErrorKind::NotADirectory,
+            format!("cannot create the file: {} is not a folder", dir.display()),
+        )),
+        Err(e) => Err(refuse(
+            e.kind(),
+            format!("cannot create the file: folder {} does not exist", dir.display()),
+        )),
+    }
+}
+
+/// Writes `body` into a fresh temporary file beside `dest`; returns it uncommitted.
+pub(crate) fn stage(dest: &Path, body: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> Result<Staged> {
+    check_output_path(dest)?;
+    let dir = folder_of(dest);
     let name = dest
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -173,6 +208,34 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let dest = dir.path().join("no/such/dir/out.txt");
         let r = write_atomic(&dest, |w| w.write_all(b"x"));
-        assert!(matches!(r, Err(Error::Io { path, .. }) if path == dest));
+        assert!(matches!(&r, Err(Error::Io { path, .. }) if *path == dest));
+        let msg = r.unwrap_err().to_string();
+        assert!(msg.contains("folder") && msg.contains("does not exist"), "{msg}");
+    }
+
+    /// A folder as destination fails when staging, before anything is committed: the CLI
+    /// stages its stats file before writing the mesh, and relies on this to write nothing.
+    #[test]
+    fn folder_destination_fails_before_commit() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("stats.json");
+        std::fs::create_dir(&dest).unwrap();
+        let e = Staged::bytes(&dest, b"{}").unwrap_err();
+        assert!(matches!(&e, Error::Io { path, .. } if *path == dest), "{e:?}");
+        assert!(e.to_string().contains("is a folder"), "{e}");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "no temporary file left"
+        );
+        let file = dir.path().join("file");
+        std::fs::write(&file, "x").unwrap();
+        let e = check_output_path(&file.join("out.mesh")).unwrap_err();
+        assert!(e.to_string().contains("is not a folder"), "{e}");
+        assert!(check_output_path(&dir.path().join("new.mesh")).is_ok());
+        assert!(
+            check_output_path(&file).is_ok(),
+            "an existing file may be replaced"
+        );
     }
 }

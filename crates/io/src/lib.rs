@@ -23,7 +23,7 @@ pub mod xyz;
 
 use std::path::Path;
 
-pub use atomic::Staged;
+pub use atomic::{check_output_path, Staged};
 pub use error::{Error, Location, Result};
 pub use glam::DVec3;
 
@@ -202,6 +202,18 @@ pub fn write_volume(path: &Path, mesh: &VolumeMesh, fields: &Fields<'_>) -> Resu
     }
 }
 
+/// Checks, without writing anything, that [`write_volume`] could create `path` (and for
+/// `.node` its `.ele` and `.face` siblings): see [`check_output_path`].
+pub fn check_volume_output(path: &Path) -> Result<()> {
+    check_output_path(path)?;
+    if extension(path) == "node" {
+        for ext in ["ele", "face"] {
+            check_output_path(&path.with_extension(ext))?;
+        }
+    }
+    Ok(())
+}
+
 /// Reads a volume mesh: `.mesh` (Medit), `.node` (TetGen, with `.ele`/`.face` beside it) or
 /// `.msh` (Gmsh 4.1 ASCII).
 pub fn read_volume(path: &Path) -> Result<VolumeMesh> {
@@ -310,6 +322,26 @@ mod tests {
             assert!(matches!(r, Err(Error::InvalidData { .. })), "{ext}");
         }
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    /// `.node` output is three files: a folder in the way of `.ele` fails the check up front,
+    /// and the writer commits none of them.
+    #[test]
+    fn node_output_with_a_folder_in_the_way_writes_nothing() {
+        let m = medit::tests::sample();
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join("m.ele")).unwrap();
+        let node = dir.path().join("m.node");
+        let e = check_volume_output(&node).unwrap_err();
+        assert!(e.to_string().contains("m.ele"), "{e}");
+        assert!(check_volume_output(&dir.path().join("other.node")).is_ok());
+        let e = write_volume(&node, &m, &Fields::default()).unwrap_err();
+        assert!(e.to_string().contains("m.ele: is a folder"), "{e}");
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["m.ele"], "m.node must not be written");
     }
 
     #[test]

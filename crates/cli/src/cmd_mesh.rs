@@ -30,13 +30,15 @@ pub enum Until {
 /// Arguments of `cvdt mesh`.
 #[derive(Debug, Clone, Args)]
 pub struct MeshArgs {
-    /// Closed surface: .stl .obj .off .mesh .msh .poly/.smesh, or a .ron case.
+    /// Closed surface (.stl .obj .off .mesh .msh), or a .ron case file
+    /// (surface, sizing and options; see fixtures/*.ron).
     #[arg(value_name = "INPUT")]
     pub input: PathBuf,
     /// Output mesh; its extension picks the format (.mesh .msh .vtu .node).
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: Option<PathBuf>,
-    /// Constant target edge length H.
+    /// Constant target edge length H (default: the case's sizing, else the
+    /// mean length of the surface edges at each surface vertex).
     #[arg(long, value_name = "H", value_parser = positive_f64, conflicts_with = "sizing", allow_hyphen_values = true)]
     pub size: Option<f64>,
     /// Per-surface-vertex sizes H_B (Medit .sol).
@@ -48,10 +50,10 @@ pub struct MeshArgs {
     /// Also run the LOCAL baseline (Laplacian smoothing + flips) on INITIAL.
     #[arg(long)]
     pub baseline: bool,
-    /// Maximum number of Lloyd iterations.
+    /// Maximum number of Lloyd iterations (default 200; 0 skips Lloyd).
     #[arg(long, value_name = "N")]
     pub lloyd_iters: Option<u32>,
-    /// Lloyd stops when the relative displacement D falls below T.
+    /// Lloyd stops when the relative displacement D falls below T (default 1e-5).
     #[arg(long, value_name = "T", value_parser = positive_f64, allow_hyphen_values = true)]
     pub lloyd_tol: Option<f64>,
     /// Keep every surface vertex fixed during Lloyd (no §4.3 projection/merge).

@@ -21,11 +21,21 @@ use clap::{Parser, Subcommand};
 
 use crate::error::{CliError, EXIT_USAGE};
 
-/// cvdt: high-quality tetrahedral meshes by constrained centroidal
-/// Voronoi–Delaunay triangulation (Du & Wang 2003). With no subcommand,
-/// meshes the built-in cube case and prints its table.
+/// What `cvdt --help` says before the list of commands.
+const ABOUT: &str = "cvdt: high-quality tetrahedral meshes by constrained centroidal \
+Voronoi-Delaunay triangulation (Du & Wang 2003).
+
+With no command, meshes the built-in cube case (the paper's Example 1) and \
+prints its table beside the paper's.";
+
+/// What `cvdt --help` says after the options.
+const AFTER_HELP: &str = "Exit status: 0 success, 1 bad input (the message names the file, \
+the defect and where), 2 usage, 3 internal error. Nothing is written unless the whole run \
+succeeds.";
+
+/// The command line (DESIGN.md's contract).
 #[derive(Debug, Parser)]
-#[command(name = "cvdt", version, about, long_about = None)]
+#[command(name = "cvdt", version, about = ABOUT, after_help = AFTER_HELP)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -85,6 +95,25 @@ mod tests {
     #[test]
     fn clap_definition_is_consistent() {
         Cli::command().debug_assert();
+    }
+
+    /// `cvdt --help` says what `cvdt` alone does and what the exit
+    /// statuses mean (it used to print only the package description).
+    #[test]
+    fn help_explains_no_arguments_and_exit_statuses() {
+        let help = Cli::command().render_help().to_string();
+        assert!(
+            help.contains("With no command, meshes the built-in cube case"),
+            "{help}"
+        );
+        assert!(help.contains("1 bad input") && help.contains("2 usage"), "{help}");
+        let mesh = Cli::command()
+            .find_subcommand_mut("mesh")
+            .expect("mesh")
+            .render_long_help()
+            .to_string();
+        assert!(!mesh.contains(".poly"), "no .poly reader exists: {mesh}");
+        assert!(mesh.contains(".msh"), "{mesh}");
     }
 
     #[test]

@@ -238,7 +238,7 @@ pub fn read_surface(path: &Path) -> Result<SurfaceMesh> {
         "obj" => obj::read_obj(path),
         _ => Err(Error::UnsupportedExtension {
             path: path.to_path_buf(),
-            supported: ".stl .mesh .off .obj",
+            supported: ".stl .mesh .msh .off .obj",
         }),
     }
 }
@@ -306,6 +306,14 @@ mod tests {
             Err(Error::UnsupportedExtension { .. })
         ));
         assert!(matches!(read_surface(p), Err(Error::UnsupportedExtension { .. })));
+        // The message lists every extension read_surface reads.
+        let msg = read_surface(Path::new("cube.poly")).unwrap_err().to_string();
+        for ext in [".stl", ".mesh", ".msh", ".off", ".obj"] {
+            assert!(
+                msg.split_whitespace().any(|w| w.trim_end_matches(',') == ext),
+                "{ext}: {msg}"
+            );
+        }
         assert!(matches!(
             read_points(Path::new("noext")),
             Err(Error::UnsupportedExtension { .. })

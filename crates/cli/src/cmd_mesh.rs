@@ -138,6 +138,35 @@ pub fn check_outputs(output: Option<&Path>, stats_json: Option<&Path>) -> Result
 const BUILTIN_SURFACE: &[u8] = include_bytes!("../../../fixtures/paper1_cube.mesh");
 const BUILTIN_CASE: &str = include_str!("../../../fixtures/paper1_cube.ron");
 
+/// Checks that OUT (with its `.ele`/`.face` siblings for `.node`) and the
+/// stats file can be created — each is not a folder and its folder exists —
+/// so a bad path fails in a moment instead of after the whole run.
+pub fn check_destinations(output: Option<&Path>, stats_json: Option<&Path>) -> Result<(), CliError> {
+    if let Some(out) = output {
+        cvdt_io::check_volume_output(out)?;
+    }
+    if let Some(stats) = stats_json {
+        cvdt_io::check_output_path(stats)?;
+    }
+    Ok(())
+}
+
+/// The surface file a `.ron` case names (relative to the case file), for
+/// messages about its defects; `None` when the case cannot be parsed.
+fn case_surface(case_path: &Path) -> Option<PathBuf> {
+    let text = std::fs::read_to_string(case_path).ok()?;
+    let case = case::parse(&text, case_path).ok()?;
+    Some(case_path.parent().unwrap_or(Path::new(".")).join(case.surface))
+}
+
+/// Where the input came from, for error messages: the file given on the
+/// command line, and the surface file (the same file, or the one a `.ron`
+/// case names).
+struct Source<'a> {
+    input: &'a Path,
+    surface: Option<PathBuf>,
+}
+
 /// Read the input: a `.ron` case, or a surface file; then apply the
 /// command-line overrides.
 fn load(args: &MeshArgs) -> Result<(Input, Config), CliError> {
@@ -148,7 +177,13 @@ fn load(args: &MeshArgs) -> Result<(Input, Config), CliError> {
         .unwrap_or_default();
     let (mut input, mut config) = if ext == "ron" {
         case::load(&args.input).map_err(|e| match e {
-            case::CaseError::Io(e) => CliError::from(e),
+            // A file the case names: say which case named it.
+            case::CaseError::Io(e) => match CliError::from(e) {
+                CliError::BadInput(m) => {
+                    CliError::BadInput(format!("{}: a file this case names: {m}", args.input.display()))
+                }
+                other => other,
+            },
             other => CliError::BadInput(other.to_string()),
         })?
     } else {
@@ -198,16 +233,26 @@ fn apply_overrides(args: &MeshArgs, config: &mut Config) {
 }
 
 /// Map a pipeline failure to the CLI's error classes: a bad surface or
-/// sizing is bad input (exit 1), an invalid mesh is internal (exit 3).
-fn pipeline_error(input: &Path, e: PipelineError) -> CliError {
+/// sizing is bad input (exit 1), an invalid mesh is internal (exit 3). A
+/// surface defect names the surface file (for a `.ron` case, the file the
+/// case names, so its triangle numbers point into the right file).
+fn pipeline_error(source: &Source<'_>, e: PipelineError) -> CliError {
     match e {
         PipelineError::Invalid { .. } => CliError::Internal(e.to_string()),
-        other => CliError::bad_input(input, other),
+        PipelineError::Surface(_) | PipelineError::Recovery(_) => match &source.surface {
+            Some(surface) if surface != source.input => CliError::BadInput(format!(
+                "{} (the surface of {}): {e}",
+                surface.display(),
+                source.input.display()
+            )),
+            _ => CliError::bad_input(source.input, e),
+        },
+        other => CliError::bad_input(source.input, other),
     }
 }
 
 /// Run the pipeline and write the outputs (all or nothing).
-fn mesh(input_path: &Path, input: &Input, config: &Config, args: &MeshArgs) -> Result<Outcome, CliError> {
+fn mesh(source: &Source<'_>, input: &Input, config: &Config, args: &MeshArgs) -> Result<Outcome, CliError> {
     let quiet = args.quiet;
     // Progress on stderr (indicatif): a spinner per stage and a bar for the
     // Lloyd iterations with D, F and the ETA; hidden with --quiet or when
@@ -243,7 +288,7 @@ fn mesh(input_path: &Path, input: &Input, config: &Config, args: &MeshArgs) -> R
     };
     let outcome = pipeline::run(input, config, &mut progress).map_err(|e| {
         bar.finish_and_clear();
-        pipeline_error(input_path, e)
+        pipeline_error(source, e)
     })?;
     bar.finish_and_clear();
     let coarse = outcome.surface_coarseness();
@@ -315,9 +360,18 @@ fn table(outcome: &Outcome, reference: Option<usize>) -> String {
 /// Run `cvdt mesh`.
 pub fn run(args: &MeshArgs) -> Result<(), CliError> {
     check_outputs(args.output.as_deref(), args.stats_json.as_deref())?;
+    check_destinations(args.output.as_deref(), args.stats_json.as_deref())?;
     with_threads(args.threads, || {
         let (input, config) = load(args)?;
-        let outcome = mesh(&args.input, &input, &config, args)?;
+        let is_case = args
+            .input
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("ron"));
+        let source = Source {
+            input: &args.input,
+            surface: if is_case { case_surface(&args.input) } else { None },
+        };
+        let outcome = mesh(&source, &input, &config, args)?;
         print!("{}", table(&outcome, None));
         Ok(())
     })
@@ -369,7 +423,11 @@ pub fn run_builtin() -> Result<(), CliError> {
         quiet: false,
     };
     println!("cvdt: meshing the built-in case (Du & Wang 2003, Example 1: graded unit cube)");
-    let outcome = mesh(builtin, &input, &config, &args)?;
+    let source = Source {
+        input: builtin,
+        surface: None,
+    };
+    let outcome = mesh(&source, &input, &config, &args)?;
     print!("{}", table(&outcome, Some(1)));
     Ok(())
 }

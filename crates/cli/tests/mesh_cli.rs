@@ -1,0 +1,200 @@
+//! End-to-end tests of `cvdt mesh` through the built binary on bad output
+//! paths and bad `.ron` cases: exit status 1, a message naming the right
+//! file, and nothing written (DESIGN.md's command-line contract).
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// A unit cube as a Medit surface: 8 vertices, 12 outward triangles.
+const CUBE: &str = "MeshVersionFormatted 2\nDimension 3\nVertices\n8\n\
+0 0 0 0\n1 0 0 0\n1 1 0 0\n0 1 0 0\n0 0 1 0\n1 0 1 0\n1 1 1 0\n0 1 1 0\n\
+Triangles\n12\n1 3 2 1\n1 4 3 1\n5 6 7 1\n5 7 8 1\n1 2 6 1\n1 6 5 1\n\
+2 3 7 1\n2 7 6 1\n3 4 8 1\n3 8 7 1\n4 1 5 1\n4 5 8 1\nEnd\n";
+
+fn cvdt(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cvdt"))
+        .args(args)
+        .output()
+        .expect("run cvdt")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The cube in `dir`, plus the same cube with its last triangle removed.
+fn write_cubes(dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    let cube = dir.join("cube.mesh");
+    std::fs::write(&cube, CUBE).unwrap();
+    let open = dir.join("open.mesh");
+    std::fs::write(
+        &open,
+        CUBE.replace("12\n1 3 2 1", "11\n1 3 2 1")
+            .replace("4 5 8 1\n", ""),
+    )
+    .unwrap();
+    (cube, open)
+}
+
+/// The files left in `dir`, sorted.
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn small_cube_meshes() {
+    let dir = tempfile::tempdir().unwrap();
+    let (cube, _) = write_cubes(dir.path());
+    let out = dir.path().join("out.mesh");
+    let o = cvdt(&["mesh", s(&cube), "--size", "0.3", "--quiet", "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(out.exists());
+}
+
+/// A folder as the stats file used to fail only after the mesh was
+/// written, breaking "nothing is written unless the whole run succeeded".
+#[test]
+fn stats_json_that_is_a_folder_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let (cube, _) = write_cubes(dir.path());
+    let stats = dir.path().join("stats.json");
+    std::fs::create_dir(&stats).unwrap();
+    let out = dir.path().join("out.mesh");
+    let o = cvdt(&[
+        "mesh",
+        s(&cube),
+        "--size",
+        "0.3",
+        "--quiet",
+        "-o",
+        s(&out),
+        "--stats-json",
+        s(&stats),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("stats.json: is a folder"), "{}", stderr(&o));
+    assert!(!out.exists(), "the mesh must not be written");
+    assert_eq!(names(dir.path()), ["cube.mesh", "open.mesh", "stats.json"]);
+}
+
+/// `.node` output is three files; a folder named like the `.ele` used to
+/// leave the `.node` behind.
+#[test]
+fn node_output_blocked_by_a_folder_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let (cube, _) = write_cubes(dir.path());
+    std::fs::create_dir(dir.path().join("out.ele")).unwrap();
+    let o = cvdt(&[
+        "mesh",
+        s(&cube),
+        "--size",
+        "0.3",
+        "--quiet",
+        "-o",
+        s(&dir.path().join("out.node")),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("out.ele: is a folder"), "{}", stderr(&o));
+    assert_eq!(names(dir.path()), ["cube.mesh", "open.mesh", "out.ele"]);
+}
+
+/// Output paths are checked before the input is even read: an output in a
+/// folder that does not exist is reported (naming the folder) instead of
+/// the input's defect, and long before a run would end.
+#[test]
+fn output_in_a_missing_folder_fails_up_front() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, open) = write_cubes(dir.path());
+    let missing = dir.path().join("no-such-dir");
+    let o = cvdt(&[
+        "mesh",
+        s(&open),
+        "--size",
+        "0.3",
+        "-o",
+        s(&missing.join("out.vtu")),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("out.vtu") && err.contains(&format!("folder {} does not exist", missing.display())),
+        "{err}"
+    );
+    let o = cvdt(&["mesh", s(&open), "--size", "0.3", "-o", s(dir.path())]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "a folder has no output extension: {}",
+        stderr(&o)
+    );
+    let o = cvdt(&[
+        "delaunay",
+        s(&dir.path().join("p.xyz")),
+        "--stats-json",
+        s(&missing.join("s.json")),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
+}
+
+/// A case naming a surface that does not exist: the message names the case
+/// too (the path is resolved against the case's folder, not the shell's).
+#[test]
+fn case_with_a_missing_surface_names_the_case() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = dir.path().join("case.ron");
+    std::fs::write(
+        &case,
+        "Case(surface: \"nope.mesh\", config: (sizing: Some(Constant(0.3))))",
+    )
+    .unwrap();
+    let o = cvdt(&["mesh", s(&case), "--quiet"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("case.ron: a file this case names:"), "{err}");
+    assert!(err.contains(s(&dir.path().join("nope.mesh"))), "{err}");
+}
+
+/// A case whose surface is open: the defect is reported in the surface
+/// file (where the triangle numbers point), with the case beside it.
+#[test]
+fn case_with_a_bad_surface_names_the_surface() {
+    let dir = tempfile::tempdir().unwrap();
+    write_cubes(dir.path());
+    let case = dir.path().join("case.ron");
+    std::fs::write(
+        &case,
+        "Case(surface: \"open.mesh\", config: (sizing: Some(Constant(0.3))))",
+    )
+    .unwrap();
+    let out = dir.path().join("out.mesh");
+    let o = cvdt(&["mesh", s(&case), "--quiet", "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    let expected = format!(
+        "{} (the surface of {}): invalid surface",
+        dir.path().join("open.mesh").display(),
+        case.display()
+    );
+    assert!(err.contains(&expected), "{err}");
+    assert!(err.contains("the surface is open"), "{err}");
+    assert!(!out.exists());
+    // A bare surface is named once, as before.
+    let (_, open) = write_cubes(dir.path());
+    let o = cvdt(&["mesh", s(&open), "--quiet"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).starts_with(&format!("cvdt: error: {}: invalid surface", open.display())),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -342,3 +342,32 @@ fn ray_through_diagonals_is_decided() {
     assert_eq!(s.shells()[1].kind, ShellKind::Inclusion);
     assert_eq!(s.triangle_regions(s.shell_triangles(1)[0]), [2, 1]);
 }
+
+/// An unwelded seam: a vertex copied and one triangle moved onto the copy.
+/// Reported as the duplicate it is (not as the open edges it causes); an
+/// unused copy is harmless.
+#[test]
+fn duplicate_vertex() {
+    let (mut p, mut t) = cube();
+    let copy = p.len() as u32;
+    p.push(p[1]);
+    let unused = (p.clone(), t.clone());
+    validate(&unused).expect("an unused duplicate is ignored");
+    let (k, i) = t
+        .iter()
+        .enumerate()
+        .find_map(|(k, tri)| tri.iter().position(|&v| v == 1).map(|i| (k, i)))
+        .unwrap();
+    t[k][i] = copy;
+    let first_user = t.iter().position(|tri| tri.contains(&1)).unwrap();
+    assert_eq!(
+        validate(&(p.clone(), t)).unwrap_err(),
+        SurfaceError::DuplicateVertex {
+            first: 1,
+            second: copy,
+            coords: p[1].to_array(),
+            first_triangle: first_user,
+            second_triangle: k,
+        }
+    );
+}

@@ -451,7 +451,7 @@ pub enum CoordinateError {
         value: f64,
     },
     /// Too large or too small for exact evaluation without overflow or underflow.
-    #[error("coordinate {axis} of point {point} is {value}: magnitudes must be 0 or within [{min:e}, {max:e}]", min = MIN_MAGNITUDE, max = MAX_MAGNITUDE)]
+    #[error("coordinate {axis} of point {point} is {value:e}: magnitudes must be 0 or within [{min:e}, {max:e}]", min = MIN_MAGNITUDE, max = MAX_MAGNITUDE)]
     OutOfRange {
         /// Index of the offending point.
         point: usize,

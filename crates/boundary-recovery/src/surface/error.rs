@@ -55,6 +55,22 @@ pub enum SurfaceError {
         /// Their coordinates.
         coords: [Xyz; 3],
     },
+    /// Two vertices used by triangles have exactly the same coordinates
+    /// (an unwelded seam, typical of STL exports), and the surface is open
+    /// or non-manifold (reported instead of the open edge it causes).
+    #[error("vertices {first} and {second} are at the same point {coords:?} (used by triangles {first_triangle} and {second_triangle}): weld them")]
+    DuplicateVertex {
+        /// The smaller vertex id.
+        first: u32,
+        /// The other one.
+        second: u32,
+        /// Their coordinates.
+        coords: Xyz,
+        /// A triangle using `first`.
+        first_triangle: usize,
+        /// A triangle using `second`.
+        second_triangle: usize,
+    },
     /// Two triangles with the same vertex set.
     #[error("triangles {first} and {second} have the same vertices {verts:?}")]
     DuplicateTriangle {

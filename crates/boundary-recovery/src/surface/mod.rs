@@ -71,6 +71,42 @@ pub struct Surface {
     features: features::Features,
 }
 
+/// The first pair (smallest ids) of distinct vertices used by triangles at
+/// exactly the same coordinates.
+fn duplicate_vertices(raw: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<(), SurfaceError> {
+    let mut user = vec![usize::MAX; raw.len()];
+    for (t, tri) in triangles.iter().enumerate() {
+        for &v in tri {
+            if user[v as usize] == usize::MAX {
+                user[v as usize] = t;
+            }
+        }
+    }
+    // Coordinates as bits (-0.0 and 0.0 are the same point).
+    let key = |v: usize| raw[v].map(|x| if x == 0.0 { 0u64 } else { x.to_bits() });
+    let mut used: Vec<usize> = (0..raw.len()).filter(|&v| user[v] != usize::MAX).collect();
+    used.sort_unstable_by_key(|&v| (key(v), v));
+    let mut first: Option<(usize, usize)> = None;
+    for w in used.windows(2) {
+        if key(w[0]) == key(w[1]) {
+            let pair = (w[0].min(w[1]), w[0].max(w[1]));
+            if first.is_none_or(|f| pair < f) {
+                first = Some(pair);
+            }
+        }
+    }
+    match first {
+        Some((a, b)) => Err(SurfaceError::DuplicateVertex {
+            first: a as u32,
+            second: b as u32,
+            coords: raw[a],
+            first_triangle: user[a],
+            second_triangle: user[b],
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Validate and classify a triangulated surface. `triangles` index `points`
 /// (0-based); `tri_refs` holds one surface id per triangle. Each defect is
 /// reported as the [`SurfaceError`] naming the first place it occurs.
@@ -110,7 +146,13 @@ pub fn validate_surface(
             });
         }
     }
-    let topo = topology::build(points, triangles)?;
+    // An open or non-manifold surface whose cause is an unwelded seam is
+    // reported as the duplicate vertices (coincident vertices on a closed
+    // surface are left to the intersection test: shells touching there).
+    let topo = topology::build(points, triangles).map_err(|e| match duplicate_vertices(&raw, triangles) {
+        Err(dup) => dup,
+        Ok(()) => e,
+    })?;
     intersect::check(points, triangles, &topo.tri_shell)?;
     let shells = nesting::classify(points, triangles, &topo.shells)?;
     let num_regions = shells.iter().map(|s| s.inside_region).max().unwrap_or(0);

@@ -16,11 +16,37 @@
 
 use crate::{Sign, P3};
 
+/// The larger of two magnitudes, one `maxsd` instruction. Unlike
+/// [`f64::max`] it does not skip a NaN operand (it returns `b` when either
+/// is NaN), which the filters do not need: a NaN coordinate difference
+/// makes the determinant NaN, every comparison with the bound false, and
+/// the filter abstains whatever the bound is. `f64::max` costs five more
+/// instructions per call for its NaN rule, about a third of the in-sphere
+/// filter.
+#[inline(always)]
+fn fmax(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The smaller of two magnitudes (see [`fmax`] for NaN operands).
+#[inline(always)]
+fn fmin(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
 /// The smallest and largest of three magnitudes, branch-free (the filters
 /// only need the product of all three, which is symmetric, and the extremes).
 #[inline(always)]
 fn extremes(a: f64, b: f64, c: f64) -> (f64, f64) {
-    (a.min(b).min(c), a.max(b).max(c))
+    (fmin(fmin(a, b), c), fmax(fmax(a, b), c))
 }
 
 /// Filtered orientation: the sign of `det[b-a, c-a, d-a]` (the convention of
@@ -30,9 +56,9 @@ pub fn orient3d_filter(a: &P3, b: &P3, c: &P3, d: &P3) -> Option<Sign> {
     let (pqx, pqy, pqz) = (b[0] - a[0], b[1] - a[1], b[2] - a[2]);
     let (prx, pry, prz) = (c[0] - a[0], c[1] - a[1], c[2] - a[2]);
     let (psx, psy, psz) = (d[0] - a[0], d[1] - a[1], d[2] - a[2]);
-    let maxx = pqx.abs().max(prx.abs()).max(psx.abs());
-    let maxy = pqy.abs().max(pry.abs()).max(psy.abs());
-    let maxz = pqz.abs().max(prz.abs()).max(psz.abs());
+    let maxx = fmax(fmax(pqx.abs(), prx.abs()), psx.abs());
+    let maxy = fmax(fmax(pqy.abs(), pry.abs()), psy.abs());
+    let maxz = fmax(fmax(pqz.abs(), prz.abs()), psz.abs());
     let eps = 5.110_712_782_997_33e-15 * maxx * maxy * maxz;
     let (lo, hi) = extremes(maxx, maxy, maxz);
     // Outside [1e-97, 1e102] the bound may underflow or the determinant
@@ -62,9 +88,9 @@ pub fn insphere_filter(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<Sign> {
     let (qtx, qty, qtz) = (b[0] - e[0], b[1] - e[1], b[2] - e[2]);
     let (rtx, rty, rtz) = (c[0] - e[0], c[1] - e[1], c[2] - e[2]);
     let (stx, sty, stz) = (d[0] - e[0], d[1] - e[1], d[2] - e[2]);
-    let maxx = ptx.abs().max(qtx.abs()).max(rtx.abs()).max(stx.abs());
-    let maxy = pty.abs().max(qty.abs()).max(rty.abs()).max(sty.abs());
-    let maxz = ptz.abs().max(qtz.abs()).max(rtz.abs()).max(stz.abs());
+    let maxx = fmax(fmax(ptx.abs(), qtx.abs()), fmax(rtx.abs(), stx.abs()));
+    let maxy = fmax(fmax(pty.abs(), qty.abs()), fmax(rty.abs(), sty.abs()));
+    let maxz = fmax(fmax(ptz.abs(), qtz.abs()), fmax(rtz.abs(), stz.abs()));
     let (lo, hi) = extremes(maxx, maxy, maxz);
     // Outside [1e-58, 1e61] the bound may underflow or the determinant
     // overflow (this also rejects NaN magnitudes).
@@ -275,6 +301,22 @@ mod tests {
             assert_eq!(insphere(&c[0], &c[1], &c[2], &c[3], &c[4]), Sign::Zero);
             assert_eq!(insphere_filter(&c[0], &c[1], &c[2], &c[3], &c[4]), None);
             check_orient(&c[0], &c[1], &c[2], &c[3]);
+        }
+    }
+
+    #[test]
+    fn nan_and_infinite_coordinates_abstain() {
+        // The filters' max does not propagate NaN; the determinant does.
+        let (o, x, y, z) = ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]);
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for k in 0..3 {
+                let mut q = [0.2, 0.3, 0.1];
+                q[k] = bad;
+                assert_eq!(orient3d_filter(&o, &x, &y, &q), None, "{q:?}");
+                assert_eq!(orient3d_filter(&q, &x, &y, &z), None, "{q:?}");
+                assert_eq!(insphere_filter(&o, &x, &y, &z, &q), None, "{q:?}");
+                assert_eq!(insphere_filter(&o, &q, &y, &z, &x), None, "{q:?}");
+            }
         }
     }
 

@@ -8,7 +8,7 @@
 use crate::{Delaunay, Error, Inserted};
 use cvdt_predicates::filter::{insphere_filter, orient3d, orient3d_filter};
 use cvdt_predicates::{hull_conflict_sos, insphere_sos, Indexed, Sign, P3};
-use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, FACE_VERTS};
+use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, EXTERIOR, FACE_VERTS};
 use glam::DVec3;
 
 /// Where a point lies.
@@ -226,7 +226,8 @@ impl Delaunay {
         self.stack.push(t0);
         let mut constrained = 0u8;
         while let Some(t) = self.stack.pop() {
-            let bits = self.mesh.constraint_bits(t);
+            // A bulk build has no constrained faces.
+            let bits = if self.bulk { 0 } else { self.mesh.constraint_bits(t) };
             constrained |= bits;
             for i in 0..4 {
                 let n = self.mesh.adj(t, i);
@@ -391,8 +392,11 @@ impl Delaunay {
     fn fill_star(&mut self, v: VertId) {
         // Snapshot each boundary face (new tet's vertices, outside
         // neighbour, constraint bit, region) before the cavity slots are
-        // recycled for the new tetrahedra.
+        // recycled for the new tetrahedra. A bulk build has neither regions
+        // nor constraints, so it does not read them (two arrays, two cache
+        // misses per cavity tetrahedron less).
         self.star.clear();
+        let bulk = self.bulk;
         for &bf in &self.boundary {
             let (t, i) = (bf.tet(), bf.local());
             let mut verts = self.mesh.tet(t);
@@ -400,15 +404,21 @@ impl Delaunay {
             self.star.push(StarFace {
                 verts,
                 local: i as u8,
-                constrained: self.mesh.is_constrained(t, i),
+                constrained: !bulk && self.mesh.is_constrained(t, i),
                 outside: self.mesh.adj(t, i),
-                region: self.mesh.region(t),
+                region: if bulk { EXTERIOR } else { self.mesh.region(t) },
             });
         }
-        for &t in &self.cavity {
+        let nb = self.star.len();
+        // The new tetrahedra take the cavity's slots in the order that
+        // freeing the cavity and allocating from the free list (last in,
+        // first out) would give them, written in place: new tet k < T gets
+        // cavity[T - 1 - k]; the rest come from the free list; a cavity
+        // with more tetrahedra than the star frees its first T - nb.
+        let nc = self.cavity.len();
+        for &t in &self.cavity[..nc.saturating_sub(nb)] {
             self.mesh.free_tet(t);
         }
-        let nb = self.star.len();
         self.new_tets.clear();
         // Hash table linking new tets across faces through v: the key is the
         // sorted edge opposite v in the shared face; every key occurs twice.
@@ -421,8 +431,21 @@ impl Delaunay {
         for k in 0..nb {
             let sf = self.star[k];
             let i = sf.local as usize;
-            let nt = self.mesh.alloc_tet(sf.verts);
-            self.mesh.set_region(nt, sf.region);
+            let nt = if k < nc {
+                // Every face of the reused slot is linked below (the
+                // outside one here, the others through the edge table).
+                let t = self.cavity[nc - 1 - k];
+                self.mesh.set_tet(t, sf.verts);
+                if !bulk {
+                    self.mesh.set_constraint_bits(t, 0);
+                }
+                t
+            } else {
+                self.mesh.alloc_tet(sf.verts)
+            };
+            if !bulk {
+                self.mesh.set_region(nt, sf.region);
+            }
             self.new_tets.push(nt);
             self.mesh.link(TetFace::new(nt, i), sf.outside);
             if sf.constrained {

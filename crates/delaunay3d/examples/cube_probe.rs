@@ -5,7 +5,8 @@
 //! `cargo run --release -p cvdt-delaunay3d --example cube_probe -- 100000 1 [reps]`.
 //! With a fourth argument `inc`, the second half of the points is inserted
 //! one by one through `Delaunay::insert` into the mesh of the first half,
-//! with regions set and a few faces constrained (the non-bulk path).
+//! with regions set and a few faces constrained (the non-bulk path); with
+//! `sort`, only the BRIO order is timed and hashed.
 use cvdt_delaunay3d::Delaunay;
 use cvdt_tetmesh::{TetId, VertKind};
 use glam::DVec3;
@@ -28,7 +29,20 @@ fn main() {
         (s >> 11) as f64 / (1u64 << 53) as f64
     };
     let pts: Vec<DVec3> = (0..n).map(|_| DVec3::new(r(), r(), r())).collect();
-    if args.next().as_deref() == Some("inc") {
+    let mode = args.next();
+    if mode.as_deref() == Some("sort") {
+        let mut best = f64::INFINITY;
+        let mut h = 0xcbf2_9ce4_8422_2325u64;
+        for _ in 0..reps {
+            let t = std::time::Instant::now();
+            let order = cvdt_delaunay3d::sort::brio_order(&pts, 0xC0FFEE);
+            best = best.min(t.elapsed().as_secs_f64());
+            h = order.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &i| fnv(h, i));
+        }
+        println!("brio_order of {n} points: best {best:.3} s, hash {h:016x}");
+        return;
+    }
+    if mode.as_deref() == Some("inc") {
         let (mut mesh, _) = Delaunay::from_points(&pts[..n / 2]).expect("tetrahedralization");
         let tets: Vec<TetId> = mesh.live_tets().collect();
         for (k, &t) in tets.iter().enumerate() {

@@ -10,48 +10,55 @@ use glam::DVec3;
 const BITS: u32 = 21;
 
 /// Hilbert index of a point quantised to `BITS` bits per axis (Skilling's
-/// transpose algorithm, "Programming the Hilbert curve", 2004).
+/// transpose algorithm, "Programming the Hilbert curve", 2004), written
+/// without data-dependent branches (each `if bit set` of the textbook form
+/// is a mask) and with the final bit interleave done by shifts and masks:
+/// the keys are those of the textbook loop ([`tests`] keeps it as the
+/// reference), at a fraction of the cost (the branches on random bits
+/// mispredicted about half the time).
 fn hilbert_key(q: [u32; 3]) -> u64 {
-    let mut x = q;
-    let m = 1u32 << (BITS - 1);
-    // Inverse undo excess work.
-    let mut bit = m;
-    while bit > 1 {
-        let p = bit - 1;
-        for i in 0..3 {
-            if x[i] & bit != 0 {
-                x[0] ^= p;
-            } else {
-                let t = (x[0] ^ x[i]) & p;
-                x[0] ^= t;
-                x[i] ^= t;
-            }
-        }
-        bit >>= 1;
+    let [mut x0, mut x1, mut x2] = q;
+    // All ones when bit b of x is set.
+    let mask = |x: u32, b: u32| ((x >> b) & 1).wrapping_neg();
+    // Inverse undo excess work, for bit b from the top down to 1: per axis
+    // i, if bit b of x_i is set invert the low bits of x0, else exchange
+    // them between x0 and x_i (a no-op for i = 0).
+    for b in (1..BITS).rev() {
+        let p = (1u32 << b) - 1;
+        x0 ^= p & mask(x0, b);
+        let s1 = mask(x1, b);
+        let t1 = (x0 ^ x1) & p & !s1;
+        x0 ^= (p & s1) | t1;
+        x1 ^= t1;
+        let s2 = mask(x2, b);
+        let t2 = (x0 ^ x2) & p & !s2;
+        x0 ^= (p & s2) | t2;
+        x2 ^= t2;
     }
     // Gray encode.
-    for i in 1..3 {
-        x[i] ^= x[i - 1];
-    }
+    x1 ^= x0;
+    x2 ^= x1;
     let mut t = 0;
-    let mut bit = m;
-    while bit > 1 {
-        if x[2] & bit != 0 {
-            t ^= bit - 1;
-        }
-        bit >>= 1;
+    for b in (1..BITS).rev() {
+        t ^= ((1u32 << b) - 1) & mask(x2, b);
     }
-    for v in &mut x {
-        *v ^= t;
-    }
-    // Interleave the transposed bits, most significant first.
-    let mut key = 0u64;
-    for b in (0..BITS).rev() {
-        for v in &x {
-            key = (key << 1) | u64::from((v >> b) & 1);
-        }
-    }
-    key
+    x0 ^= t;
+    x1 ^= t;
+    x2 ^= t;
+    // Interleave, most significant first: bit b of x0, x1, x2 lands at
+    // 3b + 2, 3b + 1, 3b.
+    (spread3(x0) << 2) | (spread3(x1) << 1) | spread3(x2)
+}
+
+/// The low 21 bits of `x` moved to every third bit (bit b to bit 3b).
+fn spread3(x: u32) -> u64 {
+    let mut v = u64::from(x) & 0x1f_ffff;
+    v = (v | (v << 32)) & 0x001f_0000_0000_ffff;
+    v = (v | (v << 16)) & 0x001f_0000_ff00_00ff;
+    v = (v | (v << 8)) & 0x100f_00f0_0f00_f00f;
+    v = (v | (v << 4)) & 0x10c3_0c30_c30c_30c3;
+    v = (v | (v << 2)) & 0x1249_2492_4924_9249;
+    v
 }
 
 /// SplitMix64 (Steele, Lea & Flood 2014; Vigna's constants): the small
@@ -143,6 +150,63 @@ pub fn brio_order(points: &[DVec3], seed: u64) -> Vec<u32> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The textbook form of Skilling's transpose (branches and a bit loop),
+    /// the reference [`hilbert_key`] must equal.
+    fn hilbert_key_reference(q: [u32; 3]) -> u64 {
+        let mut x = q;
+        let m = 1u32 << (BITS - 1);
+        let mut bit = m;
+        while bit > 1 {
+            let p = bit - 1;
+            for i in 0..3 {
+                if x[i] & bit != 0 {
+                    x[0] ^= p;
+                } else {
+                    let t = (x[0] ^ x[i]) & p;
+                    x[0] ^= t;
+                    x[i] ^= t;
+                }
+            }
+            bit >>= 1;
+        }
+        for i in 1..3 {
+            x[i] ^= x[i - 1];
+        }
+        let mut t = 0;
+        let mut bit = m;
+        while bit > 1 {
+            if x[2] & bit != 0 {
+                t ^= bit - 1;
+            }
+            bit >>= 1;
+        }
+        for v in &mut x {
+            *v ^= t;
+        }
+        let mut key = 0u64;
+        for b in (0..BITS).rev() {
+            for v in &x {
+                key = (key << 1) | u64::from((v >> b) & 1);
+            }
+        }
+        key
+    }
+
+    #[test]
+    fn hilbert_key_equals_the_reference() {
+        let mut rng = SplitMix64::new(3);
+        let top = (1u32 << BITS) - 1;
+        let mut check = |q: [u32; 3]| assert_eq!(hilbert_key(q), hilbert_key_reference(q), "{q:?}");
+        for q in [[0, 0, 0], [top, top, top], [top, 0, 0], [0, top, 0], [0, 0, top], [1, 2, 3]] {
+            check(q);
+        }
+        for _ in 0..100_000 {
+            let r = rng.next_u64();
+            let q = [r as u32 & top, (r >> 21) as u32 & top, (r >> 42) as u32 & top];
+            check(q);
+        }
+    }
 
     #[test]
     fn hilbert_key_is_a_bijection_on_a_small_grid_with_unit_steps() {

@@ -97,23 +97,29 @@ impl SplitMix64 {
 /// Sort `order` (indices into `points`) along the Hilbert curve of the
 /// bounding box of those points.
 pub fn hilbert_sort(points: &[DVec3], order: &mut [u32]) {
+    sort_by_key(order, |_, i| points[i as usize]);
+}
+
+/// Sort `order` along the Hilbert curve of its points' bounding box,
+/// `point(k, order[k])` giving the point of `order[k]`.
+fn sort_by_key(order: &mut [u32], point: impl Fn(usize, u32) -> DVec3) {
     if order.len() < 2 {
         return;
     }
     let mut lo = DVec3::splat(f64::INFINITY);
     let mut hi = DVec3::splat(f64::NEG_INFINITY);
-    for &i in order.iter() {
-        lo = lo.min(points[i as usize]);
-        hi = hi.max(points[i as usize]);
+    for k in 0..order.len() {
+        let p = point(k, order[k]);
+        lo = lo.min(p);
+        hi = hi.max(p);
     }
     let ext = (hi - lo).max_element().max(f64::MIN_POSITIVE);
     let scale = ((1u64 << BITS) - 1) as f64 / ext;
-    let mut keyed: Vec<(u64, u32)> = order
-        .iter()
-        .map(|&i| {
-            let d = (points[i as usize] - lo) * scale;
+    let mut keyed: Vec<(u64, u32)> = (0..order.len())
+        .map(|k| {
+            let d = (point(k, order[k]) - lo) * scale;
             let q = [d.x as u32, d.y as u32, d.z as u32];
-            (hilbert_key(q), i)
+            (hilbert_key(q), order[k])
         })
         .collect();
     keyed.sort_unstable();
@@ -124,6 +130,11 @@ pub fn hilbert_sort(points: &[DVec3], order: &mut [u32]) {
 
 /// The BRIO order of `points`: a seeded shuffle split into rounds growing
 /// by a factor of 8, each round Hilbert-sorted. Deterministic.
+///
+/// The points are copied once in shuffled order, so that every round reads
+/// its bounding box and keys sequentially instead of gathering each point
+/// twice from random places (a temporary of 24 bytes per point, freed
+/// before the caller builds its mesh).
 pub fn brio_order(points: &[DVec3], seed: u64) -> Vec<u32> {
     let n = points.len();
     let mut order: Vec<u32> = (0..n as u32).collect();
@@ -141,8 +152,10 @@ pub fn brio_order(points: &[DVec3], seed: u64) -> Vec<u32> {
     }
     ends.push(0);
     ends.reverse();
+    let shuffled: Vec<DVec3> = order.iter().map(|&i| points[i as usize]).collect();
     for w in ends.windows(2) {
-        hilbert_sort(points, &mut order[w[0]..w[1]]);
+        let round = &shuffled[w[0]..w[1]];
+        sort_by_key(&mut order[w[0]..w[1]], |k, _| round[k]);
     }
     order
 }

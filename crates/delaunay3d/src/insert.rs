@@ -217,37 +217,50 @@ impl Delaunay {
         } else {
             u64::from(self.keys[v.idx()])
         };
-        self.cavity.clear();
-        self.stack.clear();
-        self.boundary.clear();
-        self.tested.clear();
-        self.mark[t0.idx()] = IN;
-        self.cavity.push(t0);
-        self.stack.push(t0);
+        let bulk = self.bulk;
+        // Disjoint borrows, so that the loop keeps the arrays in registers.
+        let Delaunay {
+            mesh,
+            mark,
+            keys,
+            cavity,
+            stack,
+            boundary,
+            tested,
+            ..
+        } = self;
+        cavity.clear();
+        stack.clear();
+        boundary.clear();
+        tested.clear();
+        mark[t0.idx()] = IN;
+        cavity.push(t0);
+        stack.push(t0);
+        let adjs = mesh.tet_adjs();
         let mut constrained = 0u8;
-        while let Some(t) = self.stack.pop() {
+        while let Some(t) = stack.pop() {
             // A bulk build has no constrained faces.
-            let bits = if self.bulk { 0 } else { self.mesh.constraint_bits(t) };
+            let bits = if bulk { 0 } else { mesh.constraint_bits(t) };
             constrained |= bits;
-            for i in 0..4 {
-                let n = self.mesh.adj(t, i);
+            let adj = adjs[t.idx()];
+            for (i, n) in adj.into_iter().enumerate() {
                 let nt = n.tet();
-                let m = self.mark[nt.idx()];
+                let m = mark[nt.idx()];
                 if m == IN {
                     continue;
                 }
                 if bits & (1 << i) != 0 || m == OUT {
-                    self.boundary.push(TetFace::new(t, i));
+                    boundary.push(TetFace::new(t, i));
                     continue;
                 }
-                if conflict(&self.mesh, &self.keys, nt, &pa, key) {
-                    self.mark[nt.idx()] = IN;
-                    self.cavity.push(nt);
-                    self.stack.push(nt);
+                if conflict(mesh, keys, nt, &pa, key) {
+                    mark[nt.idx()] = IN;
+                    cavity.push(nt);
+                    stack.push(nt);
                 } else {
-                    self.mark[nt.idx()] = OUT;
-                    self.tested.push(nt);
-                    self.boundary.push(TetFace::new(t, i));
+                    mark[nt.idx()] = OUT;
+                    tested.push(nt);
+                    boundary.push(TetFace::new(t, i));
                 }
             }
         }
@@ -399,8 +412,11 @@ impl Delaunay {
         let bulk = self.bulk;
         for &bf in &self.boundary {
             let (t, i) = (bf.tet(), bf.local());
-            let mut verts = self.mesh.tet(t);
-            verts[i] = v;
+            // Lane by lane, not `verts[i] = v` after a copy: a store at a
+            // variable index followed by a 16-byte reload of the array
+            // defeats store forwarding (about 15% of this function's time).
+            let old = self.mesh.tet(t);
+            let verts: [VertId; 4] = std::array::from_fn(|k| if k == i { v } else { old[k] });
             self.star.push(StarFace {
                 verts,
                 local: i as u8,
@@ -426,53 +442,59 @@ impl Delaunay {
         if self.edge_table.len() < need {
             self.edge_table.resize(need, (0, 0, TetFace::NONE));
         }
-        let mask = self.edge_table.len() - 1;
         let stamp = self.stamp;
-        for k in 0..nb {
-            let sf = self.star[k];
+        // Disjoint borrows, so that the loop keeps the arrays in registers;
+        // the table sliced to a power of two so that masked indices need no
+        // bounds check.
+        let Delaunay {
+            mesh,
+            star,
+            cavity,
+            new_tets,
+            edge_table,
+            ..
+        } = self;
+        debug_assert!(edge_table.len().is_power_of_two());
+        let mask = edge_table.len() - 1;
+        let table = &mut edge_table[..=mask];
+        for (k, sf) in star.iter().enumerate() {
             let i = sf.local as usize;
             let nt = if k < nc {
                 // Every face of the reused slot is linked below (the
                 // outside one here, the others through the edge table).
-                let t = self.cavity[nc - 1 - k];
-                self.mesh.set_tet(t, sf.verts);
+                let t = cavity[nc - 1 - k];
+                mesh.set_tet(t, sf.verts);
                 if !bulk {
-                    self.mesh.set_constraint_bits(t, 0);
+                    mesh.set_constraint_bits(t, 0);
                 }
                 t
             } else {
-                self.mesh.alloc_tet(sf.verts)
+                mesh.alloc_tet(sf.verts)
             };
             if !bulk {
-                self.mesh.set_region(nt, sf.region);
+                mesh.set_region(nt, sf.region);
             }
-            self.new_tets.push(nt);
-            self.mesh.link(TetFace::new(nt, i), sf.outside);
+            new_tets.push(nt);
+            mesh.link(TetFace::new(nt, i), sf.outside);
             if sf.constrained {
-                self.mesh.set_constrained(nt, i, true);
+                mesh.set_constrained(nt, i, true);
             }
-            for j in 0..4 {
+            for (j, &(l0, l1)) in OTHER_TWO[i].iter().enumerate() {
                 if j == i {
                     continue;
                 }
                 // Face j of the new tet holds v and the other two vertices.
-                let (l0, l1) = OTHER_TWO[i][j];
                 let (a, b) = (sf.verts[l0].0, sf.verts[l1].0);
-                let key = if a < b {
-                    (u64::from(a) << 32) | u64::from(b)
-                } else {
-                    (u64::from(b) << 32) | u64::from(a)
-                };
+                let key = (u64::from(a.min(b)) << 32) | u64::from(a.max(b));
                 let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 32) as usize & mask;
                 loop {
-                    let slot = &mut self.edge_table[h];
+                    let slot = &mut table[h];
                     if slot.0 != stamp {
                         *slot = (stamp, key, TetFace::new(nt, j));
                         break;
                     }
                     if slot.1 == key {
-                        let other = slot.2;
-                        self.mesh.link(TetFace::new(nt, j), other);
+                        mesh.link(TetFace::new(nt, j), slot.2);
                         break;
                     }
                     h = (h + 1) & mask;

@@ -389,17 +389,23 @@ fn relabel(mesh: &mut TetMesh, keys: &[u32], points: &[DVec3]) {
             VertId(keys[w.idx()])
         }
     };
-    for t in 0..mesh.num_tet_slots() as u32 {
-        let t = TetId(t);
-        if mesh.is_live(t) {
-            let v = mesh.tet(t);
-            mesh.set_tet(t, v.map(map));
-        }
-    }
     for (i, &p) in points.iter().enumerate() {
         mesh.set_point(VertId(i as u32), p);
     }
-    sweep_vert_tets(mesh);
+    // Relabel and set `vert_tet` in the same pass over the tetrahedra, in
+    // the order of `sweep_vert_tets` (the last one holding a vertex wins).
+    for t in 0..mesh.num_tet_slots() as u32 {
+        let t = TetId(t);
+        if mesh.is_live(t) {
+            let v = mesh.tet(t).map(map);
+            mesh.set_tet(t, v);
+            for w in v {
+                if !w.is_infinite() {
+                    mesh.set_vert_tet(w, t);
+                }
+            }
+        }
+    }
 }
 
 /// Set `vert_tet` of every vertex in a tetrahedron, in one pass over the

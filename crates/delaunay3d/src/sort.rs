@@ -9,46 +9,93 @@ use glam::DVec3;
 /// Bits per axis of the Hilbert key (3 × 21 = 63 bits).
 const BITS: u32 = 21;
 
-/// Hilbert index of a point quantised to `BITS` bits per axis (Skilling's
-/// transpose algorithm, "Programming the Hilbert curve", 2004), written
-/// without data-dependent branches (each `if bit set` of the textbook form
-/// is a mask) and with the final bit interleave done by shifts and masks:
-/// the keys are those of the textbook loop ([`tests`] keeps it as the
-/// reference), at a fraction of the cost (the branches on random bits
-/// mispredicted about half the time).
+/// Hilbert index of a point quantised to `BITS` bits per axis: the index of
+/// Skilling's transpose algorithm ("Programming the Hilbert curve", 2004;
+/// [`tests`] keeps the textbook loop as the reference), computed level by
+/// level through a finite-state table.
+///
+/// Skilling's "inverse undo" pass, at bit level `b` from the top, inverts
+/// or exchanges the bits below `b` of the three coordinates depending on
+/// their (already transformed) bits at `b`; so the bits below `b` have been
+/// mapped by a signed permutation of the axes, one of 48, which is the
+/// state ([`HILBERT_STEP`]). Per level: the three input bits and the state
+/// give the three transformed bits and the next state. The Gray encoding
+/// and its correction are then done on the interleaved key with shifts and
+/// masks. No data-dependent branch; about a third of the instructions of
+/// the bit loop.
 fn hilbert_key(q: [u32; 3]) -> u64 {
-    let [mut x0, mut x1, mut x2] = q;
-    // All ones when bit b of x is set.
-    let mask = |x: u32, b: u32| ((x >> b) & 1).wrapping_neg();
-    // Inverse undo excess work, for bit b from the top down to 1: per axis
-    // i, if bit b of x_i is set invert the low bits of x0, else exchange
-    // them between x0 and x_i (a no-op for i = 0).
-    for b in (1..BITS).rev() {
-        let p = (1u32 << b) - 1;
-        x0 ^= p & mask(x0, b);
-        let s1 = mask(x1, b);
-        let t1 = (x0 ^ x1) & p & !s1;
-        x0 ^= (p & s1) | t1;
-        x1 ^= t1;
-        let s2 = mask(x2, b);
-        let t2 = (x0 ^ x2) & p & !s2;
-        x0 ^= (p & s2) | t2;
-        x2 ^= t2;
+    // Input bits interleaved: bit b of x0, x1, x2 at 3b + 2, 3b + 1, 3b.
+    let w = (spread3(q[0]) << 2) | (spread3(q[1]) << 1) | spread3(q[2]);
+    let mut state = 0usize;
+    let mut y = 0u64;
+    for b in (0..BITS).rev() {
+        let e = HILBERT_STEP[state * 8 + ((w >> (3 * b)) & 7) as usize];
+        y |= u64::from(e & 7) << (3 * b);
+        state = usize::from(e >> 3);
     }
-    // Gray encode.
-    x1 ^= x0;
-    x2 ^= x1;
-    let mut t = 0;
-    for b in (1..BITS).rev() {
-        t ^= ((1u32 << b) - 1) & mask(x2, b);
+    // Gray encode: x1 ^= x0, then x2 ^= x1.
+    const M0: u64 = 0x1249_2492_4924_9249;
+    y ^= (y >> 1) & (M0 << 1);
+    y ^= (y >> 1) & M0;
+    // Every axis ^= t, bit k of t the parity of x2's bits above k.
+    let mut t = (y & M0) >> 3;
+    for sh in [3, 6, 12, 24, 48] {
+        t ^= t >> sh;
     }
-    x0 ^= t;
-    x1 ^= t;
-    x2 ^= t;
-    // Interleave, most significant first: bit b of x0, x1, x2 lands at
-    // 3b + 2, 3b + 1, 3b.
-    (spread3(x0) << 2) | (spread3(x1) << 1) | spread3(x2)
+    y ^ (t * 7)
 }
+
+/// The axis orders of [`HILBERT_STEP`]'s states.
+const PERMS: [[usize; 3]; 6] = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
+
+/// The level step of [`hilbert_key`]: entry `state * 8 + bits` (the input
+/// bits of x0, x1, x2 at one level, as `x0 << 2 | x1 << 1 | x2`) is
+/// `next_state << 3 | out`, `out` the transformed bits in the same layout.
+/// State `perm * 8 + flips`: transformed axis k reads input axis
+/// `PERMS[perm][k]`, inverted when bit `2 - k` of `flips` is set.
+/// Skilling's step at a level, with transformed bits `y`: for each axis i
+/// in order, if `y_i` invert axis 0 below the level, else exchange axes 0
+/// and i below it.
+const HILBERT_STEP: [u16; 384] = {
+    let mut table = [0u16; 384];
+    let mut state = 0;
+    while state < 48 {
+        let mut bits = 0;
+        while bits < 8 {
+            let mut perm = PERMS[state / 8];
+            let mut flip = [(state >> 2) & 1, (state >> 1) & 1, state & 1];
+            let input = [(bits >> 2) & 1, (bits >> 1) & 1, bits & 1];
+            let y = [
+                input[perm[0]] ^ flip[0],
+                input[perm[1]] ^ flip[1],
+                input[perm[2]] ^ flip[2],
+            ];
+            let mut i = 0;
+            while i < 3 {
+                if y[i] == 1 {
+                    flip[0] ^= 1;
+                } else if i != 0 {
+                    let (p, f) = (perm[0], flip[0]);
+                    perm[0] = perm[i];
+                    flip[0] = flip[i];
+                    perm[i] = p;
+                    flip[i] = f;
+                }
+                i += 1;
+            }
+            let mut next = 0;
+            while PERMS[next][0] != perm[0] || PERMS[next][1] != perm[1] {
+                next += 1;
+            }
+            let next_state = next * 8 + (flip[0] << 2 | flip[1] << 1 | flip[2]);
+            let out = y[0] << 2 | y[1] << 1 | y[2];
+            table[state * 8 + bits] = (next_state << 3 | out) as u16;
+            bits += 1;
+        }
+        state += 1;
+    }
+    table
+};
 
 /// The low 21 bits of `x` moved to every third bit (bit b to bit 3b).
 fn spread3(x: u32) -> u64 {

@@ -6,7 +6,8 @@
 //! With a fourth argument `inc`, the second half of the points is inserted
 //! one by one through `Delaunay::insert` into the mesh of the first half,
 //! with regions set and a few faces constrained (the non-bulk path); with
-//! `sort`, only the BRIO order is timed and hashed.
+//! `sort`, only the BRIO order is timed and hashed; `lattice` (n^3 grid
+//! points) and `sphere` (n points on the unit sphere) replace the cube.
 use cvdt_delaunay3d::Delaunay;
 use cvdt_tetmesh::{TetId, VertKind};
 use glam::DVec3;
@@ -28,8 +29,23 @@ fn main() {
         s ^= s << 17;
         (s >> 11) as f64 / (1u64 << 53) as f64
     };
-    let pts: Vec<DVec3> = (0..n).map(|_| DVec3::new(r(), r(), r())).collect();
     let mode = args.next();
+    let pts: Vec<DVec3> = match mode.as_deref() {
+        // Degenerate inputs: an m^3 lattice (n = m), points on a sphere.
+        Some("lattice") => (0..n * n * n)
+            .map(|i| DVec3::new((i / (n * n)) as f64, (i / n % n) as f64, (i % n) as f64))
+            .collect(),
+        Some("sphere") => (0..n)
+            .map(|_| loop {
+                let p = DVec3::new(r(), r(), r()) * 2.0 - 1.0;
+                let l = p.length();
+                if l > 0.1 && l <= 1.0 {
+                    break p / l;
+                }
+            })
+            .collect(),
+        _ => (0..n).map(|_| DVec3::new(r(), r(), r())).collect(),
+    };
     if mode.as_deref() == Some("sort") {
         let mut best = f64::INFINITY;
         let mut h = 0xcbf2_9ce4_8422_2325u64;
@@ -94,7 +110,8 @@ fn main() {
         hash = h;
     }
     println!(
-        "{n} cube points: best {best:.3} s ({:.3} M pts/s), hash {hash:016x}",
-        n as f64 / best / 1e6
+        "{} points: best {best:.3} s ({:.3} M pts/s), hash {hash:016x}",
+        pts.len(),
+        pts.len() as f64 / best / 1e6
     );
 }

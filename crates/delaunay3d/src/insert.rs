@@ -110,17 +110,6 @@ pub(crate) fn conflict(mesh: &TetMesh, keys: &[u32], t: TetId, p: &P3, index: u6
     let v = mesh.tet(t);
     let pts = mesh.points();
     let q = |w: VertId| -> &P3 { pts[w.idx()].as_ref() };
-    let hull = v.iter().position(|w| w.is_infinite());
-    let filtered = match hull {
-        Some(k) => {
-            let f = FACE_VERTS[k];
-            orient3d_filter(q(v[f[0]]), q(v[f[1]]), q(v[f[2]]), p)
-        }
-        None => insphere_filter(q(v[0]), q(v[1]), q(v[2]), q(v[3]), p),
-    };
-    if let Some(s) = filtered {
-        return s == Sign::Positive;
-    }
     let key = |w: VertId| -> u64 {
         if keys.is_empty() {
             u64::from(w.0)
@@ -130,12 +119,22 @@ pub(crate) fn conflict(mesh: &TetMesh, keys: &[u32], t: TetId, p: &P3, index: u6
     };
     let ix = |w: VertId| Indexed::new(q(w), key(w));
     let e = Indexed::new(p, index);
-    let s = match hull {
-        Some(k) => {
-            let f = FACE_VERTS[k];
-            hull_conflict_sos(ix(v[f[0]]), ix(v[f[1]]), ix(v[f[2]]), e)
-        }
-        None => insphere_sos(ix(v[0]), ix(v[1]), ix(v[2]), ix(v[3]), e),
+    // One comparison for all four vertices (the vertex at infinity is
+    // u32::MAX, beyond every point), which also lets the compiler drop the
+    // four bounds checks of the common case: a finite tetrahedron.
+    let top = v[0].0.max(v[1].0).max(v[2].0).max(v[3].0) as usize;
+    if top < pts.len() {
+        return match insphere_filter(q(v[0]), q(v[1]), q(v[2]), q(v[3]), p) {
+            Some(s) => s == Sign::Positive,
+            None => insphere_sos(ix(v[0]), ix(v[1]), ix(v[2]), ix(v[3]), e) == Sign::Positive,
+        };
+    }
+    // A hull tetrahedron: its finite face against p.
+    let k = v.iter().position(|w| w.is_infinite()).expect("a live tetrahedron holds finite points or infinity");
+    let f = FACE_VERTS[k];
+    let s = match orient3d_filter(q(v[f[0]]), q(v[f[1]]), q(v[f[2]]), p) {
+        Some(s) => s,
+        None => hull_conflict_sos(ix(v[f[0]]), ix(v[f[1]]), ix(v[f[2]]), e),
     };
     s == Sign::Positive
 }
@@ -203,8 +202,13 @@ impl Delaunay {
     /// the cavity's slots may already hold new tetrahedra, which must be
     /// unmarked too), so that a byte per tetrahedron suffices.
     fn clear_marks(&mut self) {
-        for &t in self.cavity.iter().chain(&self.tested) {
-            self.mark[t.idx()] = 0;
+        // Two plain loops: a chained iterator costs twice the instructions.
+        let mark = &mut self.mark;
+        for &t in &self.cavity {
+            mark[t.idx()] = 0;
+        }
+        for &t in &self.tested {
+            mark[t.idx()] = 0;
         }
         self.tested.clear();
     }

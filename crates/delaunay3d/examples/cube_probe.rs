@@ -92,7 +92,10 @@ fn main() {
         for v in 0..mesh.num_points() as u32 {
             h = fnv(h, mesh.vert_tet(cvdt_tetmesh::VertId(v)).0);
         }
-        println!("incremental {} points: {secs:.3} s, {blocked} blocked, hash {h:016x}", n - n / 2);
+        println!(
+            "incremental {} points: {secs:.3} s, {blocked} blocked, hash {h:016x}",
+            n - n / 2
+        );
         return;
     }
     let mut best = f64::INFINITY;

@@ -130,7 +130,10 @@ pub(crate) fn conflict(mesh: &TetMesh, keys: &[u32], t: TetId, p: &P3, index: u6
         };
     }
     // A hull tetrahedron: its finite face against p.
-    let k = v.iter().position(|w| w.is_infinite()).expect("a live tetrahedron holds finite points or infinity");
+    let k = v
+        .iter()
+        .position(|w| w.is_infinite())
+        .expect("a live tetrahedron holds finite points or infinity");
     let f = FACE_VERTS[k];
     let s = match orient3d_filter(q(v[f[0]]), q(v[f[1]]), q(v[f[2]]), p) {
         Some(s) => s,

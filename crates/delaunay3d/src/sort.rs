@@ -257,8 +257,15 @@ mod tests {
     fn hilbert_key_equals_the_reference() {
         let mut rng = SplitMix64::new(3);
         let top = (1u32 << BITS) - 1;
-        let mut check = |q: [u32; 3]| assert_eq!(hilbert_key(q), hilbert_key_reference(q), "{q:?}");
-        for q in [[0, 0, 0], [top, top, top], [top, 0, 0], [0, top, 0], [0, 0, top], [1, 2, 3]] {
+        let check = |q: [u32; 3]| assert_eq!(hilbert_key(q), hilbert_key_reference(q), "{q:?}");
+        for q in [
+            [0, 0, 0],
+            [top, top, top],
+            [top, 0, 0],
+            [0, top, 0],
+            [0, 0, top],
+            [1, 2, 3],
+        ] {
             check(q);
         }
         for _ in 0..100_000 {

@@ -63,8 +63,12 @@ pub struct MeshArgs {
     /// default 1.6, 1 is the paper's plain Lloyd.
     #[arg(long, value_name = "W", value_parser = relaxation_f64, allow_hyphen_values = true)]
     pub over_relaxation: Option<f64>,
+    /// Refuse sizes that would need more than N tetrahedra (estimated
+    /// before meshing; default 50000000).
+    #[arg(long, value_name = "N")]
+    pub max_elements: Option<u64>,
     /// Density rho = H^-E (the paper uses E = 5).
-    #[arg(long, value_name = "E", value_parser = finite_f64, allow_hyphen_values = true)]
+    #[arg(long, value_name = "E", value_parser = exponent_f64, allow_hyphen_values = true)]
     pub density_exponent: Option<f64>,
     /// Write per-stage statistics as JSON (keys initial, ccvdt, ccvdt_local, local).
     #[arg(long, value_name = "FILE")]
@@ -75,6 +79,17 @@ pub struct MeshArgs {
     /// No progress output on stderr (the result table still goes to stdout).
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// A density exponent in [0, MAX_DENSITY_EXPONENT] (for clap).
+pub fn exponent_f64(s: &str) -> Result<f64, String> {
+    let x: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+    let max = cvdt_pipeline::MAX_DENSITY_EXPONENT;
+    if (0.0..=max).contains(&x) {
+        Ok(x)
+    } else {
+        Err(format!("{s} is not in [0, {max}] (the paper uses 5)"))
+    }
 }
 
 /// A number in (0, 2) (for clap).
@@ -228,6 +243,9 @@ fn apply_overrides(args: &MeshArgs, config: &mut Config) {
     }
     if let Some(w) = args.over_relaxation {
         config.lloyd.over_relaxation = w;
+    }
+    if let Some(n) = args.max_elements {
+        config.max_elements = n;
     }
     config.lloyd.fixed_boundary |= args.fixed_boundary;
 }
@@ -418,6 +436,7 @@ pub fn run_builtin() -> Result<(), CliError> {
         density_exponent: None,
         fixed_boundary: false,
         over_relaxation: None,
+        max_elements: None,
         stats_json: None,
         threads: None,
         quiet: false,

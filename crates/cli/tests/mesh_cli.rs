@@ -198,3 +198,61 @@ fn case_with_a_bad_surface_names_the_surface() {
         stderr(&o)
     );
 }
+
+/// Options out of range in a case fail at once with exit 1, naming the case
+/// and the option; on the command line they are usage errors (exit 2).
+#[test]
+fn out_of_range_options_are_refused_early() {
+    let dir = tempfile::tempdir().unwrap();
+    write_cubes(dir.path());
+    for (config, what) in [
+        ("sizing: Some(Constant(-0.3))", "> 0 in Constant(-0.3)"),
+        (
+            "sizing: Some(Constant(0.3)), lloyd: (over_relaxation: 2.5)",
+            "lloyd.over_relaxation",
+        ),
+        (
+            "sizing: Some(Constant(0.3)), lloyd: (density_exponent: -5.0)",
+            "lloyd.density_exponent",
+        ),
+    ] {
+        let case = dir.path().join("bad.ron");
+        std::fs::write(&case, format!("Case(surface: \"cube.mesh\", config: ({config}))")).unwrap();
+        let out = dir.path().join("x.mesh");
+        let o = cvdt(&["mesh", s(&case), "--quiet", "-o", s(&out)]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{config}: {err}");
+        assert!(err.contains("bad.ron") && err.contains(what), "{config}: {err}");
+        assert!(!out.exists());
+    }
+    let cube = dir.path().join("cube.mesh");
+    for flag in [["--density-exponent", "-5"], ["--density-exponent", "1e300"]] {
+        let o = cvdt(&["mesh", s(&cube), "--size", "0.3", "--quiet", flag[0], flag[1]]);
+        assert_eq!(o.status.code(), Some(2), "{flag:?}: {}", stderr(&o));
+    }
+}
+
+/// A size that would need about 1e19 tetrahedra fails at once (exit 1, the
+/// estimate and the limit named), unless the limit is raised.
+#[test]
+fn absurd_size_is_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let (cube, _) = write_cubes(dir.path());
+    let out = dir.path().join("x.mesh");
+    let o = cvdt(&["mesh", s(&cube), "--size", "1e-6", "--quiet", "-o", s(&out)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("8.49e18") && err.contains("max_elements"), "{err}");
+    assert!(!out.exists());
+    // A limit below a small cube's needs is honoured too.
+    let o = cvdt(&[
+        "mesh",
+        s(&cube),
+        "--size",
+        "0.3",
+        "--max-elements",
+        "5",
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+}

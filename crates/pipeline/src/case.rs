@@ -51,6 +51,14 @@ pub enum CaseError {
     /// A referenced file could not be read.
     #[error(transparent)]
     Io(#[from] cvdt_io::Error),
+    /// An option of the case is out of its range.
+    #[error("{}: {source}", path.display())]
+    Config {
+        /// The case file.
+        path: PathBuf,
+        /// The option and its range.
+        source: crate::Error,
+    },
 }
 
 /// Parse a case from RON text (paths stay as written).
@@ -69,6 +77,10 @@ pub fn load(path: &Path) -> Result<(Input, Config), CaseError> {
         source,
     })?;
     let case = parse(&text, path)?;
+    case.config.validate().map_err(|source| CaseError::Config {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let surface_path = dir.join(&case.surface);
     let s = cvdt_io::read_surface(&surface_path)?;

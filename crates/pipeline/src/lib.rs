@@ -81,6 +81,13 @@ pub struct Config {
     /// and on paper3_inclusions it fills the two inclusions strict mode
     /// leaves empty (Q < 0.1 after CCVDT + Local: 219 -> 0).
     pub accept_non_delaunay: bool,
+    /// Refuse to mesh when the sizing field asks for more tetrahedra than
+    /// this (estimated before refinement as the domain's volume in units
+    /// of the regular tetrahedron of edge H at the boundary mesh's
+    /// centroids: 11k / 13k / 13k for the paper cases' 7k / 11k / 28k, so
+    /// an order of magnitude; about 50 bytes of mesh per tetrahedron,
+    /// several times that during Lloyd). Default 50 million.
+    pub max_elements: u64,
 }
 
 impl Default for Config {
@@ -96,9 +103,92 @@ impl Default for Config {
             local: LocalConfig::default(),
             verify: true,
             accept_non_delaunay: true,
+            max_elements: 50_000_000,
         }
     }
 }
+
+impl Config {
+    /// Check every option's range before any work, so that a bad value in a
+    /// case file or on the command line fails at once, naming the option
+    /// (not after the initial mesh, or silently).
+    pub fn validate(&self) -> Result<(), Error> {
+        let bad =
+            |what: &str, v: f64, range: &str| Err(Error::Config(format!("{what} = {v}: must be {range}")));
+        if let Some(s) = &self.sizing {
+            s.validate()?;
+        }
+        let (r, l) = (&self.refine, &self.lloyd);
+        let pos = |x: f64| x.is_finite() && x > 0.0;
+        let nonneg = |x: f64| x.is_finite() && x >= 0.0;
+        if !(0.0..=180.0).contains(&self.feature_angle_deg) {
+            return bad("feature_angle_deg", self.feature_angle_deg, "in [0, 180]");
+        }
+        if !pos(r.filter) {
+            return bad("refine.filter", r.filter, "finite and > 0");
+        }
+        if !pos(r.split) {
+            return bad("refine.split", r.split, "finite and > 0");
+        }
+        if !nonneg(r.offset) {
+            return bad("refine.offset", r.offset, "finite and >= 0");
+        }
+        if !nonneg(l.tol) {
+            return bad("lloyd.tol", l.tol, "finite and >= 0");
+        }
+        if !(l.density_exponent.is_finite() && (0.0..=MAX_DENSITY_EXPONENT).contains(&l.density_exponent)) {
+            return bad(
+                "lloyd.density_exponent",
+                l.density_exponent,
+                &format!("in [0, {MAX_DENSITY_EXPONENT}] (the paper uses 5)"),
+            );
+        }
+        if !(l.over_relaxation > 0.0 && l.over_relaxation < 2.0) {
+            return bad("lloyd.over_relaxation", l.over_relaxation, "in (0, 2)");
+        }
+        if !nonneg(l.boundary_distance) {
+            return bad("lloyd.boundary_distance", l.boundary_distance, "finite and >= 0");
+        }
+        for (name, f) in [("flips", &self.flips), ("local.flips", &self.local.flips)] {
+            if !(f.bad_quality.is_finite() && (0.0..=1.0).contains(&f.bad_quality)) {
+                return bad(&format!("{name}.bad_quality"), f.bad_quality, "in [0, 1]");
+            }
+            if !nonneg(f.min_gain) {
+                return bad(&format!("{name}.min_gain"), f.min_gain, "finite and >= 0");
+            }
+        }
+        if !pos(self.local.relaxation) {
+            return bad("local.relaxation", self.local.relaxation, "finite and > 0");
+        }
+        if !nonneg(self.local.converged_fraction) {
+            return bad(
+                "local.converged_fraction",
+                self.local.converged_fraction,
+                "finite and >= 0",
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Tetrahedra a mesh of the domain of `boundary` at the sizes `sizing`
+/// would have: the sum over its domain tetrahedra of their volume over the
+/// regular tetrahedron's at H of their centroid, `H³ / (6√2)`.
+fn estimated_elements(boundary: &TetMesh, sizing: &SizingField) -> f64 {
+    boundary
+        .domain_tets()
+        .map(|t| {
+            let p = boundary.tet(t).map(|v| boundary.point(v));
+            let h = sizing.eval((p[0] + p[1] + p[2] + p[3]) * 0.25);
+            boundary.volume(t).abs() * 6.0 * std::f64::consts::SQRT_2 / (h * h * h)
+        })
+        .sum()
+}
+
+/// The largest density exponent accepted: `H^-E` of sizes spanning a factor
+/// of 100 already spans 1e40 at E = 20, near where the moments lose all
+/// precision. The paper compares 2 to 6.
+pub const MAX_DENSITY_EXPONENT: f64 = 20.0;
 
 /// Options of the Lloyd iteration (CCVDT, Du–Wang 2003 §4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -178,8 +268,8 @@ pub enum Error {
     /// Boundary recovery failed.
     #[error("boundary recovery failed: {0}")]
     Recovery(#[from] RecoveryError),
-    /// The sizing field is invalid.
-    #[error("invalid sizing field: {0}")]
+    /// The sizing field is invalid (its messages say so).
+    #[error("sizing: {0}")]
     Sizing(#[from] SizingError),
     /// A per-point size array of the wrong length.
     #[error("{got} sizes given for {expected} surface points")]
@@ -188,6 +278,17 @@ pub enum Error {
         expected: usize,
         /// Sizes.
         got: usize,
+    },
+    /// An option out of its range (checked before any work).
+    #[error("invalid option: {0}")]
+    Config(String),
+    /// The sizing field asks for more elements than `Config::max_elements`.
+    #[error("the sizing field asks for about {estimated:.2e} tetrahedra, more than the limit of {limit} (max_elements): use a larger size, or raise the limit if the machine can hold it")]
+    TooLarge {
+        /// The estimate.
+        estimated: f64,
+        /// The limit.
+        limit: u64,
     },
     /// The Lloyd iteration failed.
     #[error("Lloyd iteration failed: {0}")]
@@ -333,6 +434,7 @@ fn flip_extras(stats: &mut Stats, rep: &FlipReport) {
 
 /// Run the pipeline.
 pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -> Result<Outcome, Error> {
+    config.validate()?;
     progress(Progress::Stage("surface"));
     let opts = SurfaceOptions {
         feature_angle_deg: config.feature_angle_deg,
@@ -389,6 +491,13 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         }
     };
 
+    let estimated = estimated_elements(&boundary, &sizing);
+    if estimated.is_nan() || estimated > config.max_elements as f64 {
+        return Err(Error::TooLarge {
+            estimated,
+            limit: config.max_elements,
+        });
+    }
     let mut d = Delaunay::from_mesh(boundary.clone());
     d.set_accept_non_delaunay(config.accept_non_delaunay);
     let h = |p: DVec3| sizing.eval(p);
@@ -598,4 +707,66 @@ fn steiner_sizes(
 /// A tetrahedron of the domain near `p`, for walks (or NONE).
 pub fn any_domain_tet(mesh: &TetMesh) -> TetId {
     mesh.domain_tets().next().unwrap_or(TetId::NONE)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A size that would need 1e19 tetrahedra is refused at once.
+    #[test]
+    fn absurd_sizes_are_refused_before_refinement() {
+        let (points, triangles) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 1);
+        let input = Input {
+            tri_refs: vec![1; triangles.len()],
+            points,
+            triangles,
+            point_sizes: None,
+        };
+        let config = Config {
+            sizing: Some(SizingSpec::Constant(1e-6)),
+            ..Config::default()
+        };
+        let e = run(&input, &config, &mut |_| {}).unwrap_err();
+        let Error::TooLarge { estimated, limit } = e else {
+            panic!("{e}")
+        };
+        // The unit cube over the regular tetrahedron of edge 1e-6.
+        assert!((estimated / (6.0 * 2f64.sqrt() * 1e18) - 1.0).abs() < 1e-9);
+        assert_eq!(limit, 50_000_000);
+    }
+
+    /// Each out-of-range option is refused by name before any work.
+    #[test]
+    fn options_out_of_range_are_refused_by_name() {
+        Config::default().validate().unwrap();
+        type Set = Box<dyn Fn(&mut Config)>;
+        let cases: Vec<(&str, Set)> = vec![
+            (
+                "sizing",
+                Box::new(|c| c.sizing = Some(SizingSpec::Constant(-0.3))),
+            ),
+            ("sizing", Box::new(|c| c.sizing = Some(SizingSpec::Constant(0.0)))),
+            ("density_exponent", Box::new(|c| c.lloyd.density_exponent = -5.0)),
+            ("density_exponent", Box::new(|c| c.lloyd.density_exponent = 1e300)),
+            ("over_relaxation", Box::new(|c| c.lloyd.over_relaxation = 2.5)),
+            ("refine.filter", Box::new(|c| c.refine.filter = f64::NAN)),
+            ("refine.offset", Box::new(|c| c.refine.offset = -1.0)),
+            ("lloyd.tol", Box::new(|c| c.lloyd.tol = -1.0)),
+            ("feature_angle_deg", Box::new(|c| c.feature_angle_deg = 200.0)),
+            ("flips.bad_quality", Box::new(|c| c.flips.bad_quality = 2.0)),
+        ];
+        for (name, set) in cases {
+            let mut c = Config::default();
+            set(&mut c);
+            let e = c.validate().unwrap_err().to_string();
+            assert!(e.contains(name) || name == "sizing", "{name}: {e}");
+            // And run() refuses it before validating the surface.
+            let r = run(&Input::default(), &c, &mut |_| {});
+            assert!(
+                matches!(r, Err(Error::Config(_) | Error::Sizing(_))),
+                "{name}: {r:?}"
+            );
+        }
+    }
 }

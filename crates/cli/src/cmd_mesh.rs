@@ -281,27 +281,29 @@ fn mesh(source: &Source<'_>, input: &Input, config: &Config, args: &MeshArgs) ->
         ProgressDrawTarget::stderr()
     };
     let bar = ProgressBar::with_draw_target(None, target);
-    let lloyd_style = ProgressStyle::with_template("{prefix:>12} [{bar:30}] {pos}/{len} {msg} (ETA {eta})")
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> ");
+    // Lloyd stops on D long before max_iters, so no bar to max_iters (its
+    // ETA was wrong): the iteration, D against the tolerance, and F, in
+    // less than 80 columns.
+    let lloyd_style = ProgressStyle::with_template("{prefix:>12} {spinner} iteration {pos:>4}  {msg}")
+        .unwrap_or_else(|_| ProgressStyle::default_spinner());
     let stage_style = ProgressStyle::with_template("{prefix:>12} {spinner} {msg}")
         .unwrap_or_else(|_| ProgressStyle::default_spinner());
-    let max_iters = config.lloyd.max_iters as u64;
+    let tol = config.lloyd.tol;
     let mut progress = |p: Progress| match p {
         Progress::Stage(s) => {
             bar.set_style(stage_style.clone());
             bar.set_prefix(s);
             bar.set_message("");
+            bar.set_position(0);
             bar.tick();
         }
         Progress::Refine { inserted } => bar.set_message(format!("{inserted} interior points")),
         Progress::Lloyd { iteration, d, f } => {
             if iteration == 1 {
                 bar.set_style(lloyd_style.clone());
-                bar.set_length(max_iters);
             }
             bar.set_position(iteration as u64);
-            bar.set_message(format!("D = {d:.2e}  F = {f:.4e}"));
+            bar.set_message(format!("D {d:.1e} (stops below {tol:.0e})  F {f:.4e}"));
         }
     };
     let outcome = pipeline::run(input, config, &mut progress).map_err(|e| {

@@ -32,7 +32,12 @@ pub fn run_tables(args: &[String]) -> Result<()> {
          of boundary vertices is on (row `lloyd_boundary_moved` counts the moves; on these inputs the \
          mass centres never come within 0.25 H of the boundary, so no vertex moves and the result \
          equals the fixed-boundary run). The LOCAL column is constrained Laplacian smoothing \
-         alternated with the same flips, applied to the initial mesh.\n",
+         alternated with the same flips, applied to the initial mesh. Departures from the paper, \
+         all defaults of `cvdt`: the refinement also proposes one apex over each surface triangle \
+         (`refine.offset`), Lloyd is over-relaxed (ω = 1.6, same fixed points, about half the \
+         iterations), and constrained insertion accepts valid non-Delaunay stars where no \
+         constrained Delaunay one exists (two of Example 3's spheres). `cargo xtask gmsh` \
+         (docs/gmsh.md) meshes the same inputs with Gmsh for comparison.\n",
         if quick { " --quick" } else { "" }
     )?;
     let total = Instant::now();

@@ -36,7 +36,9 @@ pub fn run_tables(args: &[String]) -> Result<()> {
          all defaults of `cvdt`: the refinement also proposes one apex over each surface triangle \
          (`refine.offset`), Lloyd is over-relaxed (ω = 1.6, same fixed points, about half the \
          iterations), and constrained insertion accepts valid non-Delaunay stars where no \
-         constrained Delaunay one exists (two of Example 3's spheres). `cargo xtask gmsh` \
+         constrained Delaunay one exists (two of Example 3's spheres); the fifth column is what \
+         `cvdt mesh` writes by default: after CCVDT, the LOCAL baseline's smoothing alternated \
+         with the flips (`smooth_after_ccvdt`), where the paper's CCVDT + Local flips only. `cargo xtask gmsh` \
          (docs/gmsh.md) meshes the same inputs with Gmsh for comparison.\n",
         if quick { " --quick" } else { "" }
     )?;
@@ -45,6 +47,9 @@ pub fn run_tables(args: &[String]) -> Result<()> {
         let path = root.join("fixtures").join(format!("{name}.ron"));
         let (input, mut config) = case::load(&path).with_context(|| format!("loading {}", path.display()))?;
         config.baseline = true;
+        // The paper's CCVDT + Local column is flips only; cvdt's default
+        // (smoothing alternated with the flips) is added as a fifth column.
+        config.smooth_after_ccvdt = false;
         if quick {
             config.lloyd.max_iters = 10;
         }
@@ -62,6 +67,14 @@ pub fn run_tables(args: &[String]) -> Result<()> {
         for (k, s) in &outcome.stages {
             table = table.stage(paper::stage_name(k).unwrap_or(k), &s.stats);
         }
+        if let Some((_, ccvdt)) = outcome.stages.iter().find(|(k, _)| *k == "ccvdt") {
+            let t = Instant::now();
+            let mut m = ccvdt.mesh.clone();
+            cvdt_flips::local_baseline(&mut m, &config.local);
+            let mut stats = cvdt_quality::mesh_stats(&m);
+            stats.set_seconds(t.elapsed().as_secs_f64());
+            table = table.stage("CCVDT + smoothing + flips (cvdt default)", &stats);
+        }
         if let Some(cols) = paper::table(example) {
             for c in cols.iter() {
                 table = table.reference(&format!("paper: {}", c.name), c);
@@ -70,7 +83,7 @@ pub fn run_tables(args: &[String]) -> Result<()> {
         writeln!(md, "## Example {example}: `{name}`\n")?;
         writeln!(
             md,
-            "Steiner points in boundary recovery: {}. Lloyd iterations: {iters}. Wall time for all four columns: {secs:.2} s.\n",
+            "Steiner points in boundary recovery: {}. Lloyd iterations: {iters}. Wall time for the four paper columns: {secs:.2} s.\n",
             outcome.steiner_points
         )?;
         md.push_str(&table.to_markdown());

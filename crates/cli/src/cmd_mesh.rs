@@ -426,6 +426,9 @@ pub fn run_builtin() -> Result<(), CliError> {
     };
     let mut config = case.config;
     config.baseline = true;
+    // Beside the paper's Table I, the paper's column definitions: CCVDT +
+    // Local is flips only there (`cvdt mesh` also smooths by default).
+    config.smooth_after_ccvdt = false;
     let args = MeshArgs {
         input: builtin.to_path_buf(),
         output: None,

@@ -88,6 +88,16 @@ pub struct Config {
     /// an order of magnitude; about 50 bytes of mesh per tetrahedron,
     /// several times that during Lloyd). Default 50 million.
     pub max_elements: u64,
+    /// The local stage after CCVDT also smooths: the LOCAL baseline's
+    /// constrained Laplacian smoothing alternated with the flips, instead of
+    /// the flips alone as in the paper's "CCVDT + Local" column. Default
+    /// true: measured with `cvdt mesh fixtures/NAME.ron`, mean Q / Q_min
+    /// flips only -> with smoothing: paper1 0.732 / 0.372 -> 0.741 / 0.358,
+    /// paper2 0.713 / 0.238 -> 0.717 / 0.327, paper3 0.630 / 0.163 -> 0.632
+    /// / 0.163, torus 0.765 / 0.200 -> 0.778 / 0.242, shell 0.761 / 0.310 ->
+    /// 0.773 / 0.403; a plate with through-holes thinner than 2 H: 508 -> 15
+    /// elements with Q < 0.1. `cargo xtask tables` runs both.
+    pub smooth_after_ccvdt: bool,
 }
 
 impl Default for Config {
@@ -104,6 +114,7 @@ impl Default for Config {
             verify: true,
             accept_non_delaunay: true,
             max_elements: 50_000_000,
+            smooth_after_ccvdt: true,
         }
     }
 }
@@ -604,7 +615,11 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             progress(Progress::Stage("ccvdt_local"));
             let t2 = Instant::now();
             let mut m = ccvdt_mesh;
-            let rep = optimise(&mut m, &config.flips);
+            let rep = if config.smooth_after_ccvdt {
+                local_baseline(&mut m, &config.local).flips
+            } else {
+                optimise(&mut m, &config.flips)
+            };
             verify_closed("ccvdt_local", &m, config.verify)?;
             let mut stats = mesh_stats(&m);
             stats.set_seconds(t2.elapsed().as_secs_f64());

@@ -56,8 +56,11 @@ pub fn run_gmsh() -> Result<()> {
         let outcome = run(&input, &config, &mut |_| {}).with_context(|| format!("meshing {name}"))?;
         let cvdt_secs = t.elapsed().as_secs_f64();
         let (_, last) = outcome.final_stage();
-        let mut rows: Vec<(String, Stats, f64)> =
-            vec![("cvdt (CCVDT + Local)".into(), last.stats.clone(), cvdt_secs)];
+        let mut rows: Vec<(String, Stats, f64)> = vec![(
+            "cvdt (default: CCVDT + smoothing + flips)".into(),
+            last.stats.clone(),
+            cvdt_secs,
+        )];
         for (mode, label) in GMSH_MODES {
             let out = tmp.join(format!("{name}_{mode}.mesh"));
             let o = Command::new("python3")

@@ -9,6 +9,7 @@
 //! with `NameArgs` and `run`, add a variant to [`Command`] and an arm to
 //! [`dispatch`].
 
+mod cmd_config;
 mod cmd_delaunay;
 mod cmd_mesh;
 mod cmd_quality;
@@ -49,6 +50,8 @@ enum Command {
     Quality(cmd_quality::QualityArgs),
     /// Delaunay tetrahedralization of a point set.
     Delaunay(cmd_delaunay::DelaunayArgs),
+    /// Print a .ron case with every option at its default (a template).
+    Config(cmd_config::ConfigArgs),
 }
 
 fn dispatch(command: Option<Command>) -> Result<(), CliError> {
@@ -57,6 +60,7 @@ fn dispatch(command: Option<Command>) -> Result<(), CliError> {
         Some(Command::Mesh(args)) => cmd_mesh::run(&args),
         Some(Command::Quality(args)) => cmd_quality::run(&args),
         Some(Command::Delaunay(args)) => cmd_delaunay::run(&args),
+        Some(Command::Config(args)) => cmd_config::run(&args),
     }
 }
 

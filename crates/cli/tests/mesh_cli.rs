@@ -256,3 +256,21 @@ fn absurd_size_is_refused_at_once() {
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
 }
+
+/// `cvdt config` prints a case that `cvdt mesh` runs as it is.
+#[test]
+fn config_template_is_a_runnable_case() {
+    let dir = tempfile::tempdir().unwrap();
+    write_cubes(dir.path());
+    let o = cvdt(&["config", "--surface", "cube.mesh"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("over_relaxation: 1.6") && text.contains("max_elements"));
+    // The cube is coarse: give it a size, as a user editing the template would.
+    let case = dir.path().join("case.ron");
+    std::fs::write(&case, text.replace("sizing: None", "sizing: Some(Constant(0.3))")).unwrap();
+    let out = dir.path().join("x.mesh");
+    let o = cvdt(&["mesh", s(&case), "--quiet", "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(out.exists());
+}

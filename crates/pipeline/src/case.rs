@@ -61,6 +61,25 @@ pub enum CaseError {
     },
 }
 
+/// A case file naming `surface` with every option at its default, as RON
+/// text with a header saying where each option is documented: the starting
+/// point of a new case (`cvdt config`).
+pub fn template(surface: &Path) -> String {
+    let case = Case {
+        surface: surface.to_path_buf(),
+        config: Config::default(),
+    };
+    let pretty = ron::ser::PrettyConfig::new().struct_names(true);
+    let body = ron::ser::to_string_pretty(&case, pretty).expect("a case always serialises");
+    format!(
+        "// A cvdt case: the surface (path relative to this file) and every option at\n\
+         // its default. Each option is documented on its field of cvdt_pipeline::Config\n\
+         // (crates/pipeline/src/lib.rs) and the types it names; delete what you keep\n\
+         // at the default. `sizing: None` sizes by the surface's own edge lengths;\n\
+         // e.g. `sizing: Some(Constant(0.1))` or `Some(PerVertex(\"surface.sol\"))`.\n{body}\n"
+    )
+}
+
 /// Parse a case from RON text (paths stay as written).
 pub fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
     ron::from_str(text).map_err(|e| CaseError::Parse {
@@ -99,4 +118,18 @@ pub fn load(path: &Path) -> Result<(Input, Config), CaseError> {
         },
         config,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The template reads back as the default configuration.
+    #[test]
+    fn template_round_trips_to_the_defaults() {
+        let text = template(Path::new("dir/surface.mesh"));
+        let case = parse(&text, Path::new("t.ron")).unwrap();
+        assert_eq!(case.surface, PathBuf::from("dir/surface.mesh"));
+        assert_eq!(case.config, Config::default());
+    }
 }

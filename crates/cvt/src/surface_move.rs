@@ -198,17 +198,10 @@ impl SurfaceState {
         separation: f64,
         moved: &mut [bool],
     ) -> bool {
-        let v = b.0;
-        let mob = self.mobility(b);
-        if mob == Mobility::Fixed || moved[v as usize] {
-            return false;
-        }
-        let link = self.link(v);
-        if link.iter().any(|&w| moved[w as usize]) {
-            return false;
-        }
-        let p0 = self.points[v as usize];
-        self.place(b, 0.5 * (p0 + q), h, clearance, separation, &link, moved)
+        // P_w is the midpoint of B and the projection, moved like a
+        // relaxation target.
+        let p0 = self.points[b.idx()];
+        self.try_relax(b, 0.5 * (p0 + q), h, clearance, separation, moved)
     }
 
     /// `c` moved into `b`'s plane or line (`b` itself when it is fixed):

@@ -80,10 +80,10 @@ fn main() {
         let secs = t.elapsed().as_secs_f64();
         let mesh = d.into_mesh();
         let mut h = 0xcbf2_9ce4_8422_2325u64;
-        for (k, (v, a)) in mesh.tet_verts().iter().zip(mesh.tet_adjs()).enumerate() {
+        for (k, r) in mesh.tet_records().iter().enumerate() {
             let t = TetId(k as u32);
             for i in 0..4 {
-                h = fnv(fnv(h, v[i].0), a[i].0);
+                h = fnv(fnv(h, r.verts[i].0), r.adj[i].0);
             }
             if mesh.is_live(t) {
                 h = fnv(fnv(h, mesh.region(t)), u32::from(mesh.constraint_bits(t)));
@@ -105,9 +105,9 @@ fn main() {
         let (mesh, _) = Delaunay::from_points(&pts).expect("tetrahedralization");
         best = best.min(t.elapsed().as_secs_f64());
         let mut h = 0xcbf2_9ce4_8422_2325u64;
-        for (v, a) in mesh.tet_verts().iter().zip(mesh.tet_adjs()) {
+        for r in mesh.tet_records() {
             for k in 0..4 {
-                h = fnv(fnv(h, v[k].0), a[k].0);
+                h = fnv(fnv(h, r.verts[k].0), r.adj[k].0);
             }
         }
         hash = h;

@@ -266,13 +266,12 @@ impl Delaunay {
         mark[t0.idx()] = IN;
         cavity.push(t0);
         stack.push(t0);
-        let adjs = mesh.tet_adjs();
         let mut constrained = 0u8;
         while let Some(t) = stack.pop() {
             // A bulk build has no constrained faces.
             let bits = if bulk { 0 } else { mesh.constraint_bits(t) };
             constrained |= bits;
-            let adj = adjs[t.idx()];
+            let adj = mesh.adjs(t);
             for (i, n) in adj.into_iter().enumerate() {
                 let nt = n.tet();
                 let m = mark[nt.idx()];

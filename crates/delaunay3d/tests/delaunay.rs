@@ -242,8 +242,7 @@ fn deterministic_tet_list() {
     let pts: Vec<DVec3> = (0..5000).map(|_| rng.point()).collect();
     let (a, _) = Delaunay::from_points(&pts).unwrap();
     let (b, _) = Delaunay::from_points(&pts).unwrap();
-    assert_eq!(a.tet_verts(), b.tet_verts());
-    assert_eq!(a.tet_adjs(), b.tet_adjs());
+    assert_eq!(a.tet_records(), b.tet_records());
 }
 
 proptest! {
@@ -425,13 +424,13 @@ fn the_fully_delaunay_promise_gives_the_same_mesh() {
             .collect();
         let known = d.is_known_fully_delaunay();
         let m = d.into_mesh();
-        (m.tet_verts().to_vec(), m.tet_adjs().to_vec(), refused, known)
+        (m.tet_records().to_vec(), refused, known)
     };
     let (with, without) = (run(true), run(false));
-    assert_eq!((&with.0, &with.1, &with.2), (&without.0, &without.1, &without.2));
-    assert!(with.2.iter().filter(|&&r| !r).count() > 300);
+    assert_eq!((&with.0, &with.1), (&without.0, &without.1));
+    assert!(with.1.iter().filter(|&&r| !r).count() > 300);
     // 500 points among 40 constrained faces: some cavity is cut short.
-    assert!(!with.3, "the promise should have ended");
+    assert!(!with.2, "the promise should have ended");
 }
 
 /// `insert_unless_cut` leaves out exactly the points whose conflict region

@@ -143,8 +143,7 @@ fn optimise_never_lowers_the_worst_quality_and_is_deterministic() {
     // Same input, same output, token by token.
     let again = optimise(&mut copy, &FlipConfig::default());
     assert_eq!(again, report);
-    assert_eq!(copy.tet_verts(), mesh.tet_verts());
-    assert_eq!(copy.tet_adjs(), mesh.tet_adjs());
+    assert_eq!(copy.tet_records(), mesh.tet_records());
 
     // A second run finds nothing left to do.
     let idle = optimise(&mut mesh, &FlipConfig::default());

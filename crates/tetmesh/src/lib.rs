@@ -1,10 +1,11 @@
 //! The tetrahedral mesh every cvdt stage shares.
 //!
-//! Struct-of-arrays storage in the style of Geogram's `Delaunay3d`
-//! (`cell_to_v_store_`, `cell_to_cell_store_`): points, four vertices per
-//! tetrahedron, and four face-neighbours per tetrahedron, the neighbour
+//! Array storage: points, and per tetrahedron one 32-byte [`TetRecord`] with
+//! its four vertices and four face-neighbours side by side (the neighbour
 //! opposite local vertex *i* stored at *i* together with the neighbour's own
-//! local index of the shared face ([`TetFace`]). One vertex at infinity,
+//! local index of the shared face, [`TetFace`]), so that the cavity search
+//! finds both in one cache line; regions and constraint bits, read only
+//! outside the bulk build, in arrays of their own. One vertex at infinity,
 //! [`VertId::INFINITE`], closes the convex hull so that hull tetrahedra need
 //! no special case.
 //!
@@ -122,14 +123,28 @@ pub enum VertKind {
 /// Region id of tetrahedra outside the domain (and of every hull tetrahedron).
 pub const EXTERIOR: u32 = 0;
 
+/// One tetrahedron slot: its four vertices and the four faces across from
+/// them (see [`TetMesh::tet`] and [`TetMesh::adj`]).
+#[repr(C, align(32))]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TetRecord {
+    /// The vertices ([`VertId::DEAD`] in a deleted slot).
+    pub verts: [VertId; 4],
+    /// The neighbour across the face opposite each vertex.
+    pub adj: [TetFace; 4],
+}
+
 /// The shared tetrahedral mesh. See the crate documentation for invariants.
 #[derive(Clone, Debug, Default)]
 pub struct TetMesh {
     points: Vec<DVec3>,
     vert_kind: Vec<VertKind>,
     vert_tet: Vec<TetId>,
-    tet_verts: Vec<[VertId; 4]>,
-    tet_adj: Vec<[TetFace; 4]>,
+    /// Vertices and neighbours of each tetrahedron slot, side by side: the
+    /// Bowyer–Watson cavity search reads a neighbour's vertices (the
+    /// in-sphere test) and then its neighbours, so one 32-byte record per
+    /// tetrahedron costs one cache line where two arrays cost two.
+    tets: Vec<TetRecord>,
     tet_region: Vec<u32>,
     /// Bit *i* set: face *i* is constrained (a recovered input triangle).
     tet_constraint: Vec<u8>,
@@ -229,7 +244,7 @@ impl TetMesh {
     /// Record a tetrahedron holding `v`.
     #[inline]
     pub fn set_vert_tet(&mut self, v: VertId, t: TetId) {
-        debug_assert!(self.tet_verts[t.idx()].contains(&v));
+        debug_assert!(self.tets[t.idx()].verts.contains(&v));
         self.vert_tet[v.idx()] = t;
     }
 
@@ -238,48 +253,49 @@ impl TetMesh {
     /// Number of tetrahedron slots, live and deleted.
     #[inline]
     pub fn num_tet_slots(&self) -> usize {
-        self.tet_verts.len()
+        self.tets.len()
     }
 
     /// Number of live tetrahedra (finite and hull).
     pub fn num_live_tets(&self) -> usize {
-        self.tet_verts.len() - self.free.len()
+        self.tets.len() - self.free.len()
     }
 
     /// True if the slot holds a live tetrahedron.
     #[inline]
     pub fn is_live(&self, t: TetId) -> bool {
-        self.tet_verts[t.idx()][0] != VertId::DEAD
+        self.tets[t.idx()].verts[0] != VertId::DEAD
     }
 
     /// True if the tetrahedron holds the vertex at infinity.
     #[inline]
     pub fn is_hull(&self, t: TetId) -> bool {
-        self.tet_verts[t.idx()].contains(&VertId::INFINITE)
+        self.tets[t.idx()].verts.contains(&VertId::INFINITE)
     }
 
     /// The four vertices.
     #[inline]
     pub fn tet(&self, t: TetId) -> [VertId; 4] {
-        self.tet_verts[t.idx()]
+        self.tets[t.idx()].verts
     }
 
-    /// All vertex quadruples, indexed by slot (deleted slots hold [`VertId::DEAD`]).
+    /// Every slot's vertices and neighbours, indexed by slot (deleted slots
+    /// hold [`VertId::DEAD`] vertices).
     #[inline]
-    pub fn tet_verts(&self) -> &[[VertId; 4]] {
-        &self.tet_verts
+    pub fn tet_records(&self) -> &[TetRecord] {
+        &self.tets
     }
 
     /// The neighbour across face `i`.
     #[inline]
     pub fn adj(&self, t: TetId, i: usize) -> TetFace {
-        self.tet_adj[t.idx()][i]
+        self.tets[t.idx()].adj[i]
     }
 
-    /// All adjacencies, indexed by slot.
+    /// The four neighbours, across the faces opposite vertices 0..4.
     #[inline]
-    pub fn tet_adjs(&self) -> &[[TetFace; 4]] {
-        &self.tet_adj
+    pub fn adjs(&self, t: TetId) -> [TetFace; 4] {
+        self.tets[t.idx()].adj
     }
 
     /// Region id of a tetrahedron ([`EXTERIOR`] for hull and exterior ones).
@@ -308,7 +324,7 @@ impl TetMesh {
 
     /// Mark or unmark face `i` of `t` as constrained, on both sides.
     pub fn set_constrained(&mut self, t: TetId, i: usize, on: bool) {
-        let n = self.tet_adj[t.idx()][i];
+        let n = self.tets[t.idx()].adj[i];
         for (k, (tt, ii)) in [(t, i), (n.tet(), n.local())].into_iter().enumerate() {
             if k == 1 && n == TetFace::NONE {
                 continue;
@@ -333,7 +349,7 @@ impl TetMesh {
     /// vertex `i`.
     #[inline]
     pub fn face_verts(&self, t: TetId, i: usize) -> [VertId; 3] {
-        let v = &self.tet_verts[t.idx()];
+        let v = &self.tets[t.idx()].verts;
         let f = &FACE_VERTS[i];
         [v[f[0]], v[f[1]], v[f[2]]]
     }
@@ -341,7 +357,7 @@ impl TetMesh {
     /// Local index of `v` in `t`, if present.
     #[inline]
     pub fn local_index(&self, t: TetId, v: VertId) -> Option<usize> {
-        self.tet_verts[t.idx()].iter().position(|&w| w == v)
+        self.tets[t.idx()].verts.iter().position(|&w| w == v)
     }
 
     /// Create a tetrahedron, reusing a deleted slot when one is free.
@@ -349,15 +365,19 @@ impl TetMesh {
     pub fn alloc_tet(&mut self, verts: [VertId; 4]) -> TetId {
         if let Some(t) = self.free.pop() {
             let i = t.idx();
-            self.tet_verts[i] = verts;
-            self.tet_adj[i] = [TetFace::NONE; 4];
+            self.tets[i] = TetRecord {
+                verts,
+                adj: [TetFace::NONE; 4],
+            };
             self.tet_region[i] = EXTERIOR;
             self.tet_constraint[i] = 0;
             t
         } else {
-            let t = TetId(self.tet_verts.len() as u32);
-            self.tet_verts.push(verts);
-            self.tet_adj.push([TetFace::NONE; 4]);
+            let t = TetId(self.tets.len() as u32);
+            self.tets.push(TetRecord {
+                verts,
+                adj: [TetFace::NONE; 4],
+            });
             self.tet_region.push(EXTERIOR);
             self.tet_constraint.push(0);
             t
@@ -367,40 +387,39 @@ impl TetMesh {
     /// Overwrite the vertices of a live tetrahedron (for flips that reuse slots).
     #[inline]
     pub fn set_tet(&mut self, t: TetId, verts: [VertId; 4]) {
-        self.tet_verts[t.idx()] = verts;
+        self.tets[t.idx()].verts = verts;
     }
 
     /// Delete a tetrahedron; its slot goes to the free list.
     pub fn free_tet(&mut self, t: TetId) {
         debug_assert!(self.is_live(t));
-        self.tet_verts[t.idx()] = [VertId::DEAD; 4];
+        self.tets[t.idx()].verts = [VertId::DEAD; 4];
         self.free.push(t);
     }
 
     /// Set one side of an adjacency: the neighbour across face `i` of `t`.
     #[inline]
     pub fn set_adj_one(&mut self, t: TetId, i: usize, n: TetFace) {
-        self.tet_adj[t.idx()][i] = n;
+        self.tets[t.idx()].adj[i] = n;
     }
 
     /// Link face `a` and face `b` as neighbours (both sides).
     #[inline]
     pub fn link(&mut self, a: TetFace, b: TetFace) {
-        self.tet_adj[a.tet().idx()][a.local()] = b;
-        self.tet_adj[b.tet().idx()][b.local()] = a;
+        self.tets[a.tet().idx()].adj[a.local()] = b;
+        self.tets[b.tet().idx()].adj[b.local()] = a;
     }
 
     /// Reserve room for `tets` more tetrahedra.
     pub fn reserve_tets(&mut self, tets: usize) {
-        self.tet_verts.reserve(tets);
-        self.tet_adj.reserve(tets);
+        self.tets.reserve(tets);
         self.tet_region.reserve(tets);
         self.tet_constraint.reserve(tets);
     }
 
     /// Ids of live tetrahedra.
     pub fn live_tets(&self) -> impl Iterator<Item = TetId> + '_ {
-        (0..self.tet_verts.len() as u32)
+        (0..self.tets.len() as u32)
             .map(TetId)
             .filter(move |&t| self.is_live(t))
     }
@@ -422,11 +441,11 @@ impl TetMesh {
         if self.free.is_empty() {
             return;
         }
-        let n = self.tet_verts.len();
+        let n = self.tets.len();
         let mut new_id = vec![TetId::NONE; n];
         let mut next = 0u32;
-        for (i, v) in self.tet_verts.iter().enumerate() {
-            if v[0] != VertId::DEAD {
+        for (i, r) in self.tets.iter().enumerate() {
+            if r.verts[0] != VertId::DEAD {
                 new_id[i] = TetId(next);
                 next += 1;
             }
@@ -436,20 +455,18 @@ impl TetMesh {
             if new_id[i] == TetId::NONE {
                 continue;
             }
-            let mut adj = self.tet_adj[i];
-            for a in &mut adj {
+            let mut rec = self.tets[i];
+            for a in &mut rec.adj {
                 if *a != TetFace::NONE {
                     *a = TetFace::new(new_id[a.tet().idx()], a.local());
                 }
             }
-            self.tet_verts[w] = self.tet_verts[i];
-            self.tet_adj[w] = adj;
+            self.tets[w] = rec;
             self.tet_region[w] = self.tet_region[i];
             self.tet_constraint[w] = self.tet_constraint[i];
             w += 1;
         }
-        self.tet_verts.truncate(w);
-        self.tet_adj.truncate(w);
+        self.tets.truncate(w);
         self.tet_region.truncate(w);
         self.tet_constraint.truncate(w);
         for t in &mut self.vert_tet {
@@ -473,8 +490,7 @@ impl TetMesh {
         self.points.capacity() * size_of::<DVec3>()
             + self.vert_kind.capacity() * size_of::<VertKind>()
             + self.vert_tet.capacity() * size_of::<TetId>()
-            + self.tet_verts.capacity() * size_of::<[VertId; 4]>()
-            + self.tet_adj.capacity() * size_of::<[TetFace; 4]>()
+            + self.tets.capacity() * size_of::<TetRecord>()
             + self.tet_region.capacity() * size_of::<u32>()
             + self.tet_constraint.capacity()
             + self.free.capacity() * size_of::<TetId>()

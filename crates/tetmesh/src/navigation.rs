@@ -162,7 +162,7 @@ impl TetMesh {
     /// The vertices of face `f` (see [`TetMesh::face_verts`]).
     #[inline]
     pub fn face(&self, f: TetFace) -> [VertId; 3] {
-        let v = &self.tet_verts[f.tet().idx()];
+        let v = &self.tets[f.tet().idx()].verts;
         let l = &FACE_VERTS[f.local()];
         [v[l[0]], v[l[1]], v[l[2]]]
     }

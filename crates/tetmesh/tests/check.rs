@@ -43,11 +43,14 @@ fn single_tet_by_hand_is_valid() {
 fn builders_agree_with_hand_built() {
     let hand = single_tet_by_hand();
     let built = close_hull(hand.points().to_vec(), &[[0, 1, 2, 3]], &[], false);
-    assert_eq!(built.tet_verts(), hand.tet_verts());
-    assert_eq!(built.tet_adjs(), hand.tet_adjs());
+    assert_eq!(built.tet_records(), hand.tet_records());
     let regions: Vec<u32> = hand.live_tets().map(|t| hand.region(t)).collect();
-    let read = TetMesh::from_tets(hand.points().to_vec(), hand.tet_verts(), &regions);
-    assert_eq!(read.tet_adjs(), hand.tet_adjs());
+    let read = TetMesh::from_tets(
+        hand.points().to_vec(),
+        &hand.tet_records().iter().map(|r| r.verts).collect::<Vec<_>>(),
+        &regions,
+    );
+    assert_eq!(read.tet_records(), hand.tet_records());
     assert_eq!(read.check(CheckOptions::delaunay()), Ok(()));
 }
 

@@ -236,8 +236,7 @@ fn compact_removes_holes_and_keeps_the_mesh() {
         assert_eq!(padded.num_tet_slots(), padded.num_live_tets());
         assert_eq!(padded.check(CheckOptions::delaunay()), Ok(()));
         // Live tets keep their order, so the compacted mesh is the plain one.
-        assert_eq!(padded.tet_verts(), plain.tet_verts());
-        assert_eq!(padded.tet_adjs(), plain.tet_adjs());
+        assert_eq!(padded.tet_records(), plain.tet_records());
         for w in 0..plain.num_points() as u32 {
             assert_eq!(padded.vert_tet(VertId(w)), plain.vert_tet(VertId(w)));
         }
@@ -247,8 +246,7 @@ fn compact_removes_holes_and_keeps_the_mesh() {
         // Compacting a mesh with no holes changes nothing.
         let before = padded.clone();
         padded.compact();
-        assert_eq!(padded.tet_adjs(), before.tet_adjs());
-        assert_eq!(padded.tet_verts(), before.tet_verts());
+        assert_eq!(padded.tet_records(), before.tet_records());
     }
 }
 

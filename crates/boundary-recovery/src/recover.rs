@@ -19,6 +19,65 @@
 //! Bowyer–Watson insertion), so the result passes the Delaunay check and its
 //! surface faces are Delaunay faces. Flips are not used: with Delaunay
 //! faces the constrained marks need no non-Delaunay faces.
+//!
+//! # Why there is no flip stage (measured)
+//!
+//! The paper recovers by flips first (§2.1, refs [10, 11]). A flip that
+//! recovers an edge which is not Delaunay leaves unconstrained faces that
+//! are not locally Delaunay, and `cvdt-delaunay3d` fills a cavity that
+//! touches no constrained face without any star check (sound only if every
+//! unconstrained face is locally Delaunay). So a flip stage is sound only if
+//! it ends in a constrained Delaunay tetrahedralization (CDT). A prototype
+//! did exactly that (branch `recover-flips-prototype`, not merged):
+//! - on a copy of the mesh, 2-3 flips (or 3-2 flips of one of its edges) of
+//!   the face that a missing subsegment crosses next to one of its ends,
+//!   each cutting the number of faces the subsegment crosses; then 3-2 and
+//!   4-4 flips of edges that cross a missing subface, and 2-3 flips that
+//!   shorten their rings, all planned by `cvdt-flips` with exact `orient3d`;
+//!   recovered faces marked constrained and required edges never removed;
+//! - then a constrained Delaunay pass: 2-3 / 3-2 flips of unconstrained
+//!   faces that fail the kernel's perturbed in-sphere test (each one lowers
+//!   the lifted triangulation, so the pass ends), plus 4-4 flips to a
+//!   locally Delaunay octahedron;
+//! - the copy was accepted only if every required face was present and it
+//!   passed `check(CheckOptions::delaunay())`; otherwise Steiner points went
+//!   on the failures in the Delaunay mesh, as here, and a new trial ran.
+//!
+//! The flips recover almost everything, but the Delaunay pass then gets
+//! stuck on every fixture that has something missing. Per round, missing
+//! subsegments / subfaces of the Delaunay mesh, and the faces left not
+//! locally Delaunay with no legal flip:
+//! - `paper3_inclusions`: 11 / 21 (two edges not recoverable by flips),
+//!   then 9 / 17 all recovered by 14 flips, 10 faces stuck; then 5 / 10 by 6
+//!   flips, 5 stuck; Steiner points 17 with or without the stage;
+//! - `shell`: 5 / 10 (one edge not recoverable), then 4 / 8 by 4 flips,
+//!   4 stuck; 8 Steiner points either way;
+//! - test-support `torus(1, 0.35, 48, 16)`: 42 edges recovered by flips, 45
+//!   faces stuck; 54 either way. `uv_sphere(16, 32)`: 9, 7, then 1 stuck;
+//!   18 either way. `box_with_cavity`, `plate_with_holes`, `slivery_box`:
+//!   most missing edges not recoverable by flips; 512, 61, 5976 either way;
+//! - `thin_walled_box(8)`: the third trial succeeds (95 recovery flips, 5
+//!   Delaunay flips, exact checks pass): 1097 → 949 Steiner points;
+//! - `paper1_cube`, `paper2_cylinders`, fixture `torus`, `nested_spheres`,
+//!   `icosphere`: nothing is missing, 0 either way.
+//!
+//! Every stuck face has an edge on a recovered input triangle (all of them,
+//! on every input); on `paper3_inclusions` and `shell` its other edges have
+//! four tetrahedra around them: the 2-3 flip is not convex, no 3-2 exists,
+//! no 4-4 gives a locally Delaunay octahedron, and the constrained edge may
+//! not be removed. The recovered edges (e.g. the reflex edges of the nearly
+//! cospherical sphere meshes of `paper3_inclusions`) are not constrained
+//! Delaunay with the surface points alone; a Steiner point on them is what
+//! makes them Delaunay. Meanwhile the trials doubled the recovery time of
+//! `paper3_inclusions` (214 → 476 ms, release, shared 2-core machine,
+//! `cargo run --release -p cvdt-boundary-recovery --example probe --
+//! fixtures/paper3_inclusions.mesh`), against the 0.5 s budget for
+//! the whole initial mesh, and a mesh recovered by flips is no longer
+//! Delaunay across its constrained faces, so refinement and Lloyd's rebuilds
+//! lose the kernel's fully-Delaunay fast path. Possible ways on: flip
+//! sequences that are not lowering (no termination argument; a budget), or
+//! a kernel mode that checks every star so that a valid, non-Delaunay
+//! boundary mesh may be used (a `cvdt-delaunay3d` change).
 
 use crate::surface::Surface;
 use cvdt_delaunay3d::{Delaunay, Inserted};

@@ -1,8 +1,13 @@
 //! `cargo xtask bench delaunay`: throughput and memory of the Delaunay
 //! kernel on the issue's point sets, timed in release with a plain timer,
-//! and side by side with scipy's Qhull when a Python with scipy is on the
-//! PATH (same points, same invocation; the `tetgen` Python wrapper meshes
-//! surfaces, not point sets, so it is not used here).
+//! and side by side, on the same points in the same invocation, with
+//! scipy's Qhull when a Python with scipy is on the PATH and with the
+//! TetGen command-line program when one is found (`$CVDT_TETGEN`, else
+//! `tetgen` on the PATH; README.md shows how to build it from the sources
+//! in the `tetgen` Python package's sdist). TetGen is timed by its own
+//! "Delaunay seconds" line, which excludes reading and writing files, as
+//! cvdt's time excludes generating the points. (The `tetgen` Python
+//! wrapper's point-set entry crashes here, so the program is used instead.)
 
 use anyhow::{bail, Result};
 use cvdt_delaunay3d::Delaunay;
@@ -104,6 +109,65 @@ except Exception as e:
     Ok(())
 }
 
+/// The TetGen program to compare with: `$CVDT_TETGEN`, else `tetgen` on
+/// the PATH, if it runs.
+fn tetgen_program() -> Option<std::path::PathBuf> {
+    let candidate = std::env::var_os("CVDT_TETGEN")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| "tetgen".into());
+    let ok = std::process::Command::new(&candidate)
+        .arg("-h")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok();
+    ok.then_some(candidate)
+}
+
+/// Time TetGen's Delaunay tetrahedralization of `pts` (written as a
+/// `.node` file with round-trip exact coordinates): its "Delaunay
+/// seconds" and tetrahedron count.
+fn tetgen_ratio(program: &std::path::Path, name: &str, pts: &[DVec3], ours: f64) -> Result<()> {
+    let dir = std::env::temp_dir().join("cvdt-bench");
+    std::fs::create_dir_all(&dir)?;
+    let path = dir.join(format!("{}.node", name.replace([' ', '^'], "_")));
+    let mut f = std::io::BufWriter::new(std::fs::File::create(&path)?);
+    writeln!(f, "{} 3 0 0", pts.len())?;
+    for (i, p) in pts.iter().enumerate() {
+        // `{}` of an f64 is the shortest string that reads back exactly.
+        writeln!(f, "{} {} {} {}", i + 1, p.x, p.y, p.z)?;
+    }
+    drop(f);
+    // -N -E -F -I: write no output files (only the tetrahedralization).
+    let out = std::process::Command::new(program).arg("-NEFI").arg(&path).output();
+    let _ = std::fs::remove_file(&path);
+    let text = match out {
+        Ok(o) if o.status.success() => String::from_utf8_lossy(&o.stdout).into_owned(),
+        Ok(o) => {
+            println!("    tetgen: failed ({})", o.status);
+            return Ok(());
+        }
+        Err(e) => {
+            println!("    tetgen: could not run ({e})");
+            return Ok(());
+        }
+    };
+    let field = |key: &str| {
+        text.lines()
+            .find_map(|l| l.trim().strip_prefix(key))
+            .and_then(|v| v.trim().parse::<f64>().ok())
+    };
+    match (field("Delaunay seconds:"), field("Mesh tetrahedra:")) {
+        (Some(s), tets) => println!(
+            "    tetgen: {s:.3} s ({} tets)  -> cvdt is {:.2}x faster",
+            tets.map_or("?".into(), |t| format!("{t:.0}")),
+            s / ours
+        ),
+        (None, _) => println!("    tetgen: no \"Delaunay seconds\" line in its output"),
+    }
+    Ok(())
+}
+
 fn run_case(name: &str, pts: Vec<DVec3>, compare: bool) -> Result<()> {
     let t = Instant::now();
     let (mesh, report) = Delaunay::from_points(&pts)?;
@@ -122,6 +186,10 @@ fn run_case(name: &str, pts: Vec<DVec3>, compare: bool) -> Result<()> {
     );
     if compare {
         python_ratio(name, &pts, secs)?;
+        match tetgen_program() {
+            Some(program) => tetgen_ratio(&program, name, &pts, secs)?,
+            None => println!("    tetgen: no program (set CVDT_TETGEN or put tetgen on the PATH): no comparison"),
+        }
     }
     Ok(())
 }

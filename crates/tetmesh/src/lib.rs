@@ -135,7 +135,7 @@ pub struct TetRecord {
 }
 
 /// The shared tetrahedral mesh. See the crate documentation for invariants.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct TetMesh {
     points: Vec<DVec3>,
     vert_kind: Vec<VertKind>,

@@ -194,7 +194,7 @@ impl Delaunay {
             // A valid star first; then, for a cavity cut short by
             // constraints, a locally Delaunay one (or, when accepted, a
             // count of the stars that are not).
-            let mut ok = self.cavity_is_star_shaped(p);
+            let mut ok = self.cavity_is_star_shaped(v, p);
             if ok && self.cavity_constrained && !self.star_is_delaunay(v, p) {
                 ok = self.accept_non_delaunay;
                 self.non_delaunay_stars += usize::from(ok);
@@ -333,10 +333,19 @@ impl Delaunay {
     /// near a concave part of the surface). Such a cavity has no valid star
     /// and shrinking it would leave non-Delaunay faces or a pinched
     /// boundary, so the insertion is refused instead. Returns true when
-    /// every boundary face is strictly visible and no constrained face is
-    /// inside.
-    fn cavity_is_star_shaped(&self, p: DVec3) -> bool {
+    /// every finite boundary face is strictly visible, no constrained face
+    /// is inside, and the hull tetrahedron beyond every boundary face
+    /// through infinity is out of conflict with `p` (to become vertex `v`):
+    /// a constrained face through infinity could otherwise stop the cavity
+    /// short of hull tetrahedra that `p` sees, and the new hull would not
+    /// be convex.
+    fn cavity_is_star_shaped(&self, v: VertId, p: DVec3) -> bool {
         let pa = p.to_array();
+        let key = if self.keys.is_empty() {
+            u64::from(v.0)
+        } else {
+            u64::from(self.keys[v.idx()])
+        };
         for &t in &self.cavity {
             for i in 0..4 {
                 let n = self.mesh.adj(t, i).tet();
@@ -350,6 +359,11 @@ impl Delaunay {
                 let f = FACE_VERTS[i];
                 let fv = [verts[f[0]], verts[f[1]], verts[f[2]]];
                 if fv.iter().any(|w| w.is_infinite()) {
+                    // Only a constraint stops a cavity at a hull
+                    // tetrahedron in conflict.
+                    if self.mesh.is_constrained(t, i) && conflict(&self.mesh, &self.keys, n, &pa, key) {
+                        return false;
+                    }
                     continue;
                 }
                 if orient3d(self.mesh.p(fv[0]), self.mesh.p(fv[1]), self.mesh.p(fv[2]), &pa) != Sign::Positive

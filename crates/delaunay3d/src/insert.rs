@@ -190,12 +190,22 @@ impl Delaunay {
             self.clear_marks();
             return Ok(None);
         }
-        if (self.cavity_constrained && !plain) || self.non_delaunay_stars > 0 {
-            // A valid star first; then, for a cavity cut short by
-            // constraints, a locally Delaunay one (or, when accepted, a
-            // count of the stars that are not).
-            let mut ok = self.cavity_is_star_shaped(v, p);
-            if ok && self.cavity_constrained && !self.star_is_delaunay(v, p) {
+        // Which checks the star needs. A constrained cavity not known to be
+        // the plain Bowyer–Watson one: valid and locally Delaunay. Once a
+        // non-Delaunay star was accepted: valid, every cavity. A cavity that
+        // touches no constraint in a mesh that may be only constrained
+        // Delaunay: locally Delaunay between its new tetrahedra, as a vertex
+        // of the cavity may lie in the sphere of an outer tetrahedron that a
+        // constraint hides it from (see `star_is_delaunay`); its star is
+        // valid by the Bowyer–Watson lemma, every face it crosses being
+        // locally Delaunay.
+        let constrained = self.cavity_constrained && !plain;
+        let hidden = !self.fully_delaunay && self.non_delaunay_stars == 0;
+        if constrained || self.non_delaunay_stars > 0 || hidden {
+            // A valid star first; then a locally Delaunay one (or, when
+            // accepted, a count of the stars that are not).
+            let mut ok = !(constrained || self.non_delaunay_stars > 0) || self.cavity_is_star_shaped(v, p);
+            if ok && (self.cavity_constrained || hidden) && !self.star_is_delaunay(v, p) {
                 ok = self.accept_non_delaunay;
                 self.non_delaunay_stars += usize::from(ok);
             }
@@ -381,7 +391,13 @@ impl Delaunay {
     /// boundary face — a 3D constrained Delaunay tetrahedralization need not
     /// exist — and once the mesh is only constrained Delaunay, a cavity
     /// tetrahedron's sphere may hold vertices hidden behind constraints.
-    /// So when the cavity touches a constrained face, test every face
+    /// That holds for the outer tetrahedra of a cavity that touches no
+    /// constraint too: a vertex of the cavity inside the sphere of an outer
+    /// tetrahedron, hidden from it by a constraint further away, may see
+    /// the new tetrahedron on that face (found with dense random
+    /// constraints and with points inserted beyond constrained hull faces).
+    /// So when the cavity touches a constrained face, or the mesh may be
+    /// only constrained Delaunay, test every face
     /// between two new tetrahedra before changing anything: for every pair
     /// of boundary faces sharing an edge, the apex of each must lie outside
     /// the sphere of the other's new tetrahedron (exact, perturbed as the

@@ -120,9 +120,12 @@ pub struct Delaunay {
 impl Delaunay {
     /// Start from a mesh that already is a (constrained) Delaunay
     /// tetrahedralization closed by the vertex at infinity, e.g. a stored
-    /// boundary tetrahedralization.
+    /// boundary tetrahedralization. A mesh with no constrained face is
+    /// Delaunay across every face: the promise of
+    /// [`Delaunay::set_fully_delaunay`] is then made here.
     pub fn from_mesh(mesh: TetMesh) -> Delaunay {
         let last = mesh.live_tets().next().unwrap_or(TetId::NONE);
+        let unconstrained = (0..mesh.num_tet_slots() as u32).all(|t| mesh.constraint_bits(TetId(t)) == 0);
         Delaunay {
             mark: vec![0; mesh.num_tet_slots()],
             mesh,
@@ -141,7 +144,7 @@ impl Delaunay {
             bulk: false,
             accept_non_delaunay: false,
             non_delaunay_stars: 0,
-            fully_delaunay: false,
+            fully_delaunay: unconstrained,
         }
     }
 
@@ -155,7 +158,12 @@ impl Delaunay {
     /// cavity that is cut short ends the promise. The mesh built is the one
     /// built without the promise, with less work (in Lloyd's rebuilds most
     /// cavities near the surface touch a constrained face and almost none
-    /// is cut short). Default false. Debug builds check the promise.
+    /// is cut short). Without the promise the mesh may be only constrained
+    /// Delaunay, and every cavity, constrained or not, has its new faces
+    /// checked for the Delaunay property before it is filled (a vertex
+    /// hidden behind a constraint from an outer tetrahedron may lie in its
+    /// sphere). Default: made by [`Delaunay::from_mesh`] for a mesh with no
+    /// constrained face, false otherwise. Debug builds check the promise.
     pub fn set_fully_delaunay(&mut self, on: bool) {
         debug_assert!(
             !on || is_fully_delaunay(&self.mesh),

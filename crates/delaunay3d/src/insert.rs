@@ -411,49 +411,62 @@ impl Delaunay {
         } else {
             u64::from(self.keys[v.idx()])
         };
-        // Pairs of finite boundary faces sharing an edge: sort the
-        // (edge, face) list so that the faces of each edge are adjacent.
-        // Two distinct boundary faces share at most one edge (a triangle
-        // bounds at most one cavity tetrahedron), so every pair is met once.
-        let mut edges = std::mem::take(&mut self.star_edges);
-        edges.clear();
-        for (k, bf) in self.boundary.iter().enumerate() {
-            let f = self.mesh.face_verts(bf.tet(), bf.local());
+        // Pairs of finite boundary faces sharing an edge, matched through
+        // the edge hash table of `fill_star` under a stamp of their own
+        // (and a fresh one left for `fill_star`): the boundary of a valid
+        // star is a sphere, so every edge is met twice, or once beside a
+        // face through infinity.
+        self.next_stamp();
+        let need = ((self.boundary.len() * 3).next_power_of_two() * 2).max(64);
+        if self.edge_table.len() < need {
+            self.edge_table.resize(need, (0, 0, TetFace::NONE));
+        }
+        let mut table = std::mem::take(&mut self.edge_table);
+        let mask = table.len() - 1;
+        let stamp = self.stamp;
+        let mut ok = true;
+        'faces: for (k, &fb) in self.boundary.iter().enumerate() {
+            let f = self.mesh.face_verts(fb.tet(), fb.local());
             if f.iter().any(|w| w.is_infinite()) {
                 continue;
             }
             for (a, b) in [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])] {
-                let (a, b) = (a.0.min(b.0), a.0.max(b.0));
-                edges.push(((u64::from(a) << 32) | u64::from(b), k as u32));
-            }
-        }
-        edges.sort_unstable();
-        let mut ok = true;
-        let mut g = 0;
-        'groups: while g < edges.len() {
-            let mut h = g + 1;
-            while h < edges.len() && edges[h].0 == edges[g].0 {
-                h += 1;
-            }
-            for x in g..h {
-                for y in x + 1..h {
-                    let fa = self.boundary[edges[x].1 as usize];
-                    let fb = self.boundary[edges[y].1 as usize];
-                    if !self.pair_is_delaunay(fa, fb, &pa, index) {
-                        ok = false;
-                        break 'groups;
+                let key = (u64::from(a.0.min(b.0)) << 32) | u64::from(a.0.max(b.0));
+                let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 32) as usize & mask;
+                loop {
+                    let slot = &mut table[h];
+                    if slot.0 != stamp {
+                        // The table's face slot holds the boundary index.
+                        *slot = (stamp, key, TetFace(k as u32));
+                        break;
                     }
+                    if slot.1 == key {
+                        // Two faces of one cavity tetrahedron T need no
+                        // test: the sphere through p and one face holds,
+                        // on T's side, only points inside T's sphere (p
+                        // is), so not T's fourth vertex.
+                        let fa = self.boundary[slot.2 .0 as usize];
+                        if fa.tet() != fb.tet() && !self.pair_is_delaunay(fa, fb, &pa, index) {
+                            ok = false;
+                            break 'faces;
+                        }
+                        break;
+                    }
+                    h = (h + 1) & mask;
                 }
             }
-            g = h;
         }
-        self.star_edges = edges;
+        self.edge_table = table;
+        self.next_stamp();
         ok
     }
 
-    /// For two cavity boundary faces sharing an edge: the apex of each lies
-    /// outside the sphere of the other's new tetrahedron (filtered, then
-    /// exact and perturbed).
+    /// For two cavity boundary faces sharing an edge: the apex of the
+    /// second lies outside the sphere of the first's new tetrahedron
+    /// (filtered, then exact and perturbed). Only for a valid star: the two
+    /// new tetrahedra then lie on either side of their shared face, and the
+    /// test is the same (the same five-point determinant) with the roles
+    /// swapped, so one suffices.
     fn pair_is_delaunay(&self, fa: TetFace, fb: TetFace, pa: &P3, index: u64) -> bool {
         let key = |w: VertId| -> u64 {
             if self.keys.is_empty() {
@@ -464,31 +477,25 @@ impl Delaunay {
         };
         let va = self.mesh.face_verts(fa.tet(), fa.local());
         let vb = self.mesh.face_verts(fb.tet(), fb.local());
-        // Apexes: the vertex of each face not on the shared edge.
-        let apex_a = *va.iter().find(|w| !vb.contains(w)).expect("apex");
-        let apex_b = *vb.iter().find(|w| !va.contains(w)).expect("apex");
-        for (bf, apex) in [(fa, apex_b), (fb, apex_a)] {
-            let (tet, i) = (self.mesh.tet(bf.tet()), bf.local());
-            let pts: [&[f64; 3]; 4] = std::array::from_fn(|k| if k == i { pa } else { self.mesh.p(tet[k]) });
-            let e = self.mesh.p(apex);
-            let s = match insphere_filter(pts[0], pts[1], pts[2], pts[3], e) {
-                Some(s) => s,
-                None => {
-                    let ix: [u64; 4] = std::array::from_fn(|k| if k == i { index } else { key(tet[k]) });
-                    insphere_sos(
-                        Indexed::new(pts[0], ix[0]),
-                        Indexed::new(pts[1], ix[1]),
-                        Indexed::new(pts[2], ix[2]),
-                        Indexed::new(pts[3], ix[3]),
-                        Indexed::new(e, key(apex)),
-                    )
-                }
-            };
-            if s == Sign::Positive {
-                return false;
+        // The apex of fb: its vertex not on the shared edge.
+        let apex = *vb.iter().find(|w| !va.contains(w)).expect("apex");
+        let (tet, i) = (self.mesh.tet(fa.tet()), fa.local());
+        let pts: [&[f64; 3]; 4] = std::array::from_fn(|k| if k == i { pa } else { self.mesh.p(tet[k]) });
+        let e = self.mesh.p(apex);
+        let s = match insphere_filter(pts[0], pts[1], pts[2], pts[3], e) {
+            Some(s) => s,
+            None => {
+                let ix: [u64; 4] = std::array::from_fn(|k| if k == i { index } else { key(tet[k]) });
+                insphere_sos(
+                    Indexed::new(pts[0], ix[0]),
+                    Indexed::new(pts[1], ix[1]),
+                    Indexed::new(pts[2], ix[2]),
+                    Indexed::new(pts[3], ix[3]),
+                    Indexed::new(e, key(apex)),
+                )
             }
-        }
-        true
+        };
+        s != Sign::Positive
     }
 
     /// Replace the cavity by the star of `v` over its boundary faces.

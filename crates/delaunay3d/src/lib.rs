@@ -95,9 +95,6 @@ pub struct Delaunay {
     new_tets: Vec<TetId>,
     star: Vec<insert::StarFace>,
     edge_table: Vec<(u32, u64, TetFace)>,
-    /// Scratch of the constrained-cavity star check: (edge key, boundary
-    /// face index) for every edge of every finite boundary face.
-    star_edges: Vec<(u64, u32)>,
     /// Symbolic-perturbation key of each vertex when the mesh's vertex ids
     /// are a permutation of the caller's (empty: the id itself).
     keys: Vec<u32>,
@@ -138,7 +135,6 @@ impl Delaunay {
             new_tets: Vec::new(),
             star: Vec::new(),
             edge_table: vec![(0, 0, TetFace::NONE); 256],
-            star_edges: Vec::new(),
             keys: Vec::new(),
             cavity_constrained: false,
             bulk: false,

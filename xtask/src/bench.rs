@@ -139,7 +139,10 @@ fn tetgen_ratio(program: &std::path::Path, name: &str, pts: &[DVec3], ours: f64)
     }
     drop(f);
     // -N -E -F -I: write no output files (only the tetrahedralization).
-    let out = std::process::Command::new(program).arg("-NEFI").arg(&path).output();
+    let out = std::process::Command::new(program)
+        .arg("-NEFI")
+        .arg(&path)
+        .output();
     let _ = std::fs::remove_file(&path);
     let text = match out {
         Ok(o) if o.status.success() => String::from_utf8_lossy(&o.stdout).into_owned(),
@@ -168,7 +171,14 @@ fn tetgen_ratio(program: &std::path::Path, name: &str, pts: &[DVec3], ours: f64)
     Ok(())
 }
 
-fn run_case(name: &str, pts: Vec<DVec3>, compare: bool) -> Result<()> {
+/// Which other programs to run on the same points.
+#[derive(Clone, Copy)]
+struct Compare {
+    qhull: bool,
+    tetgen: bool,
+}
+
+fn run_case(name: &str, pts: Vec<DVec3>, compare: Compare) -> Result<()> {
     let t = Instant::now();
     let (mesh, report) = Delaunay::from_points(&pts)?;
     let secs = t.elapsed().as_secs_f64();
@@ -184,31 +194,44 @@ fn run_case(name: &str, pts: Vec<DVec3>, compare: bool) -> Result<()> {
         bytes as f64 / mesh.num_live_tets() as f64,
         peak_rss().unwrap_or(0) as f64 / 1e6
     );
-    if compare {
+    if compare.qhull {
         python_ratio(name, &pts, secs)?;
+    }
+    if compare.tetgen {
         match tetgen_program() {
             Some(program) => tetgen_ratio(&program, name, &pts, secs)?,
-            None => println!("    tetgen: no program (set CVDT_TETGEN or put tetgen on the PATH): no comparison"),
+            None => {
+                println!("    tetgen: no program (set CVDT_TETGEN or put tetgen on the PATH): no comparison")
+            }
         }
     }
     Ok(())
 }
 
-/// Entry point: `cargo xtask bench delaunay [--quick] [--no-compare]`.
+/// Entry point: `cargo xtask bench delaunay [--quick] [--no-compare]
+/// [--no-qhull]` (Qhull takes minutes on the sphere and lattice cases).
 pub fn run(args: &[String]) -> Result<()> {
     match args.first().map(String::as_str) {
         Some("delaunay") | None => {}
         Some(other) => bail!("unknown bench `{other}` (known: delaunay)"),
     }
     let quick = args.iter().any(|a| a == "--quick");
-    let compare = !args.iter().any(|a| a == "--no-compare");
+    let has = |flag: &str| args.iter().any(|a| a == flag);
+    let compare = Compare {
+        qhull: !has("--no-compare") && !has("--no-qhull"),
+        tetgen: !has("--no-compare"),
+    };
+    let none = Compare {
+        qhull: false,
+        tetgen: false,
+    };
     println!("Delaunay kernel, single thread (cargo xtask bench delaunay):");
     run_case("cube 1e5", cube(100_000, 1), compare)?;
     if quick {
         return Ok(());
     }
     run_case("cube 1e6", cube(1_000_000, 2), compare)?;
-    run_case("cube 4e6", cube(4_000_000, 3), false)?;
+    run_case("cube 4e6", cube(4_000_000, 3), none)?;
     run_case("sphere 1e6", sphere(1_000_000, 4), compare)?;
     run_case("lattice 100^3", lattice(100), compare)?;
     Ok(())

@@ -8,7 +8,7 @@
 //! the fully-Delaunay promise only skips work.
 
 use cvdt_delaunay3d::{Delaunay, Error, Inserted};
-use cvdt_tetmesh::{CheckOptions, TetFace, TetId, TetMesh, VertId, VertKind};
+use cvdt_tetmesh::{CheckOptions, TetId, TetMesh, TetRecord, VertId, VertKind};
 use glam::DVec3;
 use std::collections::BTreeSet;
 
@@ -180,8 +180,7 @@ fn marked_mesh(case: &Case, rng: &mut Rng) -> TetMesh {
 /// What a run built: tetrahedra, adjacency, which points went in.
 #[derive(Debug, PartialEq)]
 struct Run {
-    tets: Vec<[VertId; 4]>,
-    adj: Vec<[TetFace; 4]>,
+    tets: Vec<TetRecord>,
     inserted: Vec<bool>,
 }
 
@@ -199,8 +198,7 @@ fn run(case: &Case, mesh: &TetMesh, modes: Modes) -> Run {
         .collect();
     let m = d.into_mesh();
     Run {
-        tets: m.tet_verts().to_vec(),
-        adj: m.tet_adjs().to_vec(),
+        tets: m.tet_records().to_vec(),
         inserted,
     }
 }

@@ -38,7 +38,7 @@ pub fn run_tables(args: &[String]) -> Result<()> {
          iterations), and constrained insertion accepts valid non-Delaunay stars where no \
          constrained Delaunay one exists (two of Example 3's spheres); the fifth column is what \
          `cvdt mesh` writes by default: after CCVDT, the LOCAL baseline's smoothing alternated \
-         with the flips (`smooth_after_ccvdt`), where the paper's CCVDT + Local flips only. `cargo xtask gmsh` \
+         with the flips (`smooth_after_ccvdt`), then the dihedral-angle clean-up (`angles`), where the paper's CCVDT + Local flips only. `cargo xtask gmsh` \
          (docs/gmsh.md) meshes the same inputs with Gmsh for comparison.\n",
         if quick { " --quick" } else { "" }
     )?;
@@ -94,6 +94,7 @@ fn section(
     // The paper's CCVDT + Local column is flips only; cvdt's default
     // (smoothing alternated with the flips) is added as a fifth column.
     config.smooth_after_ccvdt = false;
+    let angles = config.angles.take();
     if quick {
         config.lloyd.max_iters = 10;
     }
@@ -115,6 +116,9 @@ fn section(
         let t = Instant::now();
         let mut m = ccvdt.mesh.clone();
         cvdt_flips::local_baseline(&mut m, &config.local);
+        if let Some(a) = &angles {
+            cvdt_flips::improve_angles(&mut m, a);
+        }
         let mut stats = cvdt_quality::mesh_stats(&m);
         stats.set_seconds(t.elapsed().as_secs_f64());
         let c = cvdt_pipeline::sizing_conformity(&m, &outcome.sizing);

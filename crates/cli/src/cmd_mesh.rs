@@ -445,6 +445,7 @@ pub fn run_builtin() -> Result<(), CliError> {
     // Beside the paper's Table I, the paper's column definitions: CCVDT +
     // Local is flips only there (`cvdt mesh` also smooths by default).
     config.smooth_after_ccvdt = false;
+    config.angles = None;
     let args = MeshArgs {
         input: builtin.to_path_buf(),
         output: None,

@@ -19,7 +19,7 @@
 //! passes anyway.
 
 use crate::flip::{apply, plan_edge_flip, plan_flip23, FlipKind, FlipPlan, TET_EDGES};
-use crate::tet_quality;
+use crate::{tet_measure, Measure};
 use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, EXTERIOR};
 
 /// Options of [`optimise`].
@@ -40,6 +40,17 @@ pub struct FlipConfig {
     pub face_flips: bool,
     /// Try the edge flips (Flip3-2, Flip4-4). Default true.
     pub edge_flips: bool,
+    /// The measure whose worst value a flip must raise, and which
+    /// `bad_quality` thresholds. Default [`Measure::Quality`] (the paper's
+    /// Q); [`Measure::Angles`] for the dihedral-angle clean-up.
+    pub measure: Measure,
+    /// With a measure other than Q: how much a flip may lower the mean Q
+    /// of the tetrahedra it replaces. Default 0.
+    pub mean_q_loss: f64,
+    /// With a measure other than Q: a flip may lower the worst Q of the
+    /// tetrahedra it replaces, but never below this nor below their old
+    /// worst. Default 0.3.
+    pub q_floor: f64,
 }
 
 impl Default for FlipConfig {
@@ -50,6 +61,9 @@ impl Default for FlipConfig {
             max_passes: 100,
             face_flips: true,
             edge_flips: true,
+            measure: Measure::Quality,
+            mean_q_loss: 0.0,
+            q_floor: 0.3,
         }
     }
 }
@@ -96,21 +110,21 @@ impl FlipReport {
     }
 }
 
-/// A finite domain tetrahedron's quality, or `None` for deleted, hull and
+/// A finite domain tetrahedron's measure, or `None` for deleted, hull and
 /// exterior slots.
-fn domain_q(mesh: &TetMesh, t: TetId) -> Option<f64> {
+fn domain_q(mesh: &TetMesh, t: TetId, m: Measure) -> Option<f64> {
     if !mesh.is_live(t) || mesh.is_hull(t) || mesh.region(t) == EXTERIOR {
         return None;
     }
-    Some(tet_quality(mesh, &mesh.tet(t)))
+    Some(tet_measure(mesh, &mesh.tet(t), m))
 }
 
-/// Count of domain elements below `bad` and the worst Q.
-fn scan(mesh: &TetMesh, bad: f64) -> (usize, f64) {
+/// Count of domain elements below `bad` and the worst measure.
+fn scan(mesh: &TetMesh, bad: f64, m: Measure) -> (usize, f64) {
     let mut n = 0;
     let mut q_min: f64 = 1.0;
     for t in mesh.live_tets() {
-        if let Some(q) = domain_q(mesh, t) {
+        if let Some(q) = domain_q(mesh, t, m) {
             q_min = q_min.min(q);
             if q < bad {
                 n += 1;
@@ -149,11 +163,11 @@ impl Queue {
         }
     }
 
-    /// Record the quality of new tetrahedra.
-    fn created(&mut self, mesh: &TetMesh, tets: &[TetId]) {
+    /// Record the measure of new tetrahedra.
+    fn created(&mut self, mesh: &TetMesh, tets: &[TetId], m: Measure) {
         self.grow(mesh.num_tet_slots());
         for &t in tets {
-            self.q[t.idx()] = domain_q(mesh, t).unwrap_or(f64::NAN);
+            self.q[t.idx()] = domain_q(mesh, t, m).unwrap_or(f64::NAN);
         }
     }
 
@@ -209,16 +223,42 @@ impl Queue {
     }
 }
 
-fn keep_best(best: &mut Option<FlipPlan>, plan: FlipPlan, min_gain: f64) {
-    if !plan.improves(min_gain) {
+/// Keep `plan` in `best` if it raises the worst measure by more than
+/// `min_gain` and more than the best so far. With [`Measure::Quality`] the
+/// plan's own worst Q before and after decide; otherwise the measure of the
+/// tetrahedra it removes and creates.
+fn keep_best(mesh: &TetMesh, best: &mut Option<(FlipPlan, f64)>, plan: FlipPlan, cfg: &FlipConfig) {
+    let (old, new) = match cfg.measure {
+        Measure::Quality => (plan.old_min_q(), plan.new_min_q()),
+        m => {
+            // Worst measure and mean Q; the worst Q may not fall below
+            // `q_floor` (nor below the old worst), the mean Q not by more
+            // than `mean_q_loss`.
+            if plan.new_min_q() < plan.old_min_q().min(cfg.q_floor) {
+                return;
+            }
+            let eval = |tets: &mut dyn Iterator<Item = [VertId; 4]>| {
+                let (mut worst, mut sum, mut n) = (f64::INFINITY, 0.0, 0.0);
+                for t in tets {
+                    worst = worst.min(tet_measure(mesh, &t, m));
+                    sum += tet_measure(mesh, &t, Measure::Quality);
+                    n += 1.0;
+                }
+                (worst, sum / n)
+            };
+            let (old, old_q) = eval(&mut plan.old_tets().iter().map(|&t| mesh.tet(t)));
+            let (new, new_q) = eval(&mut plan.new_tets().iter().copied());
+            if new_q < old_q - cfg.mean_q_loss {
+                return;
+            }
+            (old, new)
+        }
+    };
+    if new <= old + cfg.min_gain {
         return;
     }
-    let better = match best {
-        Some(b) => plan.new_min_q() > b.new_min_q(),
-        None => true,
-    };
-    if better {
-        *best = Some(plan);
+    if best.as_ref().is_none_or(|b| new > b.1) {
+        *best = Some((plan, new));
     }
 }
 
@@ -239,7 +279,7 @@ pub fn optimise(mesh: &mut TetMesh, cfg: &FlipConfig) -> FlipReport {
         current: 1,
         items: Vec::new(),
         q: (0..n as u32)
-            .map(|t| domain_q(mesh, TetId(t)).unwrap_or(f64::NAN))
+            .map(|t| domain_q(mesh, TetId(t), cfg.measure).unwrap_or(f64::NAN))
             .collect(),
         seen: vec![0; n],
         seen_stamp: 0,
@@ -280,7 +320,7 @@ pub fn optimise(mesh: &mut TetMesh, cfg: &FlipConfig) -> FlipReport {
                     for i in 0..4 {
                         report.candidates += 1;
                         if let Ok(plan) = plan_flip23(mesh, TetFace::new(t, i)) {
-                            keep_best(&mut best, plan, cfg.min_gain);
+                            keep_best(mesh, &mut best, plan, cfg);
                         }
                     }
                 } else {
@@ -288,18 +328,18 @@ pub fn optimise(mesh: &mut TetMesh, cfg: &FlipConfig) -> FlipReport {
                     for [i, j] in TET_EDGES {
                         report.candidates += 1;
                         if let Ok(plan) = plan_edge_flip(mesh, t, v[i], v[j]) {
-                            keep_best(&mut best, plan, cfg.min_gain);
+                            keep_best(mesh, &mut best, plan, cfg);
                         }
                     }
                 }
-                let Some(plan) = best else { continue };
+                let Some((plan, _)) = best else { continue };
                 match plan.kind() {
                     FlipKind::TwoThree => report.flips23 += 1,
                     FlipKind::ThreeTwo => report.flips32 += 1,
                     FlipKind::FourFour => report.flips44 += 1,
                 }
                 let made = apply(mesh, &plan);
-                queue.created(mesh, made.as_slice());
+                queue.created(mesh, made.as_slice(), cfg.measure);
                 queue.push_around(mesh, made.as_slice(), cfg.bad_quality);
                 flipped = true;
             }
@@ -309,7 +349,7 @@ pub fn optimise(mesh: &mut TetMesh, cfg: &FlipConfig) -> FlipReport {
         }
         std::mem::swap(&mut work, &mut queue.items);
     }
-    let (bad, q_min) = scan(mesh, cfg.bad_quality);
+    let (bad, q_min) = scan(mesh, cfg.bad_quality, cfg.measure);
     report.bad_after = bad;
     report.min_q_after = q_min;
     report

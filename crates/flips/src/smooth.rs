@@ -71,7 +71,7 @@ struct Scratch {
 
 /// True if `v` may move: interior kind, star finite, one region, not
 /// exterior, no constrained face through `v`.
-fn is_free(mesh: &TetMesh, v: VertId, star: &[TetId]) -> bool {
+pub(crate) fn is_free(mesh: &TetMesh, v: VertId, star: &[TetId]) -> bool {
     if mesh.vert_kind(v) != VertKind::Interior || star.is_empty() {
         return false;
     }

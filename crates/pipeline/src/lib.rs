@@ -24,7 +24,9 @@ pub use refine::{refine_interior, RefineConfig, RefineReport};
 use cvdt_boundary_recovery::surface::{validate_surface, Surface, SurfaceError, SurfaceOptions};
 use cvdt_boundary_recovery::{classify_regions, recover, OnSurface, RecoveryError, RecoveryOptions};
 use cvdt_delaunay3d::Delaunay;
-use cvdt_flips::{local_baseline, optimise, FlipConfig, FlipReport, LocalConfig};
+use cvdt_flips::{
+    improve_angles, local_baseline, optimise, AngleConfig, FlipConfig, FlipReport, LocalConfig,
+};
 use cvdt_quality::{mesh_stats, Stats};
 use cvdt_sizing::{
     interpolate_on_segment, interpolate_on_triangle, ControlSpace, SizingError, SizingField, SizingSpec,
@@ -105,6 +107,12 @@ pub struct Config {
     /// 0.773 / 0.403; a plate with through-holes thinner than 2 H: 508 -> 15
     /// elements with Q < 0.1. `cargo xtask tables` runs both.
     pub smooth_after_ccvdt: bool,
+    /// Dihedral-angle clean-up at the end of the local stage after CCVDT
+    /// (`cvdt_flips::improve_angles`): the few tetrahedra with a dihedral
+    /// angle outside `[min_deg, max_deg]` get compass-search vertex moves
+    /// and flips that raise the worst of Q and the angles' scores. `None`
+    /// skips it. Default `Some` with `[25°, 150°]`.
+    pub angles: Option<AngleConfig>,
 }
 
 impl Default for Config {
@@ -123,6 +131,7 @@ impl Default for Config {
             accept_non_delaunay: true,
             max_elements: 50_000_000,
             smooth_after_ccvdt: true,
+            angles: Some(AngleConfig::default()),
         }
     }
 }
@@ -684,10 +693,17 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             } else {
                 optimise(&mut m, &config.flips)
             };
+            let angles = config.angles.map(|a| improve_angles(&mut m, &a));
             verify_closed("ccvdt_local", &m, config.verify)?;
             let mut stats = stage_stats(&m, &sizing);
             stats.set_seconds(t2.elapsed().as_secs_f64());
             flip_extras(&mut stats, &rep);
+            if let Some(a) = angles {
+                stats.set_extra("angles_out_before", a.out_before as f64);
+                stats.set_extra("angles_out_after", a.out_after as f64);
+                stats.set_extra("angles_moves", a.moves as f64);
+                stats.set_extra("angles_flips", a.flips.flips() as f64);
+            }
             stages.push((
                 "ccvdt_local",
                 StageResult {

@@ -153,6 +153,33 @@ pub fn dihedral_angles(p: &[DVec3; 4]) -> [f64; 6] {
     })
 }
 
+/// The smallest and largest interior dihedral angles in radians, as
+/// [`dihedral_angles`] gives them but with two `acos` instead of six (the
+/// angle falls as its cosine rises).
+pub fn dihedral_range(p: &[DVec3; 4]) -> (f64, f64) {
+    let n = face_normals(p);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut degenerate = false;
+    for [k, l] in EDGE_OPPOSITE {
+        let (nk, nl) = (n[k], n[l]);
+        let len = nk.length() * nl.length();
+        if len > 0.0 {
+            let cos = (-nk.dot(nl) / len).clamp(-1.0, 1.0);
+            lo = lo.min(cos);
+            hi = hi.max(cos);
+        } else {
+            degenerate = true;
+        }
+    }
+    let min_angle = if degenerate || hi == f64::NEG_INFINITY {
+        0.0
+    } else {
+        hi.acos()
+    };
+    let max_angle = if lo == f64::INFINITY { 0.0 } else { lo.acos() };
+    (min_angle, max_angle)
+}
+
 /// All measures of one tetrahedron.
 pub fn measure(p: &[DVec3; 4]) -> TetMeasures {
     let circumradius = circumradius(p);

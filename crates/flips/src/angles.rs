@@ -1,0 +1,247 @@
+//! Dihedral-angle clean-up: after the quality-driven stages, raise the few
+//! tetrahedra whose dihedral angles leave `[min_deg, max_deg]` (by default
+//! `[25°, 150°]`), the bounds finite-element users ask for, since both very
+//! small and very large dihedral angles spoil stiffness-matrix conditioning
+//! and interpolation error (Shewchuk 2002, "What is a good linear element?").
+//!
+//! The objective is the worst [`Measure::Angles`] score ([`angle_score`](crate::angle_score):
+//! the smallest of Q, `θ_min / θ_reg` and `(π - θ_max) / (π - θ_reg)`), so a
+//! move or flip that helps an angle never buys it with a worse Q than the
+//! worst it removes. Each round:
+//! 1. every free vertex (as in the LOCAL baseline: interior, one region, no
+//!    constrained face through it) of a tetrahedron out of bounds takes a
+//!    compass search: the neighbour average and steps of ±δ along each
+//!    axis, δ from a quarter of its mean edge length down by halves; the
+//!    best candidate is taken while it strictly raises the worst score of
+//!    the vertex's star and keeps every tetrahedron Positive under the exact
+//!    `orient3d`;
+//! 2. the §5 flips with [`Measure::Angles`] on the tetrahedra scoring below
+//!    the bounds' score, under the same conditions on Q.
+//!
+//! Rounds stop when nothing is out of bounds or a round changes nothing.
+//! Every accepted change strictly raises the worst score of the
+//! tetrahedra it replaces, so the domain's worst score never drops and the
+//! process terminates; vertices are visited in id order (deterministic).
+
+use crate::schedule::{optimise, FlipConfig, FlipReport};
+use crate::smooth::is_free;
+use crate::{angle_score_and_quality, Measure, REGULAR_DIHEDRAL};
+use cvdt_predicates::{orient3d, Sign};
+use cvdt_tetmesh::{TetId, TetMesh, VertId, EXTERIOR};
+use glam::DVec3;
+
+/// Options of [`improve_angles`].
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AngleConfig {
+    /// Smallest dihedral angle wanted, degrees. Default 25.
+    pub min_deg: f64,
+    /// Largest dihedral angle wanted, degrees. Default 150.
+    pub max_deg: f64,
+    /// Upper bound on the rounds (moves, then flips). Default 10.
+    pub rounds: usize,
+    /// Step halvings of the compass search. Default 4 (δ from 1/4 to 1/32
+    /// of the mean edge length).
+    pub steps: usize,
+    /// How much a move or flip may lower the mean Q of the tetrahedra it
+    /// changes. Default 0.
+    pub mean_q_loss: f64,
+    /// A move or flip may lower the worst Q of the tetrahedra it changes,
+    /// but never below this nor below their old worst Q. Default 0.3: with
+    /// 0.4 (the paper's well-shaped bound) one tetrahedron of paper1_cube
+    /// stays at 24.0°; with 0.3 none is out of bounds and Q_min is 0.405.
+    pub q_floor: f64,
+}
+
+impl Default for AngleConfig {
+    fn default() -> Self {
+        AngleConfig {
+            min_deg: 25.0,
+            max_deg: 150.0,
+            rounds: 10,
+            steps: 4,
+            mean_q_loss: 0.0,
+            q_floor: 0.3,
+        }
+    }
+}
+
+impl AngleConfig {
+    /// The [`angle_score`](crate::angle_score) at the bounds: a tetrahedron out of bounds
+    /// scores below this (one in bounds may too, when its Q is lower).
+    pub fn bound_score(&self) -> f64 {
+        let lo = self.min_deg.to_radians() / REGULAR_DIHEDRAL;
+        let pi = std::f64::consts::PI;
+        let hi = (pi - self.max_deg.to_radians()) / (pi - REGULAR_DIHEDRAL);
+        lo.max(hi)
+    }
+}
+
+/// What [`improve_angles`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AngleReport {
+    /// Domain tetrahedra with a dihedral angle out of bounds, before.
+    pub out_before: usize,
+    /// The same, after.
+    pub out_after: usize,
+    /// Rounds run.
+    pub rounds: usize,
+    /// Accepted vertex moves.
+    pub moves: usize,
+    /// Flips over all rounds.
+    pub flips: FlipReport,
+}
+
+/// True if a dihedral angle of the finite tetrahedron `t` is out of bounds.
+fn out_of_bounds(mesh: &TetMesh, t: TetId, lo: f64, hi: f64) -> bool {
+    let (a, b) = cvdt_quality::dihedral_range(&mesh.tet(t).map(|v| mesh.point(v)));
+    a < lo || b > hi
+}
+
+/// Domain tetrahedra out of bounds, in slot order.
+fn violators(mesh: &TetMesh, lo: f64, hi: f64) -> Vec<TetId> {
+    mesh.live_tets()
+        .filter(|&t| !mesh.is_hull(t) && mesh.region(t) != EXTERIOR && out_of_bounds(mesh, t, lo, hi))
+        .collect()
+}
+
+/// Worst score, worst Q and mean Q of the star with `v` at its current
+/// position, or `None` if a tetrahedron is not Positive (exact).
+fn star_score(mesh: &TetMesh, star: &[TetId]) -> Option<(f64, f64, f64)> {
+    let mut worst = f64::INFINITY;
+    let mut worst_q = f64::INFINITY;
+    let mut sum_q = 0.0;
+    for &t in star {
+        let v = mesh.tet(t);
+        if orient3d(mesh.p(v[0]), mesh.p(v[1]), mesh.p(v[2]), mesh.p(v[3])) != Sign::Positive {
+            return None;
+        }
+        let (score, q) = angle_score_and_quality(&v.map(|w| mesh.point(w)));
+        worst = worst.min(score);
+        worst_q = worst_q.min(q);
+        sum_q += q;
+    }
+    Some((worst, worst_q, sum_q / star.len() as f64))
+}
+
+/// Compass search for `v` on the worst score of its star. Returns whether
+/// the vertex moved.
+fn search_vertex(mesh: &mut TetMesh, v: VertId, cfg: &AngleConfig, star: &mut Vec<TetId>) -> bool {
+    mesh.tets_around_vertex(v, star);
+    if !is_free(mesh, v, star) {
+        return false;
+    }
+    let Some((mut best, worst_q, mean_q)) = star_score(mesh, star) else {
+        return false;
+    };
+    let start = mesh.point(v);
+    let mut nbrs: Vec<VertId> = star
+        .iter()
+        .flat_map(|&t| mesh.tet(t))
+        .filter(|&w| w != v)
+        .collect();
+    nbrs.sort_unstable();
+    nbrs.dedup();
+    let avg = nbrs.iter().map(|&w| mesh.point(w)).sum::<DVec3>() / nbrs.len() as f64;
+    let mean_len = nbrs.iter().map(|&w| mesh.point(w).distance(start)).sum::<f64>() / nbrs.len() as f64;
+    let mut here = start;
+    let mut delta = 0.25 * mean_len;
+    let mut level = 0;
+    // Bounded: each accepted step strictly raises `best`; the step count
+    // caps the work on a plateau of rounding noise.
+    let mut budget = 32;
+    while level <= cfg.steps && budget > 0 {
+        budget -= 1;
+        let mut cands = [here; 7];
+        cands[0] = avg;
+        for (k, axis) in [DVec3::X, DVec3::Y, DVec3::Z].into_iter().enumerate() {
+            cands[1 + 2 * k] = here + axis * delta;
+            cands[2 + 2 * k] = here - axis * delta;
+        }
+        let mut pick: Option<(DVec3, f64)> = None;
+        for &c in &cands {
+            if !c.is_finite() || c == here {
+                continue;
+            }
+            mesh.set_point(v, c);
+            if let Some((s, wq, q)) = star_score(mesh, star) {
+                let keeps_q = wq >= worst_q.min(cfg.q_floor) && q >= mean_q - cfg.mean_q_loss;
+                if s > best && keeps_q && pick.is_none_or(|(_, b)| s > b) {
+                    pick = Some((c, s));
+                }
+            }
+        }
+        match pick {
+            Some((c, s)) => {
+                here = c;
+                best = s;
+            }
+            None => {
+                delta *= 0.5;
+                level += 1;
+            }
+        }
+    }
+    mesh.set_point(v, here);
+    here != start
+}
+
+/// Raise the tetrahedra whose dihedral angles leave `[min_deg, max_deg]`
+/// (see the module documentation). Never lowers the domain's worst
+/// [`angle_score`](crate::angle_score) nor its worst Q, never creates an
+/// element below [`AngleConfig::q_floor`] where none was, never inverts a tetrahedron, never moves a surface,
+/// constrained or region-boundary vertex, and leaves the mesh valid
+/// (`check(CheckOptions::closed())`).
+pub fn improve_angles(mesh: &mut TetMesh, cfg: &AngleConfig) -> AngleReport {
+    let (lo, hi) = (cfg.min_deg.to_radians(), cfg.max_deg.to_radians());
+    let mut report = AngleReport::default();
+    let mut out = violators(mesh, lo, hi);
+    report.out_before = out.len();
+    let flips = FlipConfig {
+        bad_quality: cfg.bound_score(),
+        measure: Measure::Angles,
+        min_gain: 0.0,
+        mean_q_loss: cfg.mean_q_loss,
+        q_floor: cfg.q_floor,
+        ..FlipConfig::default()
+    };
+    let mut star = Vec::new();
+    // A vertex whose search found nothing is not searched again: its star
+    // only changes by a flip, which rarely unlocks it (measured on
+    // paper3_inclusions: same result, a third of the time).
+    let mut stuck = vec![false; mesh.num_points()];
+    for round in 0..cfg.rounds {
+        if out.is_empty() {
+            break;
+        }
+        report.rounds += 1;
+        let mut verts: Vec<VertId> = out
+            .iter()
+            .flat_map(|&t| mesh.tet(t))
+            .filter(|v| !stuck[v.idx()])
+            .collect();
+        verts.sort_unstable();
+        verts.dedup();
+        let mut moved = 0;
+        for v in verts {
+            if search_vertex(mesh, v, cfg, &mut star) {
+                moved += 1;
+            } else {
+                stuck[v.idx()] = true;
+            }
+        }
+        report.moves += moved;
+        let f = optimise(mesh, &flips);
+        if round == 0 {
+            report.flips = f;
+        } else {
+            report.flips.accumulate(&f);
+        }
+        out = violators(mesh, lo, hi);
+        if moved == 0 && f.flips() == 0 {
+            break;
+        }
+    }
+    report.out_after = out.len();
+    report
+}

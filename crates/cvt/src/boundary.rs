@@ -91,6 +91,8 @@ pub(crate) struct BoundaryIndex {
     /// CSR buckets: `cell_start[c]..cell_start[c + 1]` in `cell_tris`.
     cell_start: Vec<u32>,
     cell_tris: Vec<u32>,
+    /// The first grid cell of each triangle's box, per axis.
+    first_cell: Vec<[u8; 3]>,
 }
 
 impl BoundaryIndex {
@@ -135,8 +137,10 @@ impl BoundaryIndex {
         };
         let ncell = dims[0] * dims[1] * dims[2];
         let mut pairs: Vec<(u32, u32)> = Vec::new();
+        let mut first_cell = Vec::with_capacity(tris.len());
         for (k, t) in tris.iter().enumerate() {
             let a = cell_of(t[0].min(t[1]).min(t[2]));
+            first_cell.push(a.map(|i| i as u8));
             let b = cell_of(t[0].max(t[1]).max(t[2]));
             for x in a[0]..=b[0] {
                 for y in a[1]..=b[1] {
@@ -175,6 +179,7 @@ impl BoundaryIndex {
             dims,
             cell_start,
             cell_tris,
+            first_cell,
         }
     }
 
@@ -203,7 +208,9 @@ impl BoundaryIndex {
         })
     }
 
-    /// Call `f` with every relevant triangle in the grid cells meeting the box.
+    /// Call `f` once with every relevant triangle in the grid cells meeting
+    /// the box, in the order of the cells (x outermost) where each is first
+    /// met.
     fn for_near(&self, lo: DVec3, hi: DVec3, sel: RegionSel, mut f: impl FnMut(usize)) {
         if self.tris.is_empty() {
             return;
@@ -219,6 +226,18 @@ impl BoundaryIndex {
                     let c = (zc * self.dims[1] + y) * self.dims[0] + x;
                     let range = self.cell_start[c] as usize..self.cell_start[c + 1] as usize;
                     for &k in &self.cell_tris[range] {
+                        // A triangle spanning several cells is first met in
+                        // the corner cell of its cells within the box.
+                        let first = self.first_cell[k as usize];
+                        if (x, y, zc)
+                            != (
+                                a[0].max(first[0] as usize),
+                                a[1].max(first[1] as usize),
+                                a[2].max(first[2] as usize),
+                            )
+                        {
+                            continue;
+                        }
                         let (r0, r1) = self.sides[k as usize];
                         if sel.holds(r0) != sel.holds(r1) {
                             f(k as usize);

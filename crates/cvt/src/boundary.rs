@@ -13,6 +13,7 @@
 //! and re-recovers the boundary ([`crate::surface_move`]).
 
 use crate::cell::RegionSel;
+use crate::umbrella::{Umbrella, Umbrellas};
 use cvdt_predicates::{orient3d, Sign};
 use cvdt_sizing::closest_point_on_triangle;
 use cvdt_tetmesh::{TetMesh, VertId, VertKind};
@@ -93,6 +94,10 @@ pub(crate) struct BoundaryIndex {
     cell_tris: Vec<u32>,
     /// The first grid cell of each triangle's box, per axis.
     first_cell: Vec<[u8; 3]>,
+    /// The bounding box of each triangle.
+    boxes: Vec<(DVec3, DVec3)>,
+    /// The umbrella of every vertex on the domain's outer boundary.
+    umbrellas: Umbrellas,
 }
 
 impl BoundaryIndex {
@@ -160,6 +165,10 @@ impl BoundaryIndex {
         }
         let cell_tris = pairs.into_iter().map(|(_, k)| k).collect();
         let plane = plane_ids(&tris);
+        let tris_boxes = tris
+            .iter()
+            .map(|t| (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2])))
+            .collect();
         let balls = tris
             .iter()
             .map(|t| {
@@ -168,7 +177,7 @@ impl BoundaryIndex {
                 (c, r)
             })
             .collect();
-        BoundaryIndex {
+        let mut index = BoundaryIndex {
             tris,
             verts,
             sides,
@@ -180,7 +189,19 @@ impl BoundaryIndex {
             cell_start,
             cell_tris,
             first_cell,
-        }
+            boxes: tris_boxes,
+            umbrellas: Umbrellas::default(),
+        };
+        index.umbrellas = Umbrellas::new(&index.tris, &index.verts, &index.sides, |v, z, reach| {
+            index.clearance_from(z, RegionSel::Domain, reach, Some(v))
+        });
+        index
+    }
+
+    /// The umbrella of `v` for [`RegionSel::Domain`], when `v` lies on a
+    /// face between the domain and the exterior ([`crate::umbrella`]).
+    pub(crate) fn umbrella(&self, v: VertId) -> Option<Umbrella<'_>> {
+        self.umbrellas.get(v)
     }
 
     /// The nearest point within `radius` of `z` on a face separating a region
@@ -252,11 +273,19 @@ impl BoundaryIndex {
     /// region `sel` holds from one it does not, capped at `reach`. Exact up
     /// to floating-point rounding of the closest-point computation.
     pub(crate) fn clearance(&self, z: DVec3, sel: RegionSel, reach: f64) -> f64 {
+        self.clearance_from(z, sel, reach, None)
+    }
+
+    /// [`BoundaryIndex::clearance`] leaving out the faces through `skip`.
+    fn clearance_from(&self, z: DVec3, sel: RegionSel, reach: f64, skip: Option<VertId>) -> f64 {
         if reach.is_nan() || reach <= 0.0 {
             return 0.0;
         }
         let mut best = reach;
         self.for_near(z - DVec3::splat(reach), z + DVec3::splat(reach), sel, |k| {
+            if skip.is_some_and(|v| self.verts[k].contains(&v)) {
+                return;
+            }
             // Skip a triangle whose ball is farther than the best so far,
             // with a margin far above the rounding of either distance, so
             // that the minimum is the one the full search finds.
@@ -354,6 +383,82 @@ impl BoundaryIndex {
         });
         out
     }
+
+    /// Whether a face separating a region `sel` holds from one it does not,
+    /// and not through the vertex `skip`, meets the interior of the
+    /// tetrahedron `s` (faces that only touch it do not count, see
+    /// [`tet_interior_meets_triangle`]); true, as the
+    /// cautious answer, when `s` is too large for a grid search. When
+    /// false, the interior of `s` (open and connected) holds no boundary
+    /// point, so lies in the region or outside it, wholly. This is what
+    /// decides the cells of boundary vertices: their sub-tetrahedra touch
+    /// the boundary faces at the vertex, so [`BoundaryIndex::crossing`]
+    /// finds several planes wherever the surface is curved.
+    pub(crate) fn meets_interior(&self, s: &[DVec3; 4], sel: RegionSel, skip: Option<VertId>) -> bool {
+        let lo = s[0].min(s[1]).min(s[2]).min(s[3]);
+        let hi = s[0].max(s[1]).max(s[2]).max(s[3]);
+        if !(lo.is_finite() && hi.is_finite()) || (hi - lo).max_element() * self.inv_cell > 16.0 {
+            return true;
+        }
+        let mut meets = false;
+        self.for_near(lo, hi, sel, |k| {
+            if meets {
+                return;
+            }
+            if skip.is_some_and(|v| self.verts[k].contains(&v)) {
+                return;
+            }
+            let t = &self.tris[k];
+            let tlo = t[0].min(t[1]).min(t[2]);
+            let thi = t[0].max(t[1]).max(t[2]);
+            // Boxes that only touch cannot hold an interior point of `s`.
+            if tlo.cmpge(hi).any() || thi.cmple(lo).any() {
+                return;
+            }
+            meets = tet_interior_meets_triangle(s, t);
+        });
+        meets
+    }
+
+    /// The faces separating a region `sel` holds from one it does not, not
+    /// through the vertex `skip`, whose boxes overlap the box of `pts`, into
+    /// `out`; false (and `out` empty) when that box is too large for a grid
+    /// search.
+    pub(crate) fn faces_in_box(
+        &self,
+        pts: &[DVec3],
+        sel: RegionSel,
+        skip: VertId,
+        out: &mut Vec<u32>,
+    ) -> bool {
+        out.clear();
+        let lo = pts.iter().fold(DVec3::splat(f64::INFINITY), |a, &p| a.min(p));
+        let hi = pts.iter().fold(DVec3::splat(f64::NEG_INFINITY), |a, &p| a.max(p));
+        if !(lo.is_finite() && hi.is_finite()) || (hi - lo).max_element() * self.inv_cell > 16.0 {
+            return false;
+        }
+        self.for_near(lo, hi, sel, |k| {
+            let (tlo, thi) = self.boxes[k];
+            if tlo.cmple(hi).all() && thi.cmpge(lo).all() && !self.verts[k].contains(&skip) {
+                out.push(k as u32);
+            }
+        });
+        true
+    }
+
+    /// Whether one of the faces `faces` meets the interior of the
+    /// tetrahedron `s` ([`BoundaryIndex::meets_interior`]).
+    pub(crate) fn faces_meet_interior(&self, s: &[DVec3; 4], faces: &[u32]) -> bool {
+        let lo = s[0].min(s[1]).min(s[2]).min(s[3]);
+        let hi = s[0].max(s[1]).max(s[2]).max(s[3]);
+        faces.iter().any(|&k| {
+            let (tlo, thi) = self.boxes[k as usize];
+            // Boxes that only touch cannot hold an interior point of `s`.
+            tlo.cmplt(hi).all()
+                && thi.cmpgt(lo).all()
+                && tet_interior_meets_triangle(s, &self.tris[k as usize])
+        })
+    }
 }
 
 /// How a tetrahedron meets a region's boundary ([`BoundaryIndex::crossing`]).
@@ -412,6 +517,37 @@ fn plane_ids(tris: &[[DVec3; 3]]) -> Vec<u32> {
 
 /// Separating-axis test between a tetrahedron and a triangle (closed sets).
 fn tet_meets_triangle(s: &[DVec3; 4], t: &[DVec3; 3]) -> bool {
+    !separated_by_an_axis(s, t, |_, a, b| a < b)
+}
+
+/// Relative slack of [`tet_interior_meets_triangle`]: well above the
+/// rounding of the constructions (a circumcentre within twice the largest
+/// coordinate of its simplex's vertices is off its plane by a few ulps of
+/// that coordinate) and of the projections.
+const TOUCH_SLACK: f64 = 1e-13;
+
+/// Whether the triangle `t` meets the interior of the tetrahedron `s`:
+/// separating-axis test for sets that may touch (the candidate axes, face
+/// normals and edge–edge cross products, are the facet normals of the
+/// Minkowski difference, so one of them separates whenever the interior
+/// misses the triangle), up to [`TOUCH_SLACK`] times the largest
+/// coordinate. Touching along a shared vertex, edge or plane does not
+/// count; degenerate axes never separate.
+fn tet_interior_meets_triangle(s: &[DVec3; 4], t: &[DVec3; 3]) -> bool {
+    let m = s
+        .iter()
+        .chain(t)
+        .map(|p| p.abs().max_element())
+        .fold(0.0, f64::max);
+    let slack = TOUCH_SLACK * m;
+    !separated_by_an_axis(s, t, |axis, a, b| a <= b + slack * axis.length())
+}
+
+/// Whether one of the separating-axis candidates of `s` and `t` separates
+/// them: `below(axis, hi, lo)` decides whether the interval ending at `hi`
+/// lies below the one starting at `lo`. A zero or non-finite axis never
+/// separates.
+fn separated_by_an_axis(s: &[DVec3; 4], t: &[DVec3; 3], below: impl Fn(DVec3, f64, f64) -> bool) -> bool {
     let separated = |axis: DVec3| -> bool {
         if axis == DVec3::ZERO || !axis.is_finite() {
             return false;
@@ -428,7 +564,7 @@ fn tet_meets_triangle(s: &[DVec3; 4], t: &[DVec3; 3]) -> bool {
             b0 = b0.min(d);
             b1 = b1.max(d);
         }
-        a1 < b0 || b1 < a0
+        below(axis, a1, b0) || below(axis, b1, a0)
     };
     let te = [
         s[1] - s[0],
@@ -440,7 +576,7 @@ fn tet_meets_triangle(s: &[DVec3; 4], t: &[DVec3; 3]) -> bool {
     ];
     let tr = [t[1] - t[0], t[2] - t[1], t[0] - t[2]];
     if separated(tr[0].cross(tr[1])) {
-        return false;
+        return true;
     }
     // Face normals of the tetrahedron.
     for n in [
@@ -450,17 +586,10 @@ fn tet_meets_triangle(s: &[DVec3; 4], t: &[DVec3; 3]) -> bool {
         te[3].cross(te[4]),
     ] {
         if separated(n) {
-            return false;
+            return true;
         }
     }
-    for e in &te {
-        for f in &tr {
-            if separated(e.cross(*f)) {
-                return false;
-            }
-        }
-    }
-    true
+    te.iter().any(|e| tr.iter().any(|f| separated(e.cross(*f))))
 }
 
 #[cfg(test)]

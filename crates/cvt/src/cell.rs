@@ -32,16 +32,26 @@
 //! 3. `S` meets no boundary face (separating-axis tests): a connected set
 //!    holding a point of `R` and no boundary point lies in `R`.
 //!
+//! A sub-tetrahedron lying in a tetrahedron outside `R` (test 1's points in
+//! it) is dropped. For a vertex on the domain's outer boundary (a fixed
+//! vertex's cell, restricted to the whole domain with Clip) the clearance
+//! is zero, so tests 2–3 give way to its umbrella ([`crate::umbrella`]):
+//! within the distance of the nearest boundary face not through `z`, and
+//! beyond it when no such face meets the interior of `S`, `R ∩ S` is `S`
+//! within the cone of the boundary faces at `z`.
+//!
 //! Otherwise, when every boundary face `S` meets lies in one plane (exact
 //! plane ids), `R ∩ S` is the part of `S` on the region's side of that plane
 //! (the side of the vertex, or for a vertex on the boundary the side of its
 //! region tetrahedron): Clip clips `S` by the plane, PaperRule tests the
 //! circumcentres' sides with exact `orient3d`. In the remaining cases
-//! PaperRule locates the circumcentres (exact walk from the tetrahedron)
-//! and Clip clips `S` against every region tetrahedron it meets
-//! ([`crate::clip`]). Tests 1–3 are floating point; they choose between
-//! computations of the same integral, so a wrong answer costs a rounding
-//! error of the order of the sub-tetrahedron's volume times `1e-16`.
+//! PaperRule locates the circumcentres (exact walk from the tetrahedron);
+//! Clip keeps or drops `S` whole, by the region of its centroid, when no
+//! boundary face meets its interior, and otherwise clips `S` against every
+//! region tetrahedron it meets ([`crate::clip`]). Tests 1–3 and the
+//! interior tests are floating point; they choose between computations of
+//! the same integral, so a wrong answer costs a rounding error of the order
+//! of the sub-tetrahedron's volume times `1e-13`.
 //!
 //! The identity "cells tile space" needs the mesh to be Delaunay; in a
 //! constrained Delaunay mesh that is not Delaunay across some constrained
@@ -52,6 +62,7 @@ use crate::boundary::{BoundaryIndex, Crossing};
 use crate::clip::clip_soup;
 use crate::clip::{integrate_clipped, split, ClipScratch, RhoTet};
 use crate::quad::{Integrand, Moments};
+use crate::umbrella::{integrate_in_cone, star_cones, ConeScratch, Shape};
 use crate::Restriction;
 use cvdt_delaunay3d::{locate, Location};
 use cvdt_predicates::{orient3d, Sign};
@@ -305,6 +316,14 @@ pub(crate) struct CellScratch {
     tets: Vec<TetId>,
     soup: Vec<RhoTet>,
     clip: ClipScratch,
+    cone: ConeScratch,
+    /// The cones of the domain tetrahedra at a saddle boundary vertex.
+    cones: Vec<[DVec3; 3]>,
+    /// Boundary faces near one tetrahedron's dual points.
+    faces: Vec<u32>,
+    /// Sub-tetrahedra clipped against the mesh ([`integrate_clipped`]) so
+    /// far, for tests.
+    pub(crate) floods: usize,
 }
 
 /// The moments of `v`'s restricted Voronoi cell about `v`, and whether a
@@ -342,10 +361,23 @@ pub(crate) fn cell_moments(
             .enumerate()
             .any(|(i, &w)| w != v && inside != sel.holds(mesh.region(mesh.adj(t, i).tet())))
     });
+    // On the domain's outer boundary: its umbrella (`crate::umbrella`).
+    let umbrella = match (restrict, sel) {
+        (Restriction::Clip, RegionSel::Domain) => index.umbrella(v),
+        _ => None,
+    };
     // Clearance: no region boundary within `clear` of `z`, so every
-    // sub-tetrahedron within that distance of `z` lies in the region.
+    // sub-tetrahedron within that distance of `z` lies in the region (with
+    // an umbrella: no boundary face but the umbrella's, so every such
+    // sub-tetrahedron meets the region in the umbrella's cone).
     let clear = if restrict == Restriction::Unrestricted {
         f64::INFINITY
+    } else if let Some(u) = umbrella {
+        scratch.cones.clear();
+        if u.shape == Shape::Saddle {
+            star_cones(mesh, v, &scratch.tets, sel, &mut scratch.cones);
+        }
+        u.far
     } else {
         // Search radius: the farthest dual point, but at most twice the
         // longest edge at `z` (slivers have far circumcentres; their
@@ -386,6 +418,10 @@ pub(crate) fn cell_moments(
         // the clearance test of each sub-tetrahedron.
         let cc2 = (d.cc - z).length_squared();
         let fcc2 = d.fcc.map(|c| (c - z).length_squared());
+        // With an umbrella: the boundary faces not through `z` near the
+        // sub-tetrahedra of `t`, gathered for the first one reaching past
+        // `clear` (`None`: not yet; `Some(false)`: too far for the grid).
+        let mut near_faces: Option<bool> = None;
         for j in 0..4 {
             if j == i {
                 continue;
@@ -406,10 +442,54 @@ pub(crate) fn cell_moments(
                 }
                 let sign = parity([i, j, k, l]) * vol6.signum();
                 let near2 = m2.max(fcc2[l]).max(cc2);
-                let in_t = d.inside & (1 << 4) != 0 && d.inside & (1 << l) != 0 && sel.holds(mesh.region(t));
-                if in_t || near2 < clear2 {
+                let in_t = d.inside & (1 << 4) != 0 && d.inside & (1 << l) != 0;
+                let t_in_r = sel.holds(mesh.region(t));
+                if in_t && t_in_r {
                     f.add_linear(s, r, sign, &mut acc);
                     continue;
+                }
+                if in_t && restrict != Restriction::Unrestricted {
+                    // `s` lies in a tetrahedron outside the region.
+                    continue;
+                }
+                if near2 < clear2 {
+                    match &umbrella {
+                        Some(u) => integrate_in_cone(
+                            u,
+                            &scratch.cones,
+                            rho_tet(s, r),
+                            sign,
+                            &f,
+                            &mut acc,
+                            &mut scratch.cone,
+                        ),
+                        None => f.add_linear(s, r, sign, &mut acc),
+                    }
+                    continue;
+                }
+                if let Some(u) = &umbrella {
+                    // Only faces not through `z` can stop `s ∩ R = s ∩ C`.
+                    let gathered = *near_faces.get_or_insert_with(|| {
+                        let mut pts = [z; 8];
+                        for (q, w) in (0..4).filter(|&q| q != i).enumerate() {
+                            pts[1 + q] = 0.5 * (z + mesh.point(verts[w]));
+                            pts[4 + q] = d.fcc[w];
+                        }
+                        pts[7] = d.cc;
+                        index.faces_in_box(&pts, sel, v, &mut scratch.faces)
+                    });
+                    if gathered && !index.faces_meet_interior(&s, &scratch.faces) {
+                        integrate_in_cone(
+                            u,
+                            &scratch.cones,
+                            rho_tet(s, r),
+                            sign,
+                            &f,
+                            &mut acc,
+                            &mut scratch.cone,
+                        );
+                        continue;
+                    }
                 }
                 let crossing = if restrict == Restriction::Unrestricted {
                     Crossing::None
@@ -473,7 +553,17 @@ pub(crate) fn cell_moments(
                             f.add_linear(s, r, sign, &mut acc);
                         }
                     }
+                    Restriction::Clip if !index.meets_interior(&s, sel, None) => {
+                        // No boundary face meets the interior of `s`: it
+                        // lies wholly in the region or wholly outside, as
+                        // its centroid does.
+                        let c = 0.25 * (s[0] + s[1] + s[2] + s[3]);
+                        if sel.holds(located_region(mesh, c, t)) {
+                            f.add_linear(s, r, sign, &mut acc);
+                        }
+                    }
                     Restriction::Clip => {
+                        scratch.floods += 1;
                         if !integrate_clipped(
                             mesh,
                             rho_tet(s, r),
@@ -493,6 +583,78 @@ pub(crate) fn cell_moments(
         }
     }
     (acc, overflow)
+}
+
+/// The moments of `v`'s cell with every sub-tetrahedron clipped by the
+/// four face planes of every tetrahedron of the selected regions whose box
+/// meets it: the brute-force reference of the tests, sharing nothing with
+/// the shortcuts of [`cell_moments`] nor with the flood fill of
+/// [`integrate_clipped`].
+#[cfg(test)]
+pub(crate) fn brute_force_cell_moments(
+    mesh: &TetMesh,
+    duals: &Duals,
+    v: VertId,
+    sel: RegionSel,
+    sizing: &SizingField,
+    exponent: f64,
+) -> Moments {
+    let z = mesh.point(v);
+    let f = Integrand {
+        sizing,
+        exponent,
+        z,
+        hint: TetId::NONE,
+    };
+    let rho = duals.rho.get_or_init(|| dual_rho(mesh, duals, sizing, exponent));
+    let region: Vec<TetId> = mesh
+        .finite_tets()
+        .filter(|&t| sel.holds(mesh.region(t)))
+        .collect();
+    let (mut acc, mut soup, mut next) = (Moments::default(), Vec::new(), Vec::new());
+    for &t in duals.star(v) {
+        let Some(i) = mesh.local_index(t, v).filter(|_| !mesh.is_hull(t)) else {
+            continue;
+        };
+        let (d, dr) = (&duals.tets[t.idx()], &rho.tets[t.idx()]);
+        for j in (0..4).filter(|&j| j != i) {
+            let m = 0.5 * (z + mesh.point(mesh.tet(t)[j]));
+            for k in (0..4).filter(|&k| k != i && k != j) {
+                let l = 6 - i - j - k;
+                let s = [z, m, d.fcc[l], d.cc];
+                let r = [rho.vert[v.idx()], dr.mid[EDGE[i][j]], dr.fcc[l], dr.cc];
+                let vol6 = (s[1] - s[0]).cross(s[2] - s[0]).dot(s[3] - s[0]);
+                if vol6 == 0.0 || !vol6.is_finite() {
+                    continue;
+                }
+                let sign = parity([i, j, k, l]) * vol6.signum();
+                let (lo, hi) = (
+                    s[0].min(s[1]).min(s[2]).min(s[3]),
+                    s[0].max(s[1]).max(s[2]).max(s[3]),
+                );
+                for &u in &region {
+                    let p = mesh.tet(u).map(|w| mesh.point(w));
+                    if p[0].min(p[1]).min(p[2]).min(p[3]).cmpgt(hi).any()
+                        || p[0].max(p[1]).max(p[2]).max(p[3]).cmplt(lo).any()
+                    {
+                        continue;
+                    }
+                    soup.clear();
+                    soup.push(rho_tet(s, r));
+                    for face in FACE_VERTS {
+                        let n = (p[face[1]] - p[face[0]]).cross(p[face[2]] - p[face[0]]);
+                        clip_soup(&soup, n, -n.dot(p[face[0]]), &mut next);
+                        std::mem::swap(&mut soup, &mut next);
+                    }
+                    for piece in &soup {
+                        let (q, w) = split(piece);
+                        f.add_linear(q, w, sign, &mut acc);
+                    }
+                }
+            }
+        }
+    }
+    acc
 }
 
 #[cfg(test)]

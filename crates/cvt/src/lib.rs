@@ -21,6 +21,7 @@ mod lloyd;
 pub mod planar;
 mod quad;
 mod surface_move;
+mod umbrella;
 
 pub use boundary::NearBoundary;
 pub use lloyd::{

@@ -169,10 +169,17 @@ pub struct LloydConfig {
     /// VM): to `tol` 1e-6, paper1 at the default filter 175 / 0.774 / 6.8
     /// -> 55 / 0.773 / 3.3 and the random-cube test 155 -> 48 iterations;
     /// to 1e-5, paper1's case 50 / 0.715 / 1.3 -> 27 / 0.721 / 1.35 and
-    /// paper3's 36 / 0.617 / 3.9 -> 18 / 0.619 / 2.2. It is not the default
-    /// because the fixed cells on curved surfaces are costly to clip:
-    /// paper2's iteration costs about 60 times more with them, 1.0 -> 28 s
-    /// for the run. `MAX_LBFGS_MEMORY` bounds it.
+    /// paper3's 36 / 0.617 / 3.9 -> 18 / 0.619 / 2.2. The fixed cells are
+    /// computed through their umbrellas ([`crate::umbrella`]); measured
+    /// again on the shared 2-core VM (loaded), with those: paper1 50 /
+    /// 0.715 / 0.9 -> 27 / 0.721 / 0.7 (22 ms per iteration, was 54);
+    /// paper2 42 / 0.695 / 1.1 -> 19 / 0.698 / 5.8 (296 ms per iteration,
+    /// was 2470: its 2500 fixed vertices outnumber the 530 free ones five to
+    /// one, and their stars hold the flat exterior tetrahedra filling the
+    /// tubes); paper3 takes no L-BFGS step at all now (36 iterations, every
+    /// step has a target inside a band). So it is not the default: it
+    /// pays only where the free vertices dominate. `MAX_LBFGS_MEMORY`
+    /// bounds it.
     pub lbfgs_memory: usize,
 }
 

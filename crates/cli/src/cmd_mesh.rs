@@ -70,7 +70,7 @@ pub struct MeshArgs {
     /// L-BFGS acceleration of Lloyd: secant pairs kept, e.g. 5 (default 0:
     /// plain Lloyd). About 2-3x fewer iterations; F still never rises, but
     /// each iteration also integrates the boundary vertices' cells, which
-    /// is slow on curved surfaces.
+    /// does not pay where surface vertices far outnumber interior ones.
     #[arg(long, value_name = "M")]
     pub lbfgs: Option<usize>,
     /// Refuse sizes that would need more than N tetrahedra (estimated

@@ -253,8 +253,8 @@ pub struct LloydOptions {
     pub boundary_distance: f64,
     /// Measure the energy F over every cell, fixed vertices' too (the
     /// quantity Lloyd provably decreases). Default false: F over the free
-    /// vertices' cells only, which skips the costly clipped cells of the
-    /// surface vertices (several times faster on curved surfaces). With
+    /// vertices' cells only, which skips the cells of the surface vertices
+    /// (each about twice a free cell's cost). With
     /// `lbfgs_memory > 0` the whole F is always measured (the stats key
     /// `lloyd_f` is then the whole energy).
     pub full_energy: bool,

@@ -44,7 +44,9 @@ pub struct AngleConfig {
     /// of the mean edge length).
     pub steps: usize,
     /// How much a move or flip may lower the mean Q of the tetrahedra it
-    /// changes. Default 0.
+    /// changes. Default 0. For a move that bounds the domain's mean too
+    /// (the star keeps its size); a 2-3 flip adds a tetrahedron, so the
+    /// domain's mean can fall even at 0.
     pub mean_q_loss: f64,
     /// A move or flip may lower the worst Q of the tetrahedra it changes,
     /// but never below this nor below their old worst Q. Default 0.3: with
@@ -68,7 +70,9 @@ impl Default for AngleConfig {
 
 impl AngleConfig {
     /// The [`angle_score`](crate::angle_score) at the bounds: a tetrahedron out of bounds
-    /// scores below this (one in bounds may too, when its Q is lower).
+    /// scores below this (one in bounds may too, when its Q is lower, or,
+    /// with the default bounds, its largest angle above 141.2°: the larger
+    /// of the two bounds' scores is taken).
     pub fn bound_score(&self) -> f64 {
         let lo = self.min_deg.to_radians() / REGULAR_DIHEDRAL;
         let pi = std::f64::consts::PI;
@@ -188,9 +192,12 @@ fn search_vertex(mesh: &mut TetMesh, v: VertId, cfg: &AngleConfig, star: &mut Ve
 
 /// Raise the tetrahedra whose dihedral angles leave `[min_deg, max_deg]`
 /// (see the module documentation). Never lowers the domain's worst
-/// [`angle_score`](crate::angle_score) nor its worst Q, never creates an
-/// element below [`AngleConfig::q_floor`] where none was, never inverts a tetrahedron, never moves a surface,
-/// constrained or region-boundary vertex, and leaves the mesh valid
+/// [`angle_score`](crate::angle_score). Its worst Q may fall (Q is traded
+/// for angles), but never below the smaller of its old value and
+/// [`AngleConfig::q_floor`]: a vertex star or flipped set with no element
+/// below the floor gets none. Never inverts a tetrahedron, never moves a
+/// surface, constrained, region-boundary or hull vertex, keeps every
+/// region's volume, and leaves the mesh valid
 /// (`check(CheckOptions::closed())`).
 pub fn improve_angles(mesh: &mut TetMesh, cfg: &AngleConfig) -> AngleReport {
     let (lo, hi) = (cfg.min_deg.to_radians(), cfg.max_deg.to_radians());
@@ -206,9 +213,10 @@ pub fn improve_angles(mesh: &mut TetMesh, cfg: &AngleConfig) -> AngleReport {
         ..FlipConfig::default()
     };
     let mut star = Vec::new();
-    // A vertex whose search found nothing is not searched again: its star
-    // only changes by a flip, which rarely unlocks it (measured on
-    // paper3_inclusions: same result, a third of the time).
+    // A vertex whose search found nothing is not searched again, though
+    // its star changes when a neighbour moves or a flip passes, which
+    // rarely unlocks it (measured on paper3_inclusions: same result, a
+    // third of the time).
     let mut stuck = vec![false; mesh.num_points()];
     for round in 0..cfg.rounds {
         if out.is_empty() {

@@ -13,7 +13,10 @@
 //! removes a surface edge, never touches hull or exterior tetrahedra, never
 //! mixes regions, and leaves a mesh that passes
 //! `check(CheckOptions::closed())`. Under [`optimise`] every flip strictly
-//! raises the worst Q of the tetrahedra it replaces.
+//! raises the worst [`Measure`] of the tetrahedra it replaces: their worst
+//! Q with [`Measure::Quality`] (the default); with [`Measure::Angles`]
+//! their worst [`angle_score`], while their worst Q may fall, but never
+//! below the smaller of its old value and [`FlipConfig::q_floor`].
 
 pub mod angles;
 pub mod flip;

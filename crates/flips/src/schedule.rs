@@ -45,7 +45,9 @@ pub struct FlipConfig {
     /// Q); [`Measure::Angles`] for the dihedral-angle clean-up.
     pub measure: Measure,
     /// With a measure other than Q: how much a flip may lower the mean Q
-    /// of the tetrahedra it replaces. Default 0.
+    /// of the tetrahedra it replaces. Default 0. The domain's mean Q can
+    /// still fall: a 2-3 flip adds a tetrahedron, and one whose new mean is
+    /// below the domain's lowers it.
     pub mean_q_loss: f64,
     /// With a measure other than Q: a flip may lower the worst Q of the
     /// tetrahedra it replaces, but never below this nor below their old
@@ -228,8 +230,9 @@ impl Queue {
 /// plan's own worst Q before and after decide; otherwise the measure of the
 /// tetrahedra it removes and creates.
 fn keep_best(mesh: &TetMesh, best: &mut Option<(FlipPlan, f64)>, plan: FlipPlan, cfg: &FlipConfig) {
-    let (old, new) = match cfg.measure {
-        Measure::Quality => (plan.old_min_q(), plan.new_min_q()),
+    // With Q, exactly the test of `FlipPlan::improves` (as before `Measure`).
+    let (improves, new) = match cfg.measure {
+        Measure::Quality => (plan.improves(cfg.min_gain), plan.new_min_q()),
         m => {
             // Worst measure and mean Q; the worst Q may not fall below
             // `q_floor` (nor below the old worst), the mean Q not by more
@@ -251,10 +254,10 @@ fn keep_best(mesh: &TetMesh, best: &mut Option<(FlipPlan, f64)>, plan: FlipPlan,
             if new_q < old_q - cfg.mean_q_loss {
                 return;
             }
-            (old, new)
+            (new > old + cfg.min_gain, new)
         }
     };
-    if new <= old + cfg.min_gain {
+    if !improves {
         return;
     }
     if best.as_ref().is_none_or(|b| new > b.1) {
@@ -268,7 +271,10 @@ fn keep_best(mesh: &TetMesh, best: &mut Option<(FlipPlan, f64)>, plan: FlipPlan,
 /// Only finite tetrahedra of one non-exterior region are flipped together;
 /// constrained faces and surface edges are never removed. The mesh stays
 /// valid (`check(CheckOptions::closed())`), region volumes and boundaries
-/// are unchanged, and the worst Q of the domain never drops.
+/// are unchanged, and the domain's worst measure never drops: its worst Q
+/// with [`Measure::Quality`]; with [`Measure::Angles`] its worst
+/// [`angle_score`](crate::angle_score), while its worst Q may fall to
+/// `min(old worst Q, q_floor)`.
 ///
 /// Cost: one O(tets) scan, then O(candidates + flips × star size).
 pub fn optimise(mesh: &mut TetMesh, cfg: &FlipConfig) -> FlipReport {

@@ -7,19 +7,24 @@ mod common;
 
 use common::*;
 use cvdt_flips::{
-    angle_score, improve_angles, local_baseline, optimise, AngleConfig, FlipConfig, LocalConfig, Measure,
-    REGULAR_DIHEDRAL,
+    angle_score, flip32, improve_angles, local_baseline, optimise, AngleConfig, FlipConfig, LocalConfig,
+    Measure, REGULAR_DIHEDRAL, TET_EDGES,
 };
-use cvdt_test_support::random_points;
-use cvdt_tetmesh::{CheckOptions, TetMesh};
+use cvdt_test_support::{random_points, SplitMix64};
+use cvdt_tetmesh::{CheckOptions, TetId, TetMesh, VertId, VertKind, EXTERIOR};
 use glam::DVec3;
+use std::collections::BTreeMap;
 
 /// Random interior points in a cube whose faces carry a square lattice (a
 /// planar hull), smoothed and flipped as cvdt's local stage does, so that
 /// what is left out of bounds is what the clean-up is for.
 fn smoothed_cage(n: usize, seed: u64) -> TetMesh {
+    cage(n, seed, 6)
+}
+
+/// [`smoothed_cage`] with `m` lattice intervals along each cube edge.
+fn cage(n: usize, seed: u64, m: usize) -> TetMesh {
     let mut pts = random_points(n, seed, DVec3::splat(0.1), DVec3::splat(0.9));
-    let m = 6;
     for i in 0..=m {
         for j in 0..=m {
             for k in 0..=m {
@@ -171,6 +176,166 @@ fn disabled_clean_up_changes_nothing() {
     );
     assert_eq!(rep.moves + rep.flips.flips(), 0);
     assert_eq!(mesh.points(), copy.points());
+}
+
+/// The worst Q may fall (the clean-up trades Q for angles down to
+/// `q_floor`), but never below the smaller of its old value and the floor.
+/// Seed 3 of the coarse cage: worst Q 0.402 -> 0.394 by the whole clean-up
+/// (moves only), 0.402 -> 0.392 by the flips alone.
+#[test]
+fn the_worst_q_may_fall_but_never_below_the_floor() {
+    let cfg = AngleConfig::default();
+    let flips = FlipConfig {
+        measure: Measure::Angles,
+        bad_quality: cfg.bound_score(),
+        q_floor: cfg.q_floor,
+        ..FlipConfig::default()
+    };
+    let mut fell = 0;
+    for seed in 1..=4 {
+        let start = cage(100, seed, 4);
+        let q0 = min_q(&start);
+        let mut a = start.clone();
+        improve_angles(&mut a, &cfg);
+        let mut b = start;
+        optimise(&mut b, &flips);
+        for (what, m) in [("clean-up", &a), ("flips", &b)] {
+            let q = min_q(m);
+            assert!(
+                q >= q0.min(cfg.q_floor),
+                "seed {seed}, {what}: worst Q {q0} -> {q}"
+            );
+            fell += usize::from(q < q0);
+        }
+    }
+    assert!(fell > 0, "the docs say the worst Q may fall: update them");
+}
+
+/// A 2-3 flip adds a tetrahedron: the flips keep the mean Q of the
+/// tetrahedra they replace, not the domain's. A Delaunay mesh scrambled by
+/// random 3-2 flips, then face flips under `Measure::Angles`: the domain's
+/// mean Q falls (0.440600 -> 0.440485).
+#[test]
+fn face_flips_keep_the_local_mean_q_not_the_domain_mean() {
+    let seed = 3;
+    let mut rng = SplitMix64::new(seed);
+    let mut mesh = domain_mesh(&random_points(400, seed, DVec3::ZERO, DVec3::ONE));
+    let mut done = 0;
+    while done < 150 {
+        let t = TetId((rng.next_u64() % mesh.num_tet_slots() as u64) as u32);
+        if !mesh.is_live(t) || mesh.is_hull(t) {
+            continue;
+        }
+        let [i, j] = TET_EDGES[(rng.next_u64() % 6) as usize];
+        let v = mesh.tet(t);
+        done += usize::from(flip32(&mut mesh, t, v[i], v[j]).is_ok());
+    }
+    let (q0, w0, n0) = (mean_q(&mesh), worst_score(&mesh), mesh.domain_tets().count());
+    let cfg = FlipConfig {
+        measure: Measure::Angles,
+        bad_quality: AngleConfig::default().bound_score(),
+        edge_flips: false,
+        ..FlipConfig::default()
+    };
+    let rep = optimise(&mut mesh, &cfg);
+    mesh.check(CheckOptions::closed()).unwrap();
+    assert!(rep.flips23 > 0, "{rep:?}");
+    assert_eq!(mesh.domain_tets().count(), n0 + rep.flips23);
+    assert!(worst_score(&mesh) >= w0);
+    assert!(
+        mean_q(&mesh) < q0,
+        "mean Q {q0} -> {}: update the docs",
+        mean_q(&mesh)
+    );
+}
+
+/// Vertices that may move: interior kind, finite star in one region, no
+/// constrained face through them (computed here, not by the crate).
+fn free_vertices(mesh: &TetMesh) -> Vec<bool> {
+    let mut star = Vec::new();
+    (0..mesh.num_points())
+        .map(|k| {
+            let v = VertId(k as u32);
+            mesh.tets_around_vertex(v, &mut star);
+            let r = mesh.region(star[0]);
+            mesh.vert_kind(v) == VertKind::Interior
+                && r != EXTERIOR
+                && star.iter().all(|&t| {
+                    let w = mesh.tet(t);
+                    !mesh.is_hull(t)
+                        && mesh.region(t) == r
+                        && (0..4).all(|j| w[j] == v || !mesh.is_constrained(t, j))
+                })
+        })
+        .collect()
+}
+
+/// Two regions split by the plane x = 0.5 (the interface constrained),
+/// some more constrained faces and fixed vertices: the clean-up moves only
+/// free vertices and keeps every region's volume and every constraint.
+#[test]
+fn constraints_region_boundaries_and_fixed_vertices_stay_put() {
+    let mut rng = SplitMix64::new(0xA11);
+    let mut mesh = domain_mesh(&random_points(600, 5, DVec3::ZERO, DVec3::ONE));
+    let finite: Vec<TetId> = mesh.finite_tets().collect();
+    for &t in &finite {
+        let c = mesh.tet(t).map(|v| mesh.point(v)).iter().sum::<DVec3>() / 4.0;
+        mesh.set_region(t, if c.x < 0.5 { 1 } else { 2 });
+    }
+    for &t in &finite {
+        for i in 0..4 {
+            let n = mesh.adj(t, i).tet();
+            let random = !mesh.is_hull(n) && rng.next_u64() >> 58 == 0;
+            if mesh.region(n) != mesh.region(t) || random {
+                mesh.set_constrained(t, i, true);
+            }
+        }
+    }
+    for k in 0..mesh.num_points() {
+        if rng.next_u64() >> 60 == 0 {
+            mesh.set_vert_kind(VertId(k as u32), VertKind::Fixed);
+        }
+    }
+    mesh.check(CheckOptions::closed()).unwrap();
+    let free = free_vertices(&mesh);
+    let before = mesh.points().to_vec();
+    let constrained = constrained_faces(&mesh);
+    let volumes = |m: &TetMesh| {
+        let mut v = BTreeMap::new();
+        for t in m.domain_tets() {
+            *v.entry(m.region(t)).or_insert(0.0) += m.volume(t);
+        }
+        v
+    };
+    let vol = volumes(&mesh);
+    // (About one face in 64 and one vertex in 16.)
+    // Non-free vertices of out-of-bounds tetrahedra: what must not move.
+    let held = mesh
+        .domain_tets()
+        .filter(|&t| {
+            let a = cvdt_quality::dihedral_angles(&mesh.tet(t).map(|v| mesh.point(v)));
+            a.iter().any(|a| a.to_degrees() < 25.0 || a.to_degrees() > 150.0)
+        })
+        .flat_map(|t| mesh.tet(t))
+        .filter(|v| !free[v.idx()])
+        .count();
+    assert!(held > 0);
+    let rep = improve_angles(&mut mesh, &AngleConfig::default());
+    mesh.check(CheckOptions::closed()).unwrap();
+    assert!(rep.moves > 0 && rep.out_after < rep.out_before, "{rep:?}");
+    for (k, (p0, p1)) in before.iter().zip(mesh.points()).enumerate() {
+        assert!(p0 == p1 || free[k], "vertex {k} is not free but moved");
+    }
+    assert_eq!(constrained_faces(&mesh), constrained);
+    let after = volumes(&mesh);
+    assert_eq!(after.keys().collect::<Vec<_>>(), vol.keys().collect::<Vec<_>>());
+    for (r, v) in &vol {
+        assert!(
+            (after[r] - v).abs() <= 1e-12 * v,
+            "region {r}: volume {v} -> {}",
+            after[r]
+        );
+    }
 }
 
 fn close(a: f64, b: f64) -> bool {

@@ -528,4 +528,60 @@ mod tests {
         assert_eq!(radius_ratio(&p), m.radius_ratio);
         assert_eq!(longest_edge(&p), m.longest_edge);
     }
+
+    /// `dihedral_range` against the min and max of `dihedral_angles`,
+    /// bit for bit, on `p` and its 24 vertex orders.
+    fn check_range(p: [DVec3; 4]) {
+        const PERMS: [[usize; 4]; 4] = [[0, 1, 2, 3], [1, 2, 3, 0], [2, 3, 0, 1], [3, 0, 1, 2]];
+        for r in PERMS {
+            for s in [
+                [0, 1, 2, 3],
+                [1, 0, 2, 3],
+                [0, 2, 1, 3],
+                [0, 1, 3, 2],
+                [2, 1, 0, 3],
+                [3, 2, 1, 0],
+            ] {
+                let q = [0, 1, 2, 3].map(|k| p[r[s[k]]]);
+                let all = dihedral_angles(&q);
+                let lo = all.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = all.iter().copied().fold(0.0, f64::max);
+                let (a, b) = dihedral_range(&q);
+                assert_eq!(
+                    (a.to_bits(), b.to_bits()),
+                    (lo.to_bits(), hi.to_bits()),
+                    "{q:?}: {all:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn dihedral_range_is_the_min_and_max_of_the_dihedral_angles() {
+        // A fixed-seed LCG: coordinates in [0, 1).
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut u = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let flat = [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)];
+        check_range(regular());
+        check_range(flat);
+        for _ in 0..500 {
+            let [a, b, c, d] = [0; 4].map(|_| DVec3::new(u(), u(), u()));
+            let t = u();
+            check_range([a, b, c, d]);
+            // Degenerate: coincident corners (zero-area faces), a collinear
+            // triple, four coplanar or collinear corners, a near-flat sliver.
+            check_range([a, a, b, c]);
+            check_range([a, a, a, c]);
+            check_range([a, a, a, a]);
+            check_range([a, b, a.lerp(b, t), c]);
+            check_range([a, b, a.lerp(b, t), a.lerp(b, u())]);
+            check_range([a, b, c, a + (b - a) * t + (c - a) * u()]);
+            check_range([a, b, c, (a + b + c) / 3.0 + DVec3::Z * 1e-12]);
+        }
+    }
 }

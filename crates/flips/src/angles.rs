@@ -110,17 +110,22 @@ fn violators(mesh: &TetMesh, lo: f64, hi: f64) -> Vec<TetId> {
 }
 
 /// Worst score, worst Q and mean Q of the star with `v` at its current
-/// position, or `None` if a tetrahedron is not Positive (exact).
-fn star_score(mesh: &TetMesh, star: &[TetId]) -> Option<(f64, f64, f64)> {
+/// position, or `None` if a tetrahedron is not Positive (exact) or scores
+/// `above` or less (the search gives up on a candidate at its first
+/// tetrahedron that cannot beat the best so far; the star is ordered worst
+/// first, so that this is usually the first one).
+fn star_score(mesh: &TetMesh, star: &[TetId], above: f64) -> Option<(f64, f64, f64)> {
     let mut worst = f64::INFINITY;
     let mut worst_q = f64::INFINITY;
     let mut sum_q = 0.0;
     for &t in star {
         let v = mesh.tet(t);
-        if orient3d(mesh.p(v[0]), mesh.p(v[1]), mesh.p(v[2]), mesh.p(v[3])) != Sign::Positive {
+        let (score, q) = angle_score_and_quality(&v.map(|w| mesh.point(w)));
+        if score <= above
+            || orient3d(mesh.p(v[0]), mesh.p(v[1]), mesh.p(v[2]), mesh.p(v[3])) != Sign::Positive
+        {
             return None;
         }
-        let (score, q) = angle_score_and_quality(&v.map(|w| mesh.point(w)));
         worst = worst.min(score);
         worst_q = worst_q.min(q);
         sum_q += q;
@@ -135,7 +140,15 @@ fn search_vertex(mesh: &mut TetMesh, v: VertId, cfg: &AngleConfig, star: &mut Ve
     if !is_free(mesh, v, star) {
         return false;
     }
-    let Some((mut best, worst_q, mean_q)) = star_score(mesh, star) else {
+    // Worst first (ties by slot), for the early exit of `star_score`.
+    let mut keyed: Vec<(f64, TetId)> = star
+        .iter()
+        .map(|&t| (angle_score_and_quality(&mesh.tet(t).map(|w| mesh.point(w))).0, t))
+        .collect();
+    keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    star.clear();
+    star.extend(keyed.iter().map(|&(_, t)| t));
+    let Some((mut best, worst_q, mean_q)) = star_score(mesh, star, f64::NEG_INFINITY) else {
         return false;
     };
     let start = mesh.point(v);
@@ -168,9 +181,10 @@ fn search_vertex(mesh: &mut TetMesh, v: VertId, cfg: &AngleConfig, star: &mut Ve
                 continue;
             }
             mesh.set_point(v, c);
-            if let Some((s, wq, q)) = star_score(mesh, star) {
+            let above = pick.map_or(best, |(_, b)| b);
+            if let Some((s, wq, q)) = star_score(mesh, star, above) {
                 let keeps_q = wq >= worst_q.min(cfg.q_floor) && q >= mean_q - cfg.mean_q_loss;
-                if s > best && keeps_q && pick.is_none_or(|(_, b)| s > b) {
+                if keeps_q {
                     pick = Some((c, s));
                 }
             }

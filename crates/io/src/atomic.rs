@@ -74,10 +74,12 @@ fn folder_of(dest: &Path) -> PathBuf {
     }
 }
 
-/// Checks, without writing anything, that `dest` can be an output file: it is not a folder,
-/// and the folder it goes in exists. Run before a long computation, this turns the failure
-/// that would come at the very end into an immediate one; every writer checks it again before
-/// staging, so a multi-file output never commits one file and then fails on the next.
+/// Checks that `dest` can be an output file: it is not a folder, the folder it goes in exists,
+/// and that folder accepts a new file (probed by creating and removing an empty temporary file:
+/// permissions alone do not tell, `/proc` refuses files even to root). `dest` itself is never
+/// touched. Run before a long computation, this turns the failure that would come at the very
+/// end into an immediate one; every writer checks it again before staging, so a multi-file
+/// output never commits one file and then fails on the next.
 pub fn check_output_path(dest: &Path) -> Result<()> {
     let refuse = |kind: io::ErrorKind, why: String| Error::Io {
         path: dest.to_path_buf(),
@@ -91,7 +93,12 @@ pub fn check_output_path(dest: &Path) -> Result<()> {
     }
     let dir = folder_of(dest);
     match std::fs::metadata(&dir) {
-        Ok(m) if m.is_dir() => Ok(()),
+        Ok(m) if m.is_dir() => {
+            let (tmp, file) = create_temp(dest, "probe")?;
+            drop(file);
+            let _ = std::fs::remove_file(&tmp);
+            Ok(())
+        }
         Ok(_) => Err(refuse(
             io::ErrorKind::NotADirectory,
             format!("cannot create the file: {} is not a folder", dir.display()),
@@ -103,28 +110,38 @@ pub fn check_output_path(dest: &Path) -> Result<()> {
     }
 }
 
-/// Writes `body` into a fresh temporary file beside `dest`; returns it uncommitted.
-pub(crate) fn stage(dest: &Path, body: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> Result<Staged> {
-    check_output_path(dest)?;
+/// Creates a fresh, empty temporary file `.NAME.PID.N.SUFFIX` beside `dest`. A folder that
+/// refuses it is reported on `dest`, naming the folder (the bare OS message, e.g. "No such
+/// file or directory" for `/proc`, would not say which part failed).
+fn create_temp(dest: &Path, suffix: &str) -> Result<(PathBuf, File)> {
     let dir = folder_of(dest);
     let name = dest
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
-    let (tmp, file) = loop {
+    loop {
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-        let tmp = dir.join(format!(".{name}.{}.{n}.tmp", std::process::id()));
+        let tmp = dir.join(format!(".{name}.{}.{n}.{suffix}", std::process::id()));
         match OpenOptions::new().write(true).create_new(true).open(&tmp) {
-            Ok(f) => break (tmp, f),
+            Ok(f) => return Ok((tmp, f)),
             Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
-            Err(source) => {
+            Err(e) => {
                 return Err(Error::Io {
                     path: dest.to_path_buf(),
-                    source,
+                    source: io::Error::new(
+                        e.kind(),
+                        format!("cannot create a file in {}: {e}", dir.display()),
+                    ),
                 })
             }
         }
-    };
+    }
+}
+
+/// Writes `body` into a fresh temporary file beside `dest`; returns it uncommitted.
+pub(crate) fn stage(dest: &Path, body: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> Result<Staged> {
+    check_output_path(dest)?;
+    let (tmp, file) = create_temp(dest, "tmp")?;
     let staged = Staged {
         tmp,
         dest: dest.to_path_buf(),
@@ -145,9 +162,23 @@ pub(crate) fn write_atomic(dest: &Path, body: impl FnOnce(&mut dyn Write) -> io:
     stage(dest, body)?.commit()
 }
 
-/// Reads a whole file, mapping the error to [`Error::Io`].
+/// Reads a whole file, mapping the error to [`Error::Io`] (a folder is refused as such).
 pub(crate) fn read_all(path: &Path) -> Result<Vec<u8>> {
+    check_input_file(path)?;
     std::fs::read(path).map_err(io_err(path))
+}
+
+/// Refuses a folder where an input file is expected, with a message that says so (the OS says
+/// "Is a directory (os error 21)", and a folder without an extension would otherwise be
+/// reported as an unsupported format). A missing file passes: reading it says so.
+pub fn check_input_file(path: &Path) -> Result<()> {
+    if std::fs::metadata(path).is_ok_and(|m| m.is_dir()) {
+        return Err(Error::Io {
+            path: path.to_path_buf(),
+            source: io::Error::new(io::ErrorKind::IsADirectory, "is a folder, expected a file"),
+        });
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -211,6 +242,39 @@ mod tests {
         assert!(matches!(&r, Err(Error::Io { path, .. }) if *path == dest));
         let msg = r.unwrap_err().to_string();
         assert!(msg.contains("folder") && msg.contains("does not exist"), "{msg}");
+    }
+
+    /// A folder that exists but refuses new files is found by the check, before any work; the
+    /// message names the folder, and no probe file is left behind.
+    #[test]
+    #[cfg(target_os = "linux")]
+    fn folder_that_refuses_files_fails_the_check() {
+        let proc_dir = Path::new("/proc");
+        if !proc_dir.is_dir() || std::fs::write(proc_dir.join("cvdt-probe"), "x").is_ok() {
+            return; // no read-only /proc here: nothing to test against
+        }
+        let e = check_output_path(&proc_dir.join("x.mesh")).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("/proc/x.mesh: cannot create a file in /proc"),
+            "{msg}"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        check_output_path(&dir.path().join("ok.mesh")).unwrap();
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "probe removed");
+    }
+
+    /// A folder given as an input file is refused as a folder.
+    #[test]
+    fn folder_input_is_named_a_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = read_all(dir.path()).unwrap_err();
+        assert!(
+            matches!(&e, Error::Io { path, .. } if path == dir.path()),
+            "{e:?}"
+        );
+        assert!(e.to_string().ends_with(": is a folder, expected a file"), "{e}");
+        assert!(check_input_file(&dir.path().join("missing.mesh")).is_ok());
     }
 
     /// A folder as destination fails when staging, before anything is committed: the CLI

@@ -25,7 +25,7 @@ pub mod xyz;
 
 use std::path::Path;
 
-pub use atomic::{check_output_path, Staged};
+pub use atomic::{check_input_file, check_output_path, Staged};
 pub use error::{Error, Location, Result};
 pub use glam::DVec3;
 
@@ -219,6 +219,7 @@ pub fn check_volume_output(path: &Path) -> Result<()> {
 /// Reads a volume mesh: `.mesh` (Medit), `.node` (TetGen, with `.ele`/`.face` beside it) or
 /// `.msh` (Gmsh 4.1 ASCII).
 pub fn read_volume(path: &Path) -> Result<VolumeMesh> {
+    check_input_file(path)?;
     match extension(path).as_str() {
         "mesh" => medit::read_mesh(path),
         "node" => tetgen::read_tetgen(path),
@@ -234,6 +235,7 @@ pub fn read_volume(path: &Path) -> Result<VolumeMesh> {
 /// TetGen `.poly` / `.smesh` piecewise linear complex (its facets triangulated, boundary markers as
 /// triangle refs; volume holes and regions are not kept, see [`poly`]).
 pub fn read_surface(path: &Path) -> Result<SurfaceMesh> {
+    check_input_file(path)?;
     match extension(path).as_str() {
         "stl" => stl::read_stl(path),
         "mesh" => medit::read_mesh(path).map(|m| m.surface()),
@@ -265,6 +267,7 @@ pub fn write_surface(path: &Path, mesh: &SurfaceMesh) -> Result<()> {
 
 /// Reads a point set: `.node` (TetGen) or `.xyz`.
 pub fn read_points(path: &Path) -> Result<PointSet> {
+    check_input_file(path)?;
     match extension(path).as_str() {
         "node" => tetgen::read_node(path),
         "xyz" => xyz::read_xyz(path),
@@ -301,6 +304,24 @@ mod tests {
             (m.points.len(), m.tets.len(), m.triangles.len())
         );
         assert_eq!(read_surface(&dir.path().join("m.mesh")).unwrap(), m.surface());
+    }
+
+    /// A folder is refused as a folder, even without a known extension.
+    #[test]
+    fn folder_inputs_are_named_folders() {
+        let dir = tempfile::tempdir().unwrap();
+        for name in ["plain", "dir.stl", "dir.node"] {
+            let p = dir.path().join(name);
+            std::fs::create_dir(&p).unwrap();
+            for r in [
+                read_surface(&p).map(drop),
+                read_volume(&p).map(drop),
+                read_points(&p).map(drop),
+            ] {
+                let msg = r.unwrap_err().to_string();
+                assert_eq!(msg, format!("{}: is a folder, expected a file", p.display()));
+            }
+        }
     }
 
     #[test]

@@ -91,6 +91,12 @@ pub fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
 /// Load a case: parse it, read its surface and sizes (paths relative to
 /// the case file). Per-vertex sizes become [`Input::point_sizes`].
 pub fn load(path: &Path) -> Result<(Input, Config), CaseError> {
+    if std::fs::metadata(path).is_ok_and(|m| m.is_dir()) {
+        return Err(CaseError::Read {
+            path: path.to_path_buf(),
+            source: std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a folder, expected a file"),
+        });
+    }
     let text = std::fs::read_to_string(path).map_err(|source| CaseError::Read {
         path: path.to_path_buf(),
         source,
@@ -123,6 +129,16 @@ pub fn load(path: &Path) -> Result<(Input, Config), CaseError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A folder named like a case is refused as a folder (the OS said "Is a directory").
+    #[test]
+    fn folder_case_is_named_a_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("case.ron");
+        std::fs::create_dir(&p).unwrap();
+        let msg = load(&p).unwrap_err().to_string();
+        assert_eq!(msg, format!("{}: is a folder, expected a file", p.display()));
+    }
 
     /// The template reads back as the default configuration.
     #[test]

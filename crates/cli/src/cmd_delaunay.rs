@@ -30,6 +30,11 @@ pub struct DelaunayArgs {
 /// Run `cvdt delaunay`.
 pub fn run(args: &DelaunayArgs) -> Result<(), CliError> {
     crate::cmd_mesh::check_outputs(args.output.as_deref(), args.stats_json.as_deref())?;
+    crate::cmd_mesh::check_not_inputs(
+        args.output.as_deref(),
+        args.stats_json.as_deref(),
+        std::slice::from_ref(&args.points),
+    )?;
     crate::cmd_mesh::check_destinations(args.output.as_deref(), args.stats_json.as_deref())?;
     let set = cvdt_io::read_points(&args.points)?;
     let t = Instant::now();

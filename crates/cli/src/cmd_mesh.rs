@@ -87,7 +87,7 @@ pub struct MeshArgs {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub threads: Option<u32>,
     /// No progress output on stderr (the result table still goes to stdout).
-    #[arg(long)]
+    #[arg(short = 'q', long)]
     pub quiet: bool,
 }
 
@@ -157,6 +157,69 @@ pub fn check_outputs(output: Option<&Path>, stats_json: Option<&Path>) -> Result
         }
     }
     Ok(())
+}
+
+/// Refuses an output that names a file the run reads (`cvdt mesh a.mesh -o
+/// a.mesh` would replace the surface with the result): a usage error, found
+/// before anything is read. Paths are compared after resolving `.`, `..` and
+/// links, so `./a.mesh` and `sub/../a.mesh` are `a.mesh` too; a `.node`
+/// output also writes `.ele` and `.face` beside it.
+pub fn check_not_inputs(
+    output: Option<&Path>,
+    stats_json: Option<&Path>,
+    inputs: &[PathBuf],
+) -> Result<(), CliError> {
+    let mut written: Vec<(&str, PathBuf)> = Vec::new();
+    if let Some(out) = output {
+        written.push(("-o", out.to_path_buf()));
+        if out.extension().is_some_and(|e| e.eq_ignore_ascii_case("node")) {
+            written.push(("-o", out.with_extension("ele")));
+            written.push(("-o", out.with_extension("face")));
+        }
+    }
+    if let Some(stats) = stats_json {
+        written.push(("--stats-json", stats.to_path_buf()));
+    }
+    for (flag, path) in &written {
+        let Ok(target) = std::fs::canonicalize(path) else {
+            continue; // not there yet: it cannot be an input
+        };
+        if let Some(input) = inputs
+            .iter()
+            .find(|i| std::fs::canonicalize(i).is_ok_and(|i| i == target))
+        {
+            return Err(CliError::Usage(format!(
+                "{flag} {}: this file is an input of the run ({}); writing it would replace it: choose another output file",
+                path.display(),
+                input.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The files a `cvdt mesh` run reads: INPUT, the `--sizing` file, and for a
+/// `.ron` case the surface and sizes it names (when it parses).
+fn mesh_inputs(args: &MeshArgs) -> Vec<PathBuf> {
+    let mut inputs = vec![args.input.clone()];
+    inputs.extend(args.sizing.clone());
+    let is_case = args
+        .input
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("ron"));
+    if is_case {
+        if let Some(case) = std::fs::read_to_string(&args.input)
+            .ok()
+            .and_then(|text| case::parse(&text, &args.input).ok())
+        {
+            let dir = args.input.parent().unwrap_or(Path::new("."));
+            inputs.push(dir.join(&case.surface));
+            if let Some(SizingSpec::PerVertex(sol)) = &case.config.sizing {
+                inputs.push(dir.join(sol));
+            }
+        }
+    }
+    inputs
 }
 
 /// The built-in cube case (paper Example 1), embedded in the binary.
@@ -396,6 +459,11 @@ fn table(outcome: &Outcome, reference: Option<usize>) -> String {
 /// Run `cvdt mesh`.
 pub fn run(args: &MeshArgs) -> Result<(), CliError> {
     check_outputs(args.output.as_deref(), args.stats_json.as_deref())?;
+    check_not_inputs(
+        args.output.as_deref(),
+        args.stats_json.as_deref(),
+        &mesh_inputs(args),
+    )?;
     check_destinations(args.output.as_deref(), args.stats_json.as_deref())?;
     with_threads(args.threads, || {
         let (input, config) = load(args)?;

@@ -291,7 +291,7 @@ fn load(args: &MeshArgs) -> Result<(Input, Config), CliError> {
         input.point_sizes = None;
     }
     if let Some(sol) = &args.sizing {
-        input.point_sizes = Some(cvdt_io::sol::read_sol_for(sol, input.points.len())?);
+        input.point_sizes = Some(cvdt_io::sol::read_sizes_for(sol, input.points.len())?);
         config.sizing = None;
     }
     apply_overrides(args, &mut config);

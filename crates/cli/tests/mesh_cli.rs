@@ -274,3 +274,39 @@ fn config_template_is_a_runnable_case() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(out.exists());
 }
+
+/// A size of zero or below in a `.sol` used to be reported against the
+/// surface file ("cube.mesh: sizing: vertex 0 has size -0.5"); it is the
+/// `.sol` that is wrong, at a line of it, given directly or by a case.
+#[test]
+fn non_positive_sizes_name_the_sol_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let (cube, _) = write_cubes(dir.path());
+    let sol = dir.path().join("h.sol");
+    std::fs::write(
+        &sol,
+        "MeshVersionFormatted 2\nDimension 3\nSolAtVertices\n8\n1 1\n\
+         0.3\n0.3\n0.3\n0\n0.3\n0.3\n0.3\n0.3\nEnd\n",
+    )
+    .unwrap();
+    let case = dir.path().join("case.ron");
+    std::fs::write(
+        &case,
+        "Case(surface: \"cube.mesh\", config: (sizing: Some(PerVertex(\"h.sol\"))))",
+    )
+    .unwrap();
+    let out = dir.path().join("out.mesh");
+    for args in [
+        vec!["mesh", s(&cube), "--sizing", s(&sol), "--quiet", "-o", s(&out)],
+        vec!["mesh", s(&case), "--quiet", "-o", s(&out)],
+    ] {
+        let o = cvdt(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains(&format!("{}: line 9:", sol.display())) && err.contains("vertex 4"),
+            "{args:?}: {err}"
+        );
+        assert!(!out.exists());
+    }
+}

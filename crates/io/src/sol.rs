@@ -15,6 +15,34 @@ pub fn read_sol(path: &Path) -> Result<Vec<f64>> {
 /// Reads a `.sol` file and checks it has one value per vertex of a mesh with `n_vertices`.
 pub fn read_sol_for(path: &Path, n_vertices: usize) -> Result<Vec<f64>> {
     let v = read_sol(path)?;
+    check_count(path, &v, n_vertices)?;
+    Ok(v)
+}
+
+/// Reads per-vertex sizes H_B: [`read_sol_for`], and every value must be > 0. A size of zero
+/// or below is reported here, at its line of this file (the mesher would only find it later,
+/// and name the surface instead).
+pub fn read_sizes_for(path: &Path, n_vertices: usize) -> Result<Vec<f64>> {
+    let src = crate::atomic::read_all(path)?;
+    let v = parse_sol(&src, path)?;
+    check_count(path, &v, n_vertices)?;
+    if let Some(i) = v.iter().position(|&h| h <= 0.0) {
+        let token = value_token(&src, path, i);
+        return Err(Error::Syntax {
+            path: path.to_path_buf(),
+            at: token.map_or(Location::End, |t| Location::Line(t.line)),
+            expected: format!(
+                "a size > 0 (value {} of SolAtVertices, for vertex {})",
+                i + 1,
+                i + 1
+            ),
+            found: token.map_or_else(|| F(v[i]).to_string(), |t| t.text.to_owned()),
+        });
+    }
+    Ok(v)
+}
+
+fn check_count(path: &Path, v: &[f64], n_vertices: usize) -> Result<()> {
     if v.len() != n_vertices {
         return Err(Error::Count {
             path: path.to_path_buf(),
@@ -22,7 +50,22 @@ pub fn read_sol_for(path: &Path, n_vertices: usize) -> Result<Vec<f64>> {
             what: format!("{} values for a mesh of {n_vertices} vertices", v.len()),
         });
     }
-    Ok(v)
+    Ok(())
+}
+
+/// The token of value `i` (0-based) of the `SolAtVertices` section, in a file [`parse_sol`]
+/// accepted: after the keyword come the count, the number of fields and the type.
+fn value_token<'a>(src: &'a [u8], path: &'a Path, i: usize) -> Option<crate::text::Token<'a>> {
+    let mut lx = Lexer::new(src, path);
+    while let Some(t) = lx.next().ok()? {
+        if t.text.eq_ignore_ascii_case("solatvertices") {
+            for _ in 0..3 + i {
+                lx.next().ok()??;
+            }
+            return lx.next().ok()?;
+        }
+    }
+    None
 }
 
 /// Parses `.sol` text; `path` only names the file in errors.
@@ -163,6 +206,44 @@ mod tests {
         let cube = read_sol(&fixture("paper1_cube.sol")).unwrap();
         assert_eq!(cube.len(), 1128);
         assert_eq!((cube[0], cube[2]), (0.019, 0.12));
+    }
+
+    /// Sizes of zero or below are refused at their line, naming the value and the vertex.
+    #[test]
+    fn non_positive_sizes_are_located() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("h.sol");
+        std::fs::write(&p, format!("{HEAD}SolAtVertices\n3\n1 1\n0.1\n0.2\n-0.5\nEnd\n")).unwrap();
+        let e = read_sizes_for(&p, 3).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                Error::Syntax {
+                    at: Location::Line(8),
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        let msg = e.to_string();
+        assert!(
+            msg.contains("h.sol: line 8") && msg.contains("vertex 3") && msg.contains("`-0.5`"),
+            "{msg}"
+        );
+        std::fs::write(&p, format!("{HEAD}SolAtVertices 2 1 1 0 0.3 End")).unwrap();
+        assert!(matches!(
+            read_sizes_for(&p, 2),
+            Err(Error::Syntax {
+                at: Location::Line(3),
+                ..
+            })
+        ));
+        assert!(matches!(read_sizes_for(&p, 3), Err(Error::Count { .. })));
+        assert_eq!(
+            read_sol_for(&p, 2).unwrap(),
+            [0.0, 0.3],
+            "a .sol in general may hold zeros"
+        );
     }
 
     #[test]

@@ -112,7 +112,7 @@ pub fn load(path: &Path) -> Result<(Input, Config), CaseError> {
     let mut config = case.config;
     let mut point_sizes = None;
     if let Some(SizingSpec::PerVertex(sol)) = &config.sizing {
-        point_sizes = Some(cvdt_io::sol::read_sol_for(&dir.join(sol), s.points.len())?);
+        point_sizes = Some(cvdt_io::sol::read_sizes_for(&dir.join(sol), s.points.len())?);
         config.sizing = None;
     }
     Ok((

@@ -26,10 +26,22 @@ pub fn read_tets(path: &Path) -> Result<Tets, CliError> {
     mesh.validate()
         .map_err(|defect| CliError::bad_input(path, defect))?;
     if mesh.tets.is_empty() {
-        return Err(CliError::bad_input(
-            path,
-            "no tetrahedra (a surface mesh?): expected a Tetrahedra section with at least one element",
-        ));
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        let ele = path.with_extension("ele");
+        let why = match ext.as_str() {
+            "node" if !ele.exists() => format!(
+                "no tetrahedra: TetGen keeps them in a .ele file beside the .node, and {} does not exist",
+                ele.display()
+            ),
+            "node" => format!("no tetrahedra: {} lists none", ele.display()),
+            "msh" => "no tetrahedra (a surface mesh?): expected elements of type 4 in $Elements".to_owned(),
+            _ => "no tetrahedra (a surface mesh?): expected a Tetrahedra section with at least one element"
+                .to_owned(),
+        };
+        return Err(CliError::bad_input(path, why));
     }
     check_orientation(path, &mesh.points, &mesh.tets)?;
     Ok(Tets {

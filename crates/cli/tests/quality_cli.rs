@@ -466,3 +466,21 @@ fn quality_with_a_graded_case_matches_the_mesh_stats() {
         assert!((a - b).abs() < 1e-9 * b, "{key}: quality {a} vs mesh {b}");
     }
 }
+
+/// A TetGen `.node` without its `.ele` is a point set: the message names
+/// the missing `.ele` (it used to ask for a Medit "Tetrahedra section").
+#[test]
+fn node_without_ele_names_the_missing_ele() {
+    let dir = tempfile::tempdir().unwrap();
+    let node = dir.path().join("pts.node");
+    std::fs::write(&node, "4 3 0 0\n1 0 0 0\n2 1 0 0\n3 0 1 0\n4 0 0 1\n").unwrap();
+    let o = cvdt(&["quality", node.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    let ele = dir.path().join("pts.ele");
+    assert!(
+        err.contains(&format!("{}: no tetrahedra", node.display()))
+            && err.contains(&format!("{} does not exist", ele.display())),
+        "{err}"
+    );
+}

@@ -50,7 +50,11 @@ pub fn parse_stl(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
         Some(n) if (src.len() as u64) < 84 + 50 * n => Err(Error::Truncated {
             path: path.to_path_buf(),
             at: Location::Byte(src.len() as u64),
-            expected: format!("{n} triangles ({} bytes)", 84 + 50 * n),
+            expected: format!(
+                "{n} triangles ({} bytes), as a binary STL header declares at byte 80 \
+                 (an ASCII STL starts with `solid`)",
+                84 + 50 * n
+            ),
         }),
         Some(n) => Err(Error::Count {
             path: path.to_path_buf(),
@@ -304,6 +308,15 @@ mod tests {
                 }
             )
         });
+        // Not an STL at all: the message says what either kind would look like.
+        let junk: Vec<u8> = (0..300u32).map(|i| (i * 7919 % 251) as u8).collect();
+        let msg = parse_stl(&junk, Path::new("junk.stl")).unwrap_err().to_string();
+        assert!(
+            msg.starts_with("junk.stl: byte 300: file ends early")
+                && msg.contains("binary STL header declares at byte 80")
+                && msg.contains("`solid`"),
+            "{msg}"
+        );
         let mut longer = bytes.clone();
         longer.extend_from_slice(&[0; 10]);
         check_err(&longer, |e| matches!(e, Error::Count { .. }));

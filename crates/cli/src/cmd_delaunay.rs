@@ -18,7 +18,9 @@ pub struct DelaunayArgs {
     /// Point set: .node (TetGen) or .xyz (x y z per line).
     #[arg(value_name = "POINTS")]
     pub points: PathBuf,
-    /// Output mesh; its extension picks the format (.mesh .msh .vtu .node).
+    /// Output mesh; its extension picks the format (.mesh .msh .vtu .node;
+    /// .node also writes .ele and .face beside it). Without -o nothing is
+    /// written, only the counts are printed.
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: Option<PathBuf>,
     /// Write { "points", "duplicates", "tets", "seconds" } as JSON
@@ -69,10 +71,11 @@ pub fn run(args: &DelaunayArgs) -> Result<(), CliError> {
     if let Some(s) = staged {
         s.commit()?;
     }
+    let duplicates = report.duplicates.len();
     println!(
-        "{} points ({} duplicates merged), {} tetrahedra, {:.3} s",
+        "{} points ({duplicates} duplicate{} merged), {} tetrahedra, {:.3} s",
         report.inserted,
-        report.duplicates.len(),
+        if duplicates == 1 { "" } else { "s" },
         tets.len(),
         seconds
     );

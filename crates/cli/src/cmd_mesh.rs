@@ -34,14 +34,18 @@ pub struct MeshArgs {
     /// (surface, sizing and options; see fixtures/*.ron).
     #[arg(value_name = "INPUT")]
     pub input: PathBuf,
-    /// Output mesh; its extension picks the format (.mesh .msh .vtu .node).
+    /// Output mesh; its extension picks the format (.mesh .msh .vtu .node;
+    /// .node also writes .ele and .face beside it). Without -o nothing is
+    /// written: only the quality table is printed.
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: Option<PathBuf>,
     /// Constant target edge length H (default: the case's sizing, else the
     /// mean length of the surface edges at each surface vertex).
     #[arg(long, value_name = "H", value_parser = positive_f64, conflicts_with = "sizing", allow_hyphen_values = true)]
     pub size: Option<f64>,
-    /// Per-surface-vertex sizes H_B (Medit .sol).
+    /// Per-surface-vertex sizes H_B (Medit .sol): one value > 0 per vertex of
+    /// INPUT, in its vertex order (for an STL, the welded vertices in order of
+    /// first appearance); replaces a case's sizing.
     #[arg(long, value_name = "FILE.sol")]
     pub sizing: Option<PathBuf>,
     /// Stop after this stage.

@@ -471,6 +471,15 @@ pub fn run(args: &MeshArgs) -> Result<(), CliError> {
     check_destinations(args.output.as_deref(), args.stats_json.as_deref())?;
     with_threads(args.threads, || {
         let (input, config) = load(args)?;
+        let loose = loose_vertices(&input);
+        if loose > 0 && !args.quiet {
+            eprintln!(
+                "cvdt: warning: {}: {loose} of {} vertices are on no triangle (a volume mesh?); cvdt \
+                 keeps them as interior points, so the mesh inside follows them, not only the size",
+                args.input.display(),
+                input.points.len()
+            );
+        }
         let is_case = args
             .input
             .extension()
@@ -483,6 +492,18 @@ pub fn run(args: &MeshArgs) -> Result<(), CliError> {
         print!("{}", table(&outcome, None));
         Ok(())
     })
+}
+
+/// How many input points no triangle uses: a volume mesh's interior
+/// vertices, or stray points of an OBJ or OFF file.
+fn loose_vertices(input: &Input) -> usize {
+    let mut used = vec![false; input.points.len()];
+    for &v in input.triangles.iter().flatten() {
+        if let Some(u) = used.get_mut(v as usize) {
+            *u = true;
+        }
+    }
+    used.iter().filter(|&&u| !u).count()
 }
 
 /// Run `f` in a rayon pool of `threads` threads (default: all cores).

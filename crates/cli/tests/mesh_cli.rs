@@ -310,3 +310,31 @@ fn non_positive_sizes_name_the_sol_file_and_line() {
         assert!(!out.exists());
     }
 }
+
+/// Vertices on no triangle (a volume mesh given as the surface, stray OBJ
+/// points) are kept as interior points, so `--size` no longer decides the
+/// interior: say so on stderr instead of silently (not with --quiet).
+#[test]
+fn vertices_on_no_triangle_are_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let cube = dir.path().join("loose.mesh");
+    std::fs::write(
+        &cube,
+        CUBE.replace("Vertices\n8\n", "Vertices\n9\n")
+            .replace("0 1 1 0\n", "0 1 1 0\n0.5 0.5 0.5 0\n"),
+    )
+    .unwrap();
+    let o = cvdt(&["mesh", s(&cube), "--size", "0.5"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains(&format!("{}: 1 of 9 vertices are on no triangle", cube.display())),
+        "{err}"
+    );
+    let o = cvdt(&["mesh", s(&cube), "--size", "0.5", "--quiet"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty(), "{}", stderr(&o));
+    let (plain, _) = write_cubes(dir.path());
+    let o = cvdt(&["mesh", s(&plain), "--size", "0.5"]);
+    assert!(!stderr(&o).contains("on no triangle"), "{}", stderr(&o));
+}

@@ -2,9 +2,11 @@
 //! renamed over the destination only when every byte was written and flushed. A failed write
 //! removes the temporary file, so a failed run leaves nothing behind.
 //!
-//! A destination that exists and is not a regular file (`/dev/null`, `/dev/stdout`, a FIFO)
-//! is never replaced: the staged bytes are copied into it on commit instead. Renaming over
-//! `/dev/null` as root would turn the device into a plain file for every other program.
+//! A destination that exists and is not a regular file (`/dev/null`, a FIFO), or is a symbolic
+//! link (`/dev/stdout`, a link the user made), is never replaced: the staged bytes are copied
+//! into it (through the link) on commit instead. Renaming over `/dev/null` as root would turn
+//! the device into a plain file for every other program, and renaming over `/dev/stdout` when
+//! stdout is a file replaced the link itself with a plain file.
 
 use std::fs::{File, OpenOptions};
 use std::io::{self, BufWriter, Write};
@@ -31,13 +33,19 @@ impl Staged {
     }
 
     /// Moves the temporary file onto its destination: a rename, or for a destination that
-    /// exists and is not a regular file (a device or a FIFO), a copy into it.
+    /// exists and is not a regular file (a device or a FIFO) or is a symbolic link, a copy
+    /// into it (the link is kept and its target written).
     pub fn commit(mut self) -> Result<()> {
+        let link = std::fs::symlink_metadata(&self.dest).is_ok_and(|m| m.file_type().is_symlink());
         let special = std::fs::metadata(&self.dest).is_ok_and(|m| !m.file_type().is_file() && !m.is_dir());
-        if special {
+        if special || link {
             let copy = || -> io::Result<()> {
                 let mut src = File::open(&self.tmp)?;
-                let mut dst = OpenOptions::new().write(true).truncate(true).open(&self.dest)?;
+                let mut dst = OpenOptions::new()
+                    .write(true)
+                    .truncate(true)
+                    .create(link)
+                    .open(&self.dest)?;
                 io::copy(&mut src, &mut dst)?;
                 dst.flush()
             };
@@ -219,6 +227,32 @@ mod tests {
         write_atomic(null, |w| w.write_all(b"discarded")).unwrap();
         assert!(std::fs::metadata(null).unwrap().file_type().is_char_device());
         assert!(std::fs::read(null).unwrap().is_empty());
+    }
+
+    /// A symbolic link as destination is written through, never replaced: `--stats-json
+    /// /dev/stdout` with stdout redirected to a file used to replace the `/dev/stdout` link
+    /// with a plain file (for every program on the machine, as root).
+    #[test]
+    #[cfg(unix)]
+    fn symlink_destination_is_written_through() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("target.json");
+        std::fs::write(&target, "old, and longer than the new bytes").unwrap();
+        let link = dir.path().join("link.json");
+        std::os::unix::fs::symlink(&target, &link).unwrap();
+        write_atomic(&link, |w| w.write_all(b"new")).unwrap();
+        assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "new");
+        // A dangling link: its target is created.
+        std::fs::remove_file(&target).unwrap();
+        write_atomic(&link, |w| w.write_all(b"again")).unwrap();
+        assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "again");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            2,
+            "no temporary file left"
+        );
     }
 
     #[test]

@@ -259,6 +259,20 @@ struct Source<'a> {
     surface: Option<PathBuf>,
 }
 
+/// A case that failed to load, as bad input: its own defects already name
+/// the case file; a defect of a file it names says which case named it.
+pub fn case_error(case_path: &Path, e: case::CaseError) -> CliError {
+    match e {
+        case::CaseError::Io(e) => match CliError::from(e) {
+            CliError::BadInput(m) => {
+                CliError::BadInput(format!("{}: a file this case names: {m}", case_path.display()))
+            }
+            other => other,
+        },
+        other => CliError::BadInput(other.to_string()),
+    }
+}
+
 /// Read the input: a `.ron` case, or a surface file; then apply the
 /// command-line overrides.
 fn load(args: &MeshArgs) -> Result<(Input, Config), CliError> {
@@ -268,16 +282,7 @@ fn load(args: &MeshArgs) -> Result<(Input, Config), CliError> {
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
     let (mut input, mut config) = if ext == "ron" {
-        case::load(&args.input).map_err(|e| match e {
-            // A file the case names: say which case named it.
-            case::CaseError::Io(e) => match CliError::from(e) {
-                CliError::BadInput(m) => {
-                    CliError::BadInput(format!("{}: a file this case names: {m}", args.input.display()))
-                }
-                other => other,
-            },
-            other => CliError::BadInput(other.to_string()),
-        })?
+        case::load(&args.input).map_err(|e| case_error(&args.input, e))?
     } else {
         let s = cvdt_io::read_surface(&args.input)?;
         (

@@ -52,7 +52,8 @@ fn sizing(args: &QualityArgs) -> Result<Option<SizingField>, CliError> {
     let Some(path) = &args.case else {
         return Ok(None);
     };
-    let (input, config) = cvdt_pipeline::case::load(path).map_err(|e| CliError::bad_input(path, e))?;
+    let (input, config) =
+        cvdt_pipeline::case::load(path).map_err(|e| crate::cmd_mesh::case_error(path, e))?;
     let field = match config.sizing.as_ref() {
         None => {
             return Err(CliError::bad_input(

@@ -484,3 +484,28 @@ fn node_without_ele_names_the_missing_ele() {
         "{err}"
     );
 }
+
+/// A bad `--case` is named once, as `cvdt mesh` names it ("t.ron: t.ron:
+/// 1:43: ..." before), and a file the case names is said to be one.
+#[test]
+fn bad_case_is_named_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = dir.path().join("m.mesh");
+    std::fs::copy(fixture("paper1_cube_gmsh_volume.mesh"), &mesh).unwrap();
+    let typo = dir.path().join("typo.ron");
+    std::fs::write(&typo, "Case(surface: \"s.mesh\", config: (sizng: None))").unwrap();
+    let missing = dir.path().join("missing.ron");
+    std::fs::write(&missing, "Case(surface: \"nope.mesh\")").unwrap();
+    for (case, what) in [(&typo, "sizng"), (&missing, "a file this case names")] {
+        let o = cvdt(&[
+            "quality",
+            mesh.to_str().unwrap(),
+            "--case",
+            case.to_str().unwrap(),
+        ]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert_eq!(err.matches(case.to_str().unwrap()).count(), 1, "{err}");
+        assert!(err.contains(what), "{err}");
+    }
+}

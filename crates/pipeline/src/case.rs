@@ -84,7 +84,14 @@ pub fn template(surface: &Path) -> String {
 pub fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
     ron::from_str(text).map_err(|e| CaseError::Parse {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        // "line L, column C: ..." like the mesh readers' "line L: ...", where RON
+        // says "L:C: ..."; and the space RON leaves out in "`sizng`in `Config`".
+        message: format!(
+            "line {}, column {}: {}",
+            e.position.line,
+            e.position.col,
+            e.code.to_string().replace("`in `", "` in `")
+        ),
     })
 }
 
@@ -129,6 +136,19 @@ pub fn load(path: &Path) -> Result<(Input, Config), CaseError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A typo in an option names its line and column, the option, and the
+    /// options there are.
+    #[test]
+    fn typo_names_line_column_and_the_options() {
+        let text = "Case(\n  surface: \"s.mesh\",\n  config: (sizng: None),\n)";
+        let msg = parse(text, Path::new("t.ron")).unwrap_err().to_string();
+        assert!(msg.starts_with("t.ron: line 3, column "), "{msg}");
+        assert!(
+            msg.contains("`sizng` in `Config`") && msg.contains("`sizing`"),
+            "{msg}"
+        );
+    }
 
     /// A folder named like a case is refused as a folder (the OS said "Is a directory").
     #[test]

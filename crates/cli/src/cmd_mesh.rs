@@ -30,8 +30,9 @@ pub enum Until {
 /// Arguments of `cvdt mesh`.
 #[derive(Debug, Clone, Args)]
 pub struct MeshArgs {
-    /// Closed surface (.stl .obj .off .mesh .msh, TetGen .poly .smesh), or a .ron case file
-    /// (surface, sizing and options; see fixtures/*.ron).
+    /// Closed surface (.stl .obj .off .mesh, .msh in Gmsh 4.1 ASCII, TetGen .poly .smesh), or a
+    /// .ron case file (surface, sizing and options; see fixtures/*.ron, or start one with `cvdt
+    /// config`).
     #[arg(value_name = "INPUT")]
     pub input: PathBuf,
     /// Output mesh; its extension picks the format (.mesh .msh .vtu .node;
@@ -153,10 +154,16 @@ pub fn check_outputs(output: Option<&Path>, stats_json: Option<&Path>) -> Result
                 out.display()
             )));
         }
-        if stats_json == Some(out) {
+        // A .node output also writes its .ele and .face.
+        let mut written = vec![out.to_path_buf()];
+        if ext == "node" {
+            written.extend(["ele", "face"].map(|e| out.with_extension(e)));
+        }
+        if let Some(same) = stats_json.and_then(|st| written.iter().find(|w| w.as_path() == st)) {
             return Err(CliError::Usage(format!(
-                "-o and --stats-json both name {}",
-                out.display()
+                "-o {} and --stats-json both write {}",
+                out.display(),
+                same.display()
             )));
         }
     }
@@ -583,7 +590,13 @@ mod tests {
         assert!(check_outputs(p("out.vtu"), p("stats.json")).is_ok());
         assert!(check_outputs(None, p("stats.json")).is_ok());
         assert!(check_outputs(p("OUT.MESH"), None).is_ok());
-        for (out, stats) in [(p("out.txt"), None), (p("out"), None), (p("a.mesh"), p("a.mesh"))] {
+        for (out, stats) in [
+            (p("out.txt"), None),
+            (p("out"), None),
+            (p("a.mesh"), p("a.mesh")),
+            (p("a.node"), p("a.ele")),
+            (p("a.NODE"), p("a.face")),
+        ] {
             let e = check_outputs(out, stats).unwrap_err();
             assert_eq!(e.exit_status(), crate::error::EXIT_USAGE, "{e}");
         }

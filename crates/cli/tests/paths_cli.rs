@@ -234,3 +234,34 @@ fn short_quiet() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(stderr(&o).is_empty(), "{}", stderr(&o));
 }
+
+/// `--stats-json /dev/stdout` with stdout redirected to a file: the JSON
+/// used to be written from the file's start and then overwritten by the
+/// table (and, before that, the `/dev/stdout` link itself was replaced by a
+/// plain file). Now both arrive, the JSON first, and the link stays.
+#[test]
+#[cfg(target_os = "linux")]
+fn stats_json_to_redirected_stdout_keeps_both() {
+    let stdout_link = Path::new("/dev/stdout");
+    if !std::fs::symlink_metadata(stdout_link).is_ok_and(|m| m.file_type().is_symlink()) {
+        return; // no /dev/stdout link here: nothing to test against
+    }
+    let (_keep, d) = inputs();
+    let captured = d.join("captured.txt");
+    let o = Command::new(env!("CARGO_BIN_EXE_cvdt"))
+        .args(["mesh", s(&d.join("cube.mesh")), "--size", "0.5", "-q"])
+        .args(["--stats-json", "/dev/stdout"])
+        .stdout(std::fs::File::create(&captured).unwrap())
+        .output()
+        .expect("run cvdt");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(std::fs::symlink_metadata(stdout_link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    let text = std::fs::read_to_string(&captured).unwrap();
+    let json_end = text.find("\n}").expect("the JSON object") + 2;
+    let json: serde_json::Value = serde_json::from_str(&text[..json_end]).expect("JSON first");
+    assert!(json.get("ccvdt_local").is_some(), "{json}");
+    assert!(text[json_end..].contains("Elements number"), "{text}");
+}

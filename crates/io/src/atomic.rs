@@ -36,6 +36,21 @@ impl Staged {
     /// exists and is not a regular file (a device or a FIFO) or is a symbolic link, a copy
     /// into it (the link is kept and its target written).
     pub fn commit(mut self) -> Result<()> {
+        if is_stdout(&self.dest) {
+            // `/dev/stdout` (or any name of the file stdout writes to): through the process's
+            // own stdout, so the bytes keep their place among what it prints. Opened anew, a
+            // redirected stdout's file would be written from offset 0 and then overwritten.
+            let copy = || -> io::Result<()> {
+                let bytes = std::fs::read(&self.tmp)?;
+                let mut out = io::stdout().lock();
+                out.write_all(&bytes)?;
+                out.flush()
+            };
+            copy().map_err(io_err(&self.dest))?;
+            let _ = std::fs::remove_file(&self.tmp);
+            self.done = true;
+            return Ok(());
+        }
         let link = std::fs::symlink_metadata(&self.dest).is_ok_and(|m| m.file_type().is_symlink());
         let special = std::fs::metadata(&self.dest).is_ok_and(|m| !m.file_type().is_file() && !m.is_dir());
         if special || link {
@@ -57,6 +72,21 @@ impl Staged {
         self.done = true;
         Ok(())
     }
+}
+
+/// Whether `dest` is the file this process's stdout writes to (same device and inode).
+#[cfg(unix)]
+fn is_stdout(dest: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::metadata(dest), std::fs::metadata("/proc/self/fd/1")) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
+    }
+}
+
+#[cfg(not(unix))]
+fn is_stdout(_dest: &Path) -> bool {
+    false
 }
 
 impl Drop for Staged {

@@ -338,3 +338,66 @@ fn vertices_on_no_triangle_are_warned_about() {
     let o = cvdt(&["mesh", s(&plain), "--size", "0.5"]);
     assert!(!stderr(&o).contains("on no triangle"), "{}", stderr(&o));
 }
+
+/// Two nested unit-ish cubes as one ASCII STL (the inner one an inclusion).
+fn nested_cubes_stl() -> String {
+    let tris = [
+        [1, 3, 2],
+        [1, 4, 3],
+        [5, 6, 7],
+        [5, 7, 8],
+        [1, 2, 6],
+        [1, 6, 5],
+        [2, 3, 7],
+        [2, 7, 6],
+        [3, 4, 8],
+        [3, 8, 7],
+        [4, 1, 5],
+        [4, 5, 8],
+    ];
+    let corner = |v: usize| {
+        [
+            (v == 2 || v == 3 || v == 6 || v == 7),
+            (v == 3 || v == 4 || v == 7 || v == 8),
+            v >= 5,
+        ]
+    };
+    let mut text = String::from("solid nested\n");
+    for (origin, side) in [(0.0, 1.0), (0.25, 0.5)] {
+        for t in tris {
+            text.push_str(" facet normal 0 0 0\n  outer loop\n");
+            for v in t {
+                let c = corner(v).map(|b| origin + if b { side } else { 0.0 });
+                text.push_str(&format!("   vertex {} {} {}\n", c[0], c[1], c[2]));
+            }
+            text.push_str("  endloop\n endfacet\n");
+        }
+    }
+    text.push_str("endsolid nested\n");
+    text
+}
+
+/// `--lloyd-iters 0` keeps the initial mesh as the CCVDT stage; when the
+/// initial mesh holds accepted non-Delaunay stars (here 25, next to the
+/// inclusion) the CCVDT check used to demand strict Delaunay and fail as an
+/// internal error (exit 3).
+#[test]
+fn zero_lloyd_iterations_keep_the_initial_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let stl = dir.path().join("nested.stl");
+    std::fs::write(&stl, nested_cubes_stl()).unwrap();
+    let out = dir.path().join("out.mesh");
+    let o = cvdt(&[
+        "mesh",
+        s(&stl),
+        "--size",
+        "0.1",
+        "--lloyd-iters",
+        "0",
+        "--quiet",
+        "-o",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(out.exists());
+}

@@ -635,7 +635,9 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             }),
         };
         let out = cvdt_cvt::lloyd(lloyd_boundary, &initial.mesh, &sizing, &cfg, &mut cb)?;
-        let non_delaunay = out.records.last().map_or(0, |r| r.non_delaunay_stars);
+        // Without a single iteration (`max_iters: 0`) the mesh is the initial
+        // one, with the non-Delaunay stars refinement accepted in it.
+        let non_delaunay = out.records.last().map_or(non_delaunay, |r| r.non_delaunay_stars);
         verify("ccvdt", &out.mesh, config.verify, non_delaunay)?;
         let mut stats = stage_stats(&out.mesh, &sizing);
         if non_delaunay > 0 {

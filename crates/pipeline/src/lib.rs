@@ -669,6 +669,19 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         let projected: usize = out.records.iter().map(|r| r.projected).sum();
         stats.set_extra("lloyd_projected", projected as f64);
         stats.set_extra("lloyd_dropped", out.dropped.total() as f64);
+        // By cause, when any: centre outside its region, near the boundary
+        // next to a fixed or a movable vertex, refused by the rebuild.
+        let d = &out.dropped;
+        for (key, n) in [
+            ("lloyd_dropped_outside", d.outside),
+            ("lloyd_dropped_near_fixed", d.near_fixed),
+            ("lloyd_dropped_near_movable", d.near_movable),
+            ("lloyd_dropped_rejected", d.rejected),
+        ] {
+            if n > 0 {
+                stats.set_extra(key, n as f64);
+            }
+        }
         if config.lloyd.lbfgs_memory > 0 {
             let count = |f: fn(&cvdt_cvt::IterationRecord) -> bool| {
                 out.records.iter().filter(|r| f(r)).count() as f64

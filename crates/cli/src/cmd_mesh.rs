@@ -413,6 +413,25 @@ fn mesh(source: &Source<'_>, input: &Input, config: &Config, args: &MeshArgs) ->
              cvdt keeps the input surface as it is, so elements at the boundary follow the surface, not the size"
         );
     }
+    // Generators the Lloyd rebuild could not insert (next to constrained
+    // faces much larger than H, whose huge circumspheres block the
+    // cavities) are lost for good: say so when they are many.
+    if let Some((_, ccvdt)) = outcome.stages.iter().find(|(k, _)| *k == "ccvdt") {
+        let refused = ccvdt
+            .stats
+            .extra()
+            .get("lloyd_dropped_rejected")
+            .copied()
+            .unwrap_or(0.0);
+        let before = outcome.initial.stats.vertices() as f64;
+        if refused > 0.05 * before && !args.quiet {
+            eprintln!(
+                "cvdt: warning: Lloyd's iteration lost {refused:.0} of {before:.0} vertices that the constrained \
+                 rebuild could not insert, next to surface triangles much larger than the size; a surface mesh \
+                 with edges near the size avoids this"
+            );
+        }
+    }
     let mut json = serde_json::Map::new();
     json.insert(
         "initial".into(),

@@ -401,3 +401,43 @@ fn zero_lloyd_iterations_keep_the_initial_mesh() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(out.exists());
 }
+
+/// Generators the Lloyd rebuild cannot insert next to surface triangles
+/// much larger than H are lost; the CLI warns when they are more than 5% of
+/// the initial vertices (here about 1100 of 1350: the inner cube has 12
+/// triangles at H = 0.1), and not on a surface that follows the size.
+#[test]
+fn lost_generators_next_to_coarse_faces_are_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let stl = dir.path().join("nested.stl");
+    std::fs::write(&stl, nested_cubes_stl()).unwrap();
+    let json = dir.path().join("stats.json");
+    let o = cvdt(&[
+        "mesh",
+        s(&stl),
+        "--size",
+        "0.1",
+        "--until",
+        "ccvdt",
+        "--stats-json",
+        s(&json),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let refused = stats["ccvdt"]["lloyd_dropped_rejected"].as_f64().unwrap();
+    let before = stats["initial"]["vertices"].as_f64().unwrap();
+    assert!(refused > 0.05 * before, "{refused} of {before}");
+    let err = stderr(&o);
+    assert!(
+        err.contains(&format!("lost {refused:.0} of {before:.0} vertices")),
+        "{err}"
+    );
+    // The same case with --quiet says nothing.
+    let q = cvdt(&["mesh", s(&stl), "--size", "0.1", "--until", "ccvdt", "--quiet"]);
+    assert!(!stderr(&q).contains("could not insert"));
+    // A surface whose edges follow the size loses none.
+    let torus = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/torus.mesh");
+    let t = cvdt(&["mesh", s(&torus), "--size", "0.15", "--until", "ccvdt"]);
+    assert_eq!(t.status.code(), Some(0), "{}", stderr(&t));
+    assert!(!stderr(&t).contains("could not insert"), "{}", stderr(&t));
+}

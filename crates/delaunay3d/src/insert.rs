@@ -105,9 +105,28 @@ pub fn locate(mesh: &TetMesh, p: DVec3, hint: TetId) -> Location {
 /// The filtered determinant decides almost every test; the exact,
 /// symbolically perturbed predicate runs only when the filter abstains, so
 /// the answer is always the exact one.
-#[inline]
+#[inline(always)]
 pub(crate) fn conflict(mesh: &TetMesh, keys: &[u32], t: TetId, p: &P3, index: u64) -> bool {
     let v = mesh.tet(t);
+    let pts = mesh.points();
+    // One comparison for all four vertices (the vertex at infinity is
+    // u32::MAX, beyond every point), which also lets the compiler drop the
+    // four bounds checks of the common case: a finite tetrahedron.
+    let top = v[0].0.max(v[1].0).max(v[2].0).max(v[3].0) as usize;
+    if top < pts.len() {
+        let q = |w: VertId| -> &P3 { pts[w.idx()].as_ref() };
+        if let Some(s) = insphere_filter(q(v[0]), q(v[1]), q(v[2]), q(v[3]), p) {
+            return s == Sign::Positive;
+        }
+    }
+    conflict_slow(mesh, keys, v, p, index)
+}
+
+/// [`conflict`] where the filter abstains or the tetrahedron is a hull one:
+/// out of line, so that the common path stays small.
+#[cold]
+#[inline(never)]
+fn conflict_slow(mesh: &TetMesh, keys: &[u32], v: [VertId; 4], p: &P3, index: u64) -> bool {
     let pts = mesh.points();
     let q = |w: VertId| -> &P3 { pts[w.idx()].as_ref() };
     let key = |w: VertId| -> u64 {
@@ -119,21 +138,10 @@ pub(crate) fn conflict(mesh: &TetMesh, keys: &[u32], t: TetId, p: &P3, index: u6
     };
     let ix = |w: VertId| Indexed::new(q(w), key(w));
     let e = Indexed::new(p, index);
-    // One comparison for all four vertices (the vertex at infinity is
-    // u32::MAX, beyond every point), which also lets the compiler drop the
-    // four bounds checks of the common case: a finite tetrahedron.
-    let top = v[0].0.max(v[1].0).max(v[2].0).max(v[3].0) as usize;
-    if top < pts.len() {
-        return match insphere_filter(q(v[0]), q(v[1]), q(v[2]), q(v[3]), p) {
-            Some(s) => s == Sign::Positive,
-            None => insphere_sos(ix(v[0]), ix(v[1]), ix(v[2]), ix(v[3]), e) == Sign::Positive,
-        };
-    }
+    let Some(k) = v.iter().position(|w| w.is_infinite()) else {
+        return insphere_sos(ix(v[0]), ix(v[1]), ix(v[2]), ix(v[3]), e) == Sign::Positive;
+    };
     // A hull tetrahedron: its finite face against p.
-    let k = v
-        .iter()
-        .position(|w| w.is_infinite())
-        .expect("a live tetrahedron holds finite points or infinity");
     let f = FACE_VERTS[k];
     let s = match orient3d_filter(q(v[f[0]]), q(v[f[1]]), q(v[f[2]]), p) {
         Some(s) => s,

@@ -46,7 +46,11 @@ pub struct AngleConfig {
     /// How much a move or flip may lower the mean Q of the tetrahedra it
     /// changes. Default 0. For a move that bounds the domain's mean too
     /// (the star keeps its size); a 2-3 flip adds a tetrahedron, so the
-    /// domain's mean can fall even at 0.
+    /// domain's mean can fall even at 0. Measured with 0.005 (`cvdt mesh
+    /// fixtures/NAME.ron`; tetrahedra out of bounds after / mean Q, the
+    /// default's in brackets): shell 0 / 0.776 (2 / 0.776), paper2 40 /
+    /// 0.717 (45 / 0.717), paper3 531 / 0.630 (591 / 0.634), paper1 and
+    /// torus 0 either way: a little mean Q buys the last few angles.
     pub mean_q_loss: f64,
     /// A move or flip may lower the worst Q of the tetrahedra it changes,
     /// but never below this nor below their old worst Q. Default 0.3: with

@@ -233,8 +233,9 @@ pub fn improve_angles(mesh: &mut TetMesh, cfg: &AngleConfig) -> AngleReport {
     let mut star = Vec::new();
     // A vertex whose search found nothing is not searched again, though
     // its star changes when a neighbour moves or a flip passes, which
-    // rarely unlocks it (measured on paper3_inclusions: same result, a
-    // third of the time).
+    // rarely unlocks it (paper3_inclusions, before the early exit of
+    // `star_score`: 592 -> 594 tetrahedra left out of bounds, 437 -> 412
+    // moves, wall time within the VM's noise).
     let mut stuck = vec![false; mesh.num_points()];
     for round in 0..cfg.rounds {
         if out.is_empty() {

@@ -3,28 +3,15 @@
 //! file, and nothing written (DESIGN.md's command-line contract).
 
 use std::path::Path;
-use std::process::{Command, Output};
+
+mod common;
+use common::*;
 
 /// A unit cube as a Medit surface: 8 vertices, 12 outward triangles.
 const CUBE: &str = "MeshVersionFormatted 2\nDimension 3\nVertices\n8\n\
 0 0 0 0\n1 0 0 0\n1 1 0 0\n0 1 0 0\n0 0 1 0\n1 0 1 0\n1 1 1 0\n0 1 1 0\n\
 Triangles\n12\n1 3 2 1\n1 4 3 1\n5 6 7 1\n5 7 8 1\n1 2 6 1\n1 6 5 1\n\
 2 3 7 1\n2 7 6 1\n3 4 8 1\n3 8 7 1\n4 1 5 1\n4 5 8 1\nEnd\n";
-
-fn cvdt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cvdt"))
-        .args(args)
-        .output()
-        .expect("run cvdt")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 /// The cube in `dir`, plus the same cube with its last triangle removed.
 fn write_cubes(dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
@@ -436,7 +423,7 @@ fn lost_generators_next_to_coarse_faces_are_warned_about() {
     let q = cvdt(&["mesh", s(&stl), "--size", "0.1", "--until", "ccvdt", "--quiet"]);
     assert!(!stderr(&q).contains("could not insert"));
     // A surface whose edges follow the size loses none.
-    let torus = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/torus.mesh");
+    let torus = fixture("torus.mesh");
     let t = cvdt(&["mesh", s(&torus), "--size", "0.15", "--until", "ccvdt"]);
     assert_eq!(t.status.code(), Some(0), "{}", stderr(&t));
     assert!(!stderr(&t).contains("could not insert"), "{}", stderr(&t));

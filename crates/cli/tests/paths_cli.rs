@@ -5,7 +5,10 @@
 //! (DESIGN.md's command-line contract: 1 bad input, 2 usage).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
+
+mod common;
+use common::*;
 
 /// A unit cube as a Medit surface: 8 vertices, 12 outward triangles.
 const CUBE: &str = "MeshVersionFormatted 2\nDimension 3\nVertices\n8\n\
@@ -16,21 +19,6 @@ Triangles\n12\n1 3 2 1\n1 4 3 1\n5 6 7 1\n5 7 8 1\n1 2 6 1\n1 6 5 1\n\
 /// Per-vertex sizes for [`CUBE`].
 const CUBE_SOL: &str = "MeshVersionFormatted 2\nDimension 3\nSolAtVertices\n8\n1 1\n\
 0.3\n0.3\n0.3\n0.3\n0.3\n0.3\n0.3\n0.3\nEnd\n";
-
-fn cvdt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cvdt"))
-        .args(args)
-        .output()
-        .expect("run cvdt")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 /// Every file in `dir` with its bytes, sorted by name.
 fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {

@@ -4,25 +4,11 @@
 //! facet and line.
 
 use std::collections::BTreeMap;
-use std::path::Path;
-use std::process::{Command, Output};
 
 use cvdt_io::VolumeMesh;
 
-fn cvdt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cvdt"))
-        .args(args)
-        .output()
-        .expect("run cvdt")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+mod common;
+use common::*;
 
 /// A unit cube as a `.poly`: 1-based points, six outward quadrilaterals with markers 1..6.
 const CUBE: &str = "# unit cube\n8 3 0 0\n\

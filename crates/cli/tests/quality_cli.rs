@@ -3,27 +3,12 @@
 //! inradius = 3V / total face area), and bad input / usage map to exit
 //! statuses 1 and 2.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
 use glam::DVec3;
 
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures")
-        .join(name)
-}
-
-fn cvdt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cvdt"))
-        .args(args)
-        .output()
-        .expect("run cvdt")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::*;
 
 /// A deliberately tiny Medit reader: whitespace tokens, `#` comments,
 /// only the Vertices and Tetrahedra sections (1-based indices).

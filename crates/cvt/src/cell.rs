@@ -156,16 +156,12 @@ pub(crate) struct Duals {
     rho: OnceLock<DualRho>,
 }
 
-/// Local index of the edge `jk` of a tetrahedron (`j != k`).
-const EDGE: [[usize; 4]; 4] = [[6, 0, 1, 2], [0, 6, 3, 4], [1, 3, 6, 5], [2, 4, 5, 6]];
-
-/// The density at the dual points of one tetrahedron.
+/// The density at the dual points of one tetrahedron (the edge midpoints'
+/// densities are computed per cell, [`CellScratch::mids`]).
 #[derive(Clone, Copy, Debug, Default)]
 struct TetRho {
     cc: f64,
     fcc: [f64; 4],
-    /// At the midpoint of edge [`EDGE`]`[j][k]`.
-    mid: [f64; 6],
 }
 
 /// The density at every vertex and at every tetrahedron's dual points.
@@ -178,7 +174,9 @@ struct DualRho {
 
 /// The density at the dual points of `mesh`, each value depending only on
 /// its point (the sizing walk restarts per tetrahedron and per vertex), so
-/// the result does not depend on the thread count.
+/// the result does not depend on the thread count. A face's circumcentre
+/// is the same point in both its tetrahedra (canonical vertex order), so
+/// its density is evaluated once, by the lower-numbered one, and copied.
 fn dual_rho(mesh: &TetMesh, duals: &Duals, sizing: &SizingField, exponent: f64) -> DualRho {
     let integrand = || Integrand {
         sizing,
@@ -197,7 +195,12 @@ fn dual_rho(mesh: &TetMesh, duals: &Duals, sizing: &SizingField, exponent: f64) 
         .into_par_iter()
         .map(|v| rho(mesh.point(VertId(v as u32)), &mut integrand()))
         .collect();
-    let tets = (0..mesh.num_tet_slots())
+    // Does face `l` of `t` take its density from the neighbour?
+    let copied = |t: TetId, l: usize| {
+        let n = mesh.adj(t, l).tet();
+        n < t && mesh.is_live(n) && !mesh.is_hull(n)
+    };
+    let own: Vec<TetRho> = (0..mesh.num_tet_slots())
         .into_par_iter()
         .map(|t| {
             let t = TetId(t as u32);
@@ -206,13 +209,27 @@ fn dual_rho(mesh: &TetMesh, duals: &Duals, sizing: &SizingField, exponent: f64) 
                 return r;
             }
             let d = &duals.tets[t.idx()];
-            let p = mesh.tet(t).map(|w| mesh.point(w));
             let mut f = integrand();
             r.cc = rho(d.cc, &mut f);
-            r.fcc = d.fcc.map(|c| rho(c, &mut f));
-            for j in 0..4 {
-                for k in j + 1..4 {
-                    r.mid[EDGE[j][k]] = rho(0.5 * (p[j] + p[k]), &mut f);
+            for l in 0..4 {
+                if !copied(t, l) {
+                    r.fcc[l] = rho(d.fcc[l], &mut f);
+                }
+            }
+            r
+        })
+        .collect();
+    let tets = (0..mesh.num_tet_slots())
+        .into_par_iter()
+        .map(|t| {
+            let t = TetId(t as u32);
+            let mut r = own[t.idx()];
+            if mesh.is_live(t) && !mesh.is_hull(t) {
+                for l in 0..4 {
+                    if copied(t, l) {
+                        let n = mesh.adj(t, l);
+                        r.fcc[l] = own[n.tet().idx()].fcc[n.local()];
+                    }
                 }
             }
             r
@@ -222,6 +239,12 @@ fn dual_rho(mesh: &TetMesh, duals: &Duals, sizing: &SizingField, exponent: f64) 
 }
 
 impl Duals {
+    /// Evaluate the density at the dual points now, in parallel (else the
+    /// first cell does it, holding up the cells waiting for it).
+    pub(crate) fn init_rho(&self, mesh: &TetMesh, sizing: &SizingField, exponent: f64) {
+        self.rho.get_or_init(|| dual_rho(mesh, self, sizing, exponent));
+    }
+
     fn star(&self, v: VertId) -> &[TetId] {
         let i = v.idx();
         if i + 1 >= self.star_start.len() {
@@ -267,6 +290,18 @@ pub(crate) fn tet_duals(mesh: &TetMesh) -> Duals {
         star,
         rho: OnceLock::new(),
     }
+}
+
+/// The density at `m`, the midpoint of the cell vertex's edge to `w`,
+/// looked up in `mids` (a cell has a few dozen edges) or evaluated and
+/// added.
+fn mid_rho(mids: &mut Vec<(VertId, f64)>, w: VertId, m: DVec3, f: &mut Integrand<'_>) -> f64 {
+    if let Some(&(_, r)) = mids.iter().find(|e| e.0 == w) {
+        return r;
+    }
+    let r = if m.is_finite() { f.rho(m) } else { f64::NAN };
+    mids.push((w, r));
+    r
 }
 
 /// A sub-tetrahedron with its vertex densities, for clipping.
@@ -321,6 +356,9 @@ pub(crate) struct CellScratch {
     cones: Vec<[DVec3; 3]>,
     /// Boundary faces near one tetrahedron's dual points.
     faces: Vec<u32>,
+    /// The density at the midpoint of each edge of the cell's vertex
+    /// computed so far, by the other end.
+    mids: Vec<(VertId, f64)>,
     /// Sub-tetrahedra clipped against the mesh ([`integrate_clipped`]) so
     /// far, for tests.
     pub(crate) floods: usize,
@@ -350,6 +388,7 @@ pub(crate) fn cell_moments(
     debug_assert_eq!(rho.exponent, exponent);
     let mut acc = Moments::default();
     let mut overflow = false;
+    scratch.mids.clear();
     // The star in increasing tetrahedron id: a fixed summation order.
     scratch.tets.clear();
     scratch.tets.extend_from_slice(duals.star(v));
@@ -428,7 +467,7 @@ pub(crate) fn cell_moments(
             }
             let m = 0.5 * (z + mesh.point(verts[j]));
             let m2 = (m - z).length_squared();
-            let rm = dr.mid[EDGE[i][j]];
+            let rm = mid_rho(&mut scratch.mids, verts[j], m, &mut f);
             for k in 0..4 {
                 if k == i || k == j {
                     continue;
@@ -600,7 +639,7 @@ pub(crate) fn brute_force_cell_moments(
     exponent: f64,
 ) -> Moments {
     let z = mesh.point(v);
-    let f = Integrand {
+    let mut f = Integrand {
         sizing,
         exponent,
         z,
@@ -622,7 +661,7 @@ pub(crate) fn brute_force_cell_moments(
             for k in (0..4).filter(|&k| k != i && k != j) {
                 let l = 6 - i - j - k;
                 let s = [z, m, d.fcc[l], d.cc];
-                let r = [rho.vert[v.idx()], dr.mid[EDGE[i][j]], dr.fcc[l], dr.cc];
+                let r = [rho.vert[v.idx()], f.rho(m), dr.fcc[l], dr.cc];
                 let vol6 = (s[1] - s[0]).cross(s[2] - s[0]).dot(s[3] - s[0]);
                 if vol6 == 0.0 || !vol6.is_finite() {
                     continue;

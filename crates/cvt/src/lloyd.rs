@@ -462,6 +462,7 @@ pub fn lloyd<'a>(
     while iterations < cfg.max_iters {
         let t0 = Instant::now();
         let duals = tet_duals(&mesh);
+        duals.init_rho(&mesh, sizing, cfg.density_exponent);
         let n = mesh.num_points();
         let mut results: Vec<Option<VertexResult>> = {
             let st = state.as_ref();

@@ -83,6 +83,8 @@ pub(crate) struct BoundaryIndex {
     /// Plane of each triangle: equal ids mean exactly coplanar triangles
     /// (the converse may fail, which only costs a slower path).
     plane: Vec<u32>,
+    /// The first triangle of each plane id.
+    plane_rep: Vec<u32>,
     /// A ball around each triangle (centroid, largest vertex distance): a
     /// lower bound of the distance from any point, to skip far triangles.
     balls: Vec<(DVec3, f64)>,
@@ -121,20 +123,27 @@ impl BoundaryIndex {
             }
         }
         let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        let mut area = 0.0;
+        let mut areas = Vec::with_capacity(tris.len());
         for t in &tris {
             for p in t {
                 lo = lo.min(*p);
                 hi = hi.max(*p);
             }
-            area += 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
+            areas.push(0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length());
         }
         if tris.is_empty() {
             lo = DVec3::ZERO;
             hi = DVec3::ONE;
         }
         let ext = (hi - lo).max_element().max(f64::MIN_POSITIVE);
-        let cell = (2.0 * (area / tris.len().max(1) as f64).sqrt()).max(ext / 128.0);
+        // Cells about twice the size of a typical triangle: the median's,
+        // not the mean's, which large triangles dominate where the sizes
+        // vary (paper3_inclusions: the cube's faces against the spheres'
+        // fine triangles; with the mean, a search near a sphere met 38
+        // triangles for every one in its box).
+        areas.sort_unstable_by(f64::total_cmp);
+        let typical = areas.get(areas.len() / 2).copied().unwrap_or(0.0);
+        let cell = (2.0 * typical.sqrt()).max(ext / 128.0);
         let inv_cell = 1.0 / cell;
         let dims = [0, 1, 2].map(|a| (((hi[a] - lo[a]) * inv_cell) as usize + 1).min(129));
         let cell_of = |p: DVec3| -> [usize; 3] {
@@ -164,7 +173,7 @@ impl BoundaryIndex {
             cell_start[c + 1] += cell_start[c];
         }
         let cell_tris = pairs.into_iter().map(|(_, k)| k).collect();
-        let plane = plane_ids(&tris);
+        let (plane, plane_rep) = plane_ids(&tris);
         let tris_boxes = tris
             .iter()
             .map(|t| (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2])))
@@ -182,6 +191,7 @@ impl BoundaryIndex {
             verts,
             sides,
             plane,
+            plane_rep,
             balls,
             lo,
             inv_cell,
@@ -375,9 +385,13 @@ impl BoundaryIndex {
             if tlo.cmpgt(hi).any() || thi.cmplt(lo).any() || !tet_meets_triangle(s, t) {
                 return;
             }
+            // A plane is reported by its first triangle, whatever the order
+            // of the search (so the grid's cell size cannot change results).
             out = match out {
-                Crossing::None => Crossing::Plane(*t, self.plane[k]),
-                Crossing::Plane(p, id) if id == self.plane[k] => Crossing::Plane(p, id),
+                Crossing::None => {
+                    let id = self.plane[k];
+                    Crossing::Plane(self.tris[self.plane_rep[id as usize] as usize], id)
+                }
                 _ => Crossing::Complex,
             };
         });
@@ -478,8 +492,9 @@ pub(crate) enum Crossing {
 
 /// Group exactly coplanar triangles: candidates share a rounded
 /// normalised plane key, and join a group only if all three vertices are
-/// exactly (`orient3d` Zero) on the group's first triangle.
-fn plane_ids(tris: &[[DVec3; 3]]) -> Vec<u32> {
+/// exactly (`orient3d` Zero) on the group's first triangle. Also the
+/// first triangle of each group.
+fn plane_ids(tris: &[[DVec3; 3]]) -> (Vec<u32>, Vec<u32>) {
     use std::collections::HashMap;
     let mut groups: HashMap<[i64; 4], Vec<u32>> = HashMap::new();
     let mut reps: Vec<usize> = Vec::new();
@@ -512,7 +527,8 @@ fn plane_ids(tris: &[[DVec3; 3]]) -> Vec<u32> {
         };
         ids.push(id);
     }
-    ids
+    let reps = reps.into_iter().map(|k| k as u32).collect();
+    (ids, reps)
 }
 
 /// Separating-axis test between a tetrahedron and a triangle (closed sets).

@@ -3,8 +3,10 @@
 //! and region classification.
 
 pub mod recover;
+pub mod refine_surface;
 pub mod regions;
 pub mod surface;
 
 pub use recover::{recover, OnSurface, Recovered, RecoveryError, RecoveryOptions};
+pub use refine_surface::{refine_surface, RefineSurfaceError, RefinedSurface, SurfaceRefineOptions};
 pub use regions::{classify_regions, RegionReport};

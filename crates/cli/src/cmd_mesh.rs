@@ -64,6 +64,11 @@ pub struct MeshArgs {
     /// Keep every surface vertex fixed during Lloyd (no §4.3 projection/merge).
     #[arg(long)]
     pub fixed_boundary: bool,
+    /// Mesh the input surface triangles as they are. By default, edges
+    /// longer than 1.6 H are split and their flat patches retriangulated to
+    /// the size, new vertices on the input triangles (the geometry is kept).
+    #[arg(long)]
+    pub keep_surface: bool,
     /// Lloyd over-relaxation factor in (0, 2): vertices move to z + W (c - z);
     /// default 1.6, 1 is the paper's plain Lloyd.
     #[arg(long, value_name = "W", value_parser = relaxation_f64, allow_hyphen_values = true)]
@@ -343,6 +348,9 @@ fn apply_overrides(args: &MeshArgs, config: &mut Config) {
         config.max_elements = n;
     }
     config.lloyd.fixed_boundary |= args.fixed_boundary;
+    if args.keep_surface {
+        config.surface_refine = None;
+    }
 }
 
 /// Map a pipeline failure to the CLI's error classes: a bad surface or
@@ -409,8 +417,9 @@ fn mesh(source: &Source<'_>, input: &Input, config: &Config, args: &MeshArgs) ->
     let coarse = outcome.surface_coarseness();
     if coarse > 2.0 && !args.quiet {
         eprintln!(
-            "cvdt: warning: the surface edges are on average {coarse:.1} times longer than the sizing field asks; \
-             cvdt keeps the input surface as it is, so elements at the boundary follow the surface, not the size"
+            "cvdt: warning: the surface edges are on average {coarse:.1} times longer than the sizing field asks \
+             and are kept (--keep-surface, or the case's surface_refine: None), so elements at the boundary \
+             follow the surface, not the size"
         );
     }
     // Generators the Lloyd rebuild could not insert (next to constrained
@@ -581,6 +590,7 @@ pub fn run_builtin() -> Result<(), CliError> {
         lloyd_tol: None,
         density_exponent: None,
         fixed_boundary: false,
+        keep_surface: false,
         over_relaxation: None,
         gradation: None,
         lbfgs: None,

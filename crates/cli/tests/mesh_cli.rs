@@ -390,9 +390,11 @@ fn zero_lloyd_iterations_keep_the_initial_mesh() {
 }
 
 /// Generators the Lloyd rebuild cannot insert next to surface triangles
-/// much larger than H are lost; the CLI warns when they are more than 5% of
-/// the initial vertices (here about 1100 of 1350: the inner cube has 12
-/// triangles at H = 0.1), and not on a surface that follows the size.
+/// much larger than H are lost; with `--keep-surface` the CLI warns when
+/// they are more than 5% of the initial vertices (here about 1100 of 1350:
+/// the inner cube has 12 triangles at H = 0.1), and not on a surface that
+/// follows the size. By default the surface is refined to the size and
+/// none is lost.
 #[test]
 fn lost_generators_next_to_coarse_faces_are_warned_about() {
     let dir = tempfile::tempdir().unwrap();
@@ -411,6 +413,25 @@ fn lost_generators_next_to_coarse_faces_are_warned_about() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(stats["ccvdt"]["lloyd_dropped"].as_f64(), Some(0.0), "{stats}");
+    assert!(
+        stats["initial"]["surface_refined_vertices"].as_f64().unwrap() > 500.0,
+        "{stats}"
+    );
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    let o = cvdt(&[
+        "mesh",
+        s(&stl),
+        "--size",
+        "0.1",
+        "--keep-surface",
+        "--until",
+        "ccvdt",
+        "--stats-json",
+        s(&json),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let refused = stats["ccvdt"]["lloyd_dropped_rejected"].as_f64().unwrap();
     let before = stats["initial"]["vertices"].as_f64().unwrap();
     assert!(refused > 0.05 * before, "{refused} of {before}");
@@ -419,8 +440,21 @@ fn lost_generators_next_to_coarse_faces_are_warned_about() {
         err.contains(&format!("lost {refused:.0} of {before:.0} vertices")),
         "{err}"
     );
+    assert!(
+        err.contains("times longer than the sizing field asks and are kept"),
+        "{err}"
+    );
     // The same case with --quiet says nothing.
-    let q = cvdt(&["mesh", s(&stl), "--size", "0.1", "--until", "ccvdt", "--quiet"]);
+    let q = cvdt(&[
+        "mesh",
+        s(&stl),
+        "--size",
+        "0.1",
+        "--keep-surface",
+        "--until",
+        "ccvdt",
+        "--quiet",
+    ]);
     assert!(!stderr(&q).contains("could not insert"));
     // A surface whose edges follow the size loses none.
     let torus = fixture("torus.mesh");

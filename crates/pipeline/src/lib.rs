@@ -22,7 +22,10 @@ pub use output::{boundary_face_refs, to_volume_mesh};
 pub use refine::{refine_interior, RefineConfig, RefineReport};
 
 use cvdt_boundary_recovery::surface::{validate_surface, Surface, SurfaceError, SurfaceOptions};
-use cvdt_boundary_recovery::{classify_regions, recover, OnSurface, RecoveryError, RecoveryOptions};
+use cvdt_boundary_recovery::{
+    classify_regions, recover, refine_surface, OnSurface, RecoveryError, RecoveryOptions, RefineSurfaceError,
+    SurfaceRefineOptions,
+};
 use cvdt_delaunay3d::Delaunay;
 use cvdt_flips::{
     improve_angles, local_baseline, optimise, AngleConfig, FlipConfig, FlipReport, LocalConfig,
@@ -113,6 +116,15 @@ pub struct Config {
     /// and flips that raise the worst of Q and the angles' scores. `None`
     /// skips it. Default `Some` with `[25°, 150°]`.
     pub angles: Option<AngleConfig>,
+    /// Refine the input surface to the sizing field before meshing
+    /// (`cvdt_boundary_recovery::refine_surface`): edges longer than this
+    /// many times `H` are split and their planar patches retriangulated in
+    /// their plane, new vertices on the input triangles (the geometry is
+    /// kept). `None` keeps the surface as it is. Default `Some(1.6)`:
+    /// surfaces meshed at the size asked for (the fixtures' edges are about
+    /// 0.95 H) are untouched; a 12-triangle unit cube at `--size 0.1` gets
+    /// about 1200 surface vertices instead of 8.
+    pub surface_refine: Option<f64>,
 }
 
 impl Default for Config {
@@ -132,6 +144,7 @@ impl Default for Config {
             max_elements: 50_000_000,
             smooth_after_ccvdt: true,
             angles: Some(AngleConfig::default()),
+            surface_refine: Some(SurfaceRefineOptions::default().max_edge),
         }
     }
 }
@@ -195,6 +208,11 @@ impl Config {
             }
             if !nonneg(f.min_gain) {
                 return bad(&format!("{name}.min_gain"), f.min_gain, "finite and >= 0");
+            }
+        }
+        if let Some(m) = self.surface_refine {
+            if !(m.is_finite() && m >= 1.0) {
+                return bad("surface_refine", m, "finite and >= 1");
             }
         }
         if !pos(self.local.relaxation) {
@@ -314,6 +332,9 @@ pub enum Error {
     /// Boundary recovery failed.
     #[error("boundary recovery failed: {0}")]
     Recovery(#[from] RecoveryError),
+    /// Surface refinement to the sizing field failed.
+    #[error("surface refinement: {0}")]
+    SurfaceRefine(#[from] RefineSurfaceError),
     /// The sizing field is invalid (its messages say so).
     #[error("sizing: {0}")]
     Sizing(#[from] SizingError),
@@ -415,9 +436,10 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    /// Mean over the input surface edges of (edge length / H at its
-    /// midpoint). cvdt keeps the input surface as it is (it never remeshes
-    /// it), so a value well above 1 means the boundary elements will be
+    /// Mean over the meshed surface's edges of (edge length / H at its
+    /// midpoint). With [`Config::surface_refine`] no edge is longer than
+    /// its bound (1.6 by default); without, the input surface is kept as it
+    /// is, and a value well above 1 means the boundary elements will be
     /// larger and worse than the sizing field asks.
     pub fn surface_coarseness(&self) -> f64 {
         let pts = self.surface.points();
@@ -508,71 +530,87 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             });
         }
     }
-
+    // Sizes per surface vertex, where the sizing is not in closed form.
+    let closed = match &input.point_sizes {
+        None => config.sizing.as_ref().and_then(SizingSpec::closed_form),
+        Some(_) => None,
+    };
+    let surface_sizes = match (&closed, &input.point_sizes, &config.sizing) {
+        (Some(_), _, _) => None,
+        (None, Some(s), _) => Some(s.clone()),
+        (None, None, Some(SizingSpec::Values(v))) => Some(v.clone()),
+        (None, None, _) => Some(mean_edge_lengths(&input.points, &input.triangles)),
+    };
+    if let Some(s) = &surface_sizes {
+        if s.len() != input.points.len() {
+            return Err(Error::SizeCount {
+                expected: input.points.len(),
+                got: s.len(),
+            });
+        }
+    }
     progress(Progress::Stage("initial"));
     let t0 = Instant::now();
-    let recovery = RecoveryOptions::default();
-    let mut rec = recover(&surface, &recovery)?;
-    classify_regions(&mut rec, &surface);
-    let steiner_points = rec.steiner_edge + rec.steiner_face;
-    let mut face_refs = HashMap::new();
-    for (t, faces) in rec.subfaces.iter().enumerate() {
-        for f in faces {
-            let mut k = *f;
-            k.sort_unstable();
-            face_refs.insert(k, input.tri_refs[t]);
-        }
-    }
-    let boundary = rec.delaunay.mesh().clone();
-    verify("boundary", &boundary, config.verify, 0)?;
-
-    // Sizing: given in closed form, or per-vertex values interpolated over
-    // the boundary tetrahedralization.
-    let sizing = match (
-        &input.point_sizes,
-        config.sizing.as_ref().and_then(SizingSpec::closed_form),
-    ) {
-        (None, Some(field)) => field,
-        (given, _) => {
-            let surface_sizes = match (given, &config.sizing) {
-                (Some(s), _) => s.clone(),
-                (None, Some(SizingSpec::Values(v))) => v.clone(),
-                _ => mean_edge_lengths(&input.points, &input.triangles),
+    let built = build_boundary(input, &surface, closed.clone(), surface_sizes.clone(), config)?;
+    // Surface refinement, once the size is known to be within
+    // `max_elements` (on the input surface, which bounds the same volume).
+    let refined = match config.surface_refine {
+        Some(max_edge) => {
+            let size = |t: usize, p: DVec3| -> f64 {
+                match (&closed, &surface_sizes) {
+                    (Some(f), _) => f.eval(p),
+                    (None, Some(s)) => {
+                        let tri = input.triangles[t];
+                        let c = tri.map(|v| input.points[v as usize]);
+                        let w = barycentric(c, p);
+                        (0..3).map(|k| w[k] * s[tri[k] as usize]).sum()
+                    }
+                    (None, None) => f64::NAN,
+                }
             };
-            if surface_sizes.len() != input.points.len() {
-                return Err(Error::SizeCount {
-                    expected: input.points.len(),
-                    got: surface_sizes.len(),
-                });
-            }
-            let values = steiner_sizes(&boundary, &surface, &rec.edges, &rec.on_surface, &surface_sizes);
-            SizingField::Control(ControlSpace::new(boundary.clone(), values)?)
+            let opts = SurfaceRefineOptions {
+                max_edge,
+                ..SurfaceRefineOptions::default()
+            };
+            refine_surface(&surface, &size, &opts)?
+        }
+        None => None,
+    };
+    let (surface, built, refined_stats) = match refined {
+        None => (surface, built, None),
+        Some(r) => {
+            let sizes = surface_sizes.map(|s| {
+                let mut s2 = s.clone();
+                s2.extend(r.parents.iter().map(|&(t, w)| {
+                    let tri = input.triangles[t as usize];
+                    (0..3).map(|k| w[k] * s[tri[k] as usize]).sum::<f64>()
+                }));
+                s2
+            });
+            let refined_input = Input {
+                points: r.points,
+                triangles: r.triangles,
+                tri_refs: r.tri_refs,
+                point_sizes: None,
+            };
+            let surface = validate_surface(
+                &refined_input.points,
+                &refined_input.triangles,
+                &refined_input.tri_refs,
+                &opts,
+            )?;
+            let added = refined_input.points.len() - input.points.len();
+            let built = build_boundary(&refined_input, &surface, closed, sizes, config)?;
+            (surface, built, Some((r.split_edges, r.patches, added)))
         }
     };
-
-    let sizing = match config.gradation {
-        Some(g) => {
-            let (lo, hi) = input.points.iter().fold(
-                (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-                |(lo, hi), &p| (lo.min(p), hi.max(p)),
-            );
-            SizingField::Graded(Box::new(cvdt_sizing::Graded::new(
-                sizing,
-                g,
-                lo,
-                hi,
-                &input.points,
-            )?))
-        }
-        None => sizing,
-    };
-    let estimated = estimated_elements(&boundary, &sizing);
-    if estimated.is_nan() || estimated > config.max_elements as f64 {
-        return Err(Error::TooLarge {
-            estimated,
-            limit: config.max_elements,
-        });
-    }
+    let recovery = RecoveryOptions::default();
+    let Built {
+        boundary,
+        sizing,
+        face_refs,
+        steiner_points,
+    } = built;
     let mut d = Delaunay::from_mesh(boundary.clone());
     d.set_fully_delaunay(cvdt_delaunay3d::is_fully_delaunay(&boundary));
     d.set_accept_non_delaunay(config.accept_non_delaunay);
@@ -590,6 +628,11 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
     }
     stats.set_seconds(t0.elapsed().as_secs_f64());
     stats.set_extra("steiner_points", steiner_points as f64);
+    if let Some((edges, patches, added)) = refined_stats {
+        stats.set_extra("surface_refined_edges", edges as f64);
+        stats.set_extra("surface_refined_patches", patches as f64);
+        stats.set_extra("surface_refined_vertices", added as f64);
+    }
     stats.set_extra("refine_rounds", report.rounds as f64);
     stats.set_extra("refine_blocked", report.rejected_blocked as f64);
     let initial = StageResult {
@@ -758,6 +801,92 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
     })
 }
 
+/// The recovered boundary tetrahedralization of a validated surface and
+/// the sizing field over it, after the `max_elements` check.
+struct Built {
+    boundary: TetMesh,
+    sizing: SizingField,
+    face_refs: HashMap<[VertId; 3], i32>,
+    steiner_points: usize,
+}
+
+/// Recover `surface` (of `input`), classify its regions, and build the
+/// sizing field: `closed` when given in closed form, else the per-vertex
+/// `surface_sizes` interpolated over the boundary tetrahedralization; then
+/// refuse it when it asks for more than `max_elements` tetrahedra.
+fn build_boundary(
+    input: &Input,
+    surface: &Surface,
+    closed: Option<SizingField>,
+    surface_sizes: Option<Vec<f64>>,
+    config: &Config,
+) -> Result<Built, Error> {
+    let recovery = RecoveryOptions::default();
+    let mut rec = recover(surface, &recovery)?;
+    classify_regions(&mut rec, surface);
+    let steiner_points = rec.steiner_edge + rec.steiner_face;
+    let mut face_refs = HashMap::new();
+    for (t, faces) in rec.subfaces.iter().enumerate() {
+        for f in faces {
+            let mut k = *f;
+            k.sort_unstable();
+            face_refs.insert(k, input.tri_refs[t]);
+        }
+    }
+    let boundary = rec.delaunay.mesh().clone();
+    verify("boundary", &boundary, config.verify, 0)?;
+
+    // Sizing: given in closed form, or per-vertex values interpolated over
+    // the boundary tetrahedralization.
+    let sizing = match (closed, surface_sizes) {
+        (Some(field), _) => field,
+        (None, surface_sizes) => {
+            let surface_sizes = surface_sizes.expect("sizes per vertex where not in closed form");
+            let values = steiner_sizes(&boundary, surface, &rec.edges, &rec.on_surface, &surface_sizes);
+            SizingField::Control(ControlSpace::new(boundary.clone(), values)?)
+        }
+    };
+
+    let sizing = match config.gradation {
+        Some(g) => {
+            let (lo, hi) = input.points.iter().fold(
+                (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                |(lo, hi), &p| (lo.min(p), hi.max(p)),
+            );
+            SizingField::Graded(Box::new(cvdt_sizing::Graded::new(
+                sizing,
+                g,
+                lo,
+                hi,
+                &input.points,
+            )?))
+        }
+        None => sizing,
+    };
+    let estimated = estimated_elements(&boundary, &sizing);
+    if estimated.is_nan() || estimated > config.max_elements as f64 {
+        return Err(Error::TooLarge {
+            estimated,
+            limit: config.max_elements,
+        });
+    }
+    Ok(Built {
+        boundary,
+        sizing,
+        face_refs,
+        steiner_points,
+    })
+}
+
+/// Barycentric coordinates of `p` (on the plane of `c`) in the triangle `c`.
+fn barycentric(c: [DVec3; 3], p: DVec3) -> [f64; 3] {
+    let n = (c[1] - c[0]).cross(c[2] - c[0]);
+    let nn = n.length_squared();
+    let w0 = (c[1] - p).cross(c[2] - p).dot(n) / nn;
+    let w1 = (c[2] - p).cross(c[0] - p).dot(n) / nn;
+    [w0, w1, 1.0 - w0 - w1]
+}
+
 /// Mean length of the surface edges at each point (0 for unused points).
 pub fn mean_edge_lengths(points: &[DVec3], triangles: &[[u32; 3]]) -> Vec<f64> {
     let mut sum = vec![0.0; points.len()];
@@ -822,6 +951,57 @@ pub fn any_domain_tet(mesh: &TetMesh) -> TetId {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A box given as 12 triangles and meshed at H = 0.1: its surface is
+    /// refined to the size (the input triangles exactly tiled: same
+    /// volume), so the elements at the boundary follow H; kept as it is,
+    /// they stretch from 0.1 inside to 1 on the surface.
+    #[test]
+    fn a_coarse_surface_is_refined_to_the_size() {
+        let (points, triangles) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 1);
+        let input = Input {
+            tri_refs: vec![1; triangles.len()],
+            points,
+            triangles,
+            point_sizes: None,
+        };
+        let config = Config {
+            sizing: Some(SizingSpec::Constant(0.1)),
+            ..Config::default()
+        };
+        let refined = run(&input, &config, &mut |_| {}).unwrap();
+        let kept = run(
+            &input,
+            &Config {
+                surface_refine: None,
+                ..config.clone()
+            },
+            &mut |_| {},
+        )
+        .unwrap();
+        let last = |o: &Outcome| o.stages.last().unwrap().1.stats.clone();
+        let (r, k) = (last(&refined), last(&kept));
+        assert!(refined.surface.points().len() > 500);
+        assert_eq!(kept.surface.points().len(), 8);
+        assert!(
+            refined.surface_coarseness() < 1.1,
+            "{}",
+            refined.surface_coarseness()
+        );
+        assert!(kept.surface_coarseness() > 5.0);
+        assert!(r.q_avg() > 0.74 && r.q_min() > 0.25, "{} {}", r.q_avg(), r.q_min());
+        assert!(r.q_avg() > k.q_avg() + 0.05, "{} vs {}", r.q_avg(), k.q_avg());
+        let volume: f64 = refined
+            .stages
+            .last()
+            .unwrap()
+            .1
+            .mesh
+            .domain_tets()
+            .map(|t| refined.stages.last().unwrap().1.mesh.volume(t))
+            .sum();
+        assert!((volume - 1.0).abs() < 1e-12, "{volume}");
+    }
 
     /// A size that would need 1e19 tetrahedra is refused at once.
     #[test]

@@ -1,0 +1,534 @@
+//! Surface refinement to the sizing field, before boundary recovery: a
+//! surface whose triangles are much larger than the size `H` asked for (a
+//! box exported as 12 triangles and meshed at `H = 0.1`) would otherwise
+//! keep them, and every tetrahedron at the boundary would stretch from a
+//! fine interior to a coarse surface.
+//!
+//! The geometry is kept: new vertices lie on the input triangles, so the
+//! refined surface covers exactly the same set (up to the rounding of a
+//! point on a tilted plane; on an axis-aligned plane the constant coordinate
+//! is copied bit for bit, and a point on an axis-aligned edge keeps the two
+//! coordinates the edge holds constant).
+//!
+//! 1. Every input edge gets its length in units of `H` (the integral of
+//!    `1/H` along it, 8-point midpoint rule). An edge longer than
+//!    [`SurfaceRefineOptions::max_edge`] is split into `round(length)`
+//!    pieces of equal length in that unit, the same points for both of its
+//!    triangles.
+//! 2. Each planar patch (connected, exactly coplanar triangles of one
+//!    surface id, [`Surface::tri_planar_patch`]) with a split edge is
+//!    retriangulated in its plane: the 2D constrained Delaunay
+//!    triangulation (spade) of its vertices and the split points, the
+//!    patch's boundary (with its split points) as constraints, refined by
+//!    inserting the circumcentre of every triangle whose circumradius
+//!    exceeds `0.75 H` (an equilateral triangle of side `1.3 H`), worst
+//!    first, while it is at least `0.5 H` from the vertices of the triangle
+//!    it falls in, round after round until none is left. (Measured on a
+//!    12-triangle unit cube at `H` = 0.1 / 0.05, `cvdt mesh cube.stl --size
+//!    H`: with `0.62` the surface edges average 0.84 / 0.83 H and the mean
+//!    Q is 0.766 / 0.786, with `0.76` 0.96 / 0.99 H and 0.773 / 0.790.) Faces outside the patch (and in its holes)
+//!    are told apart by spade's winding-parity flood fill.
+//! 3. Patches without a split edge are kept as they are.
+//!
+//! The input's vertices stay first, in their order; each new vertex records
+//! the input triangle it lies on and its barycentric coordinates there, so
+//! per-vertex data (sizes `H_B`) can be interpolated onto it.
+
+use crate::surface::Surface;
+use glam::{DVec2, DVec3};
+use spade::handles::{FixedFaceHandle, InnerTag};
+use spade::{
+    ConstrainedDelaunayTriangulation, Point2, PositionInTriangulation, RefinementParameters, Triangulation,
+};
+use std::collections::HashSet;
+
+/// Options of [`refine_surface`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceRefineOptions {
+    /// An edge longer than this, in units of `H`, is split. Default 1.6:
+    /// surfaces meshed at the size asked for (edges about `H`) are kept.
+    pub max_edge: f64,
+    /// Upper bound on the number of vertices the refined surface may have
+    /// (a refusal, not a truncation: [`refine_surface`] returns
+    /// [`RefineSurfaceError::TooManyVertices`]). Default 20 million.
+    pub max_vertices: usize,
+}
+
+impl Default for SurfaceRefineOptions {
+    fn default() -> Self {
+        SurfaceRefineOptions {
+            max_edge: 1.6,
+            max_vertices: 20_000_000,
+        }
+    }
+}
+
+/// Why [`refine_surface`] refused.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RefineSurfaceError {
+    /// The size is not finite and positive at a point of the surface.
+    #[error("the size H is {value} at ({}, {}, {}) on surface triangle {triangle}; it must be finite and > 0", point[0], point[1], point[2])]
+    BadSize {
+        /// Input triangle (0-based).
+        triangle: usize,
+        /// The point.
+        point: [f64; 3],
+        /// The size there.
+        value: f64,
+    },
+    /// The refined surface would have more vertices than allowed.
+    #[error("refining the surface to the sizing field needs more than {limit} vertices")]
+    TooManyVertices {
+        /// [`SurfaceRefineOptions::max_vertices`].
+        limit: usize,
+    },
+}
+
+/// A refined surface: the input's points first, then the new ones.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RefinedSurface {
+    /// Points: the input's, then one per new vertex.
+    pub points: Vec<DVec3>,
+    /// Triangles, oriented as the input triangles they tile.
+    pub triangles: Vec<[u32; 3]>,
+    /// Surface id of each triangle (its input triangle's).
+    pub tri_refs: Vec<i32>,
+    /// For each new vertex (`points[input_points + k]`): the input triangle
+    /// it lies on and its barycentric coordinates in it.
+    pub parents: Vec<(u32, [f64; 3])>,
+    /// Input edges split.
+    pub split_edges: usize,
+    /// Planar patches retriangulated.
+    pub patches: usize,
+}
+
+/// Refine `surface` to the size `size(t, p)` (`H` at the point `p` of input
+/// triangle `t`), or `None` when no edge is longer than
+/// [`SurfaceRefineOptions::max_edge`] (the surface is kept as it is).
+pub fn refine_surface(
+    surface: &Surface,
+    size: &dyn Fn(usize, DVec3) -> f64,
+    opts: &SurfaceRefineOptions,
+) -> Result<Option<RefinedSurface>, RefineSurfaceError> {
+    let pts = surface.points();
+    let tris = surface.triangles();
+    let nbrs = surface.neighbours();
+    let patch_of = surface.tri_planar_patch();
+    let h_at = |t: usize, p: DVec3| -> Result<f64, RefineSurfaceError> {
+        let h = size(t, p);
+        if h.is_finite() && h > 0.0 {
+            Ok(h)
+        } else {
+            Err(RefineSurfaceError::BadSize {
+                triangle: t,
+                point: p.to_array(),
+                value: h,
+            })
+        }
+    };
+    // 1. Split points of long edges, keyed by (smaller, larger) vertex.
+    // (Only edges between patches: a patch's inner edges vanish when it is
+    // retriangulated.) The value holds a triangle of the edge.
+    let mut splits: std::collections::HashMap<(u32, u32), (Vec<DVec3>, usize)> =
+        std::collections::HashMap::new();
+    let mut any = false;
+    let mut refine_patch = vec![false; surface.num_planar_patches() as usize];
+    for (t, tri) in tris.iter().enumerate() {
+        for i in 0..3 {
+            let n = nbrs[t][i] as usize;
+            if n < t {
+                continue;
+            }
+            let (u, v) = (tri[i].min(tri[(i + 1) % 3]), tri[i].max(tri[(i + 1) % 3]));
+            let (a, b) = (pts[u as usize], pts[v as usize]);
+            let pieces = metric_pieces(a, b, |p| h_at(t, p))?;
+            let m = pieces.iter().sum::<f64>();
+            if m <= opts.max_edge {
+                continue;
+            }
+            any = true;
+            refine_patch[patch_of[t] as usize] = true;
+            refine_patch[patch_of[n] as usize] = true;
+            if patch_of[t] != patch_of[n] {
+                let k = (m.round() as usize).max(2);
+                splits.insert((u, v), (split_points(a, b, &pieces, k), t));
+            }
+        }
+    }
+    if !any {
+        return Ok(None);
+    }
+    let mut out = RefinedSurface {
+        points: pts.to_vec(),
+        triangles: Vec::new(),
+        tri_refs: Vec::new(),
+        parents: Vec::new(),
+        split_edges: splits.len(),
+        patches: refine_patch.iter().filter(|&&r| r).count(),
+    };
+    // Split points become vertices in a fixed order (sorted edges).
+    let mut edges: Vec<(u32, u32)> = splits.keys().copied().collect();
+    edges.sort_unstable();
+    let mut chain_ids: std::collections::HashMap<(u32, u32), Vec<u32>> = std::collections::HashMap::new();
+    for e in edges {
+        let (u, v) = e;
+        let (points, t) = &splits[&e];
+        let mut ids = vec![u];
+        for &p in points {
+            let t = *t;
+            ids.push(push_point(&mut out, p, t, tris, pts, opts)?);
+        }
+        ids.push(v);
+        chain_ids.insert(e, ids);
+    }
+    // 2. Retriangulate the patches with a split edge, in triangle order.
+    let mut patch_tris: Vec<Vec<usize>> = vec![Vec::new(); refine_patch.len()];
+    for (t, &p) in patch_of.iter().enumerate() {
+        patch_tris[p as usize].push(t);
+    }
+    let mut done = vec![false; refine_patch.len()];
+    for (t, &p) in patch_of.iter().enumerate() {
+        let p = p as usize;
+        if !refine_patch[p] {
+            out.triangles.push(tris[t]);
+            out.tri_refs.push(surface.tri_refs()[t]);
+            continue;
+        }
+        if done[p] {
+            continue;
+        }
+        done[p] = true;
+        retriangulate(surface, &patch_tris[p], &chain_ids, &h_at, opts, &mut out)?;
+    }
+    Ok(Some(out))
+}
+
+/// The length of each eighth of the segment `ab` over `H` at its midpoint.
+fn metric_pieces(
+    a: DVec3,
+    b: DVec3,
+    h: impl Fn(DVec3) -> Result<f64, RefineSurfaceError>,
+) -> Result<[f64; 8], RefineSurfaceError> {
+    let len = a.distance(b) / 8.0;
+    let mut pieces = [0.0; 8];
+    for (k, piece) in pieces.iter_mut().enumerate() {
+        let s = (k as f64 + 0.5) / 8.0;
+        *piece = len / h(a + (b - a) * s)?;
+    }
+    Ok(pieces)
+}
+
+/// `k - 1` points splitting `ab` into pieces of equal metric length
+/// (`pieces`: the metric length of each eighth). Coordinates `a` and `b`
+/// share are copied exactly.
+fn split_points(a: DVec3, b: DVec3, pieces: &[f64; 8], k: usize) -> Vec<DVec3> {
+    let total: f64 = pieces.iter().sum();
+    let mut out = Vec::with_capacity(k - 1);
+    let (mut acc, mut piece) = (0.0, 0);
+    for j in 1..k {
+        let target = total * j as f64 / k as f64;
+        while piece < 7 && acc + pieces[piece] < target {
+            acc += pieces[piece];
+            piece += 1;
+        }
+        let s = ((piece as f64 + (target - acc) / pieces[piece]) / 8.0).clamp(0.0, 1.0);
+        let mut p = a + (b - a) * s;
+        for axis in 0..3 {
+            if a[axis] == b[axis] {
+                p[axis] = a[axis];
+            }
+        }
+        out.push(p);
+    }
+    out
+}
+
+/// Append a new vertex at `p` on input triangle `t`.
+fn push_point(
+    out: &mut RefinedSurface,
+    p: DVec3,
+    t: usize,
+    tris: &[[u32; 3]],
+    pts: &[DVec3],
+    opts: &SurfaceRefineOptions,
+) -> Result<u32, RefineSurfaceError> {
+    if out.points.len() >= opts.max_vertices {
+        return Err(RefineSurfaceError::TooManyVertices {
+            limit: opts.max_vertices,
+        });
+    }
+    let c = tris[t].map(|v| pts[v as usize]);
+    out.parents.push((t as u32, barycentric_3d(c, p)));
+    out.points.push(p);
+    Ok(out.points.len() as u32 - 1)
+}
+
+/// Barycentric coordinates of `p` (on the plane of `c`) in the triangle `c`.
+fn barycentric_3d(c: [DVec3; 3], p: DVec3) -> [f64; 3] {
+    let n = (c[1] - c[0]).cross(c[2] - c[0]);
+    let nn = n.length_squared();
+    let w0 = (c[1] - p).cross(c[2] - p).dot(n) / nn;
+    let w1 = (c[2] - p).cross(c[0] - p).dot(n) / nn;
+    [w0, w1, 1.0 - w0 - w1]
+}
+
+/// The patch's plane in 2D: the coordinates but the one along which the
+/// normal is largest; `fixed` when every point of the patch has that
+/// coordinate exactly (an axis-aligned plane).
+struct Plane {
+    drop: usize,
+    keep: [usize; 2],
+    n: DVec3,
+    d: f64,
+    fixed: Option<f64>,
+}
+
+impl Plane {
+    fn to_2d(&self, p: DVec3) -> DVec2 {
+        DVec2::new(p[self.keep[0]], p[self.keep[1]])
+    }
+
+    fn to_3d(&self, q: DVec2) -> DVec3 {
+        let mut p = DVec3::ZERO;
+        p[self.keep[0]] = q.x;
+        p[self.keep[1]] = q.y;
+        p[self.drop] = match self.fixed {
+            Some(x) => x,
+            None => (self.d - self.n[self.keep[0]] * q.x - self.n[self.keep[1]] * q.y) / self.n[self.drop],
+        };
+        p
+    }
+}
+
+type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
+
+/// The faces of `cdt` outside its closed constraint loops (spade's
+/// winding-parity flood fill).
+fn outer_faces(cdt: &mut Cdt) -> HashSet<FixedFaceHandle<InnerTag>> {
+    let params = RefinementParameters::<f64>::new()
+        .exclude_outer_faces(true)
+        .with_max_additional_vertices(0);
+    cdt.refine(params).excluded_faces.into_iter().collect()
+}
+
+/// Retriangulate the planar patch made of the input triangles `tris_p`.
+fn retriangulate(
+    surface: &Surface,
+    tris_p: &[usize],
+    chains: &std::collections::HashMap<(u32, u32), Vec<u32>>,
+    h_at: &dyn Fn(usize, DVec3) -> Result<f64, RefineSurfaceError>,
+    opts: &SurfaceRefineOptions,
+    out: &mut RefinedSurface,
+) -> Result<(), RefineSurfaceError> {
+    let tris = surface.triangles();
+    let nbrs = surface.neighbours();
+    let patch_of = surface.tri_planar_patch();
+    let pts = surface.points();
+    let this = patch_of[tris_p[0]];
+    let t0 = tris_p[0];
+    let c0 = tris[t0].map(|v| pts[v as usize]);
+    let n = (c0[1] - c0[0]).cross(c0[2] - c0[0]);
+    let drop = (0..3)
+        .max_by(|&a, &b| n[a].abs().total_cmp(&n[b].abs()))
+        .expect("three axes");
+    let keep = [(drop + 1) % 3, (drop + 2) % 3];
+    let first = c0[0][drop];
+    let fixed = tris_p
+        .iter()
+        .all(|&t| tris[t].iter().all(|&v| pts[v as usize][drop] == first))
+        .then_some(first);
+    let plane = Plane {
+        drop,
+        keep,
+        n,
+        d: n.dot(c0[0]),
+        fixed,
+    };
+    // Orientation of the input triangles in the 2D frame.
+    let o = {
+        let [a, b, c] = c0.map(|p| plane.to_2d(p));
+        (b - a).perp_dot(c - a) > 0.0
+    };
+    // Vertices: the patch's input vertices, then the split points of its
+    // boundary edges; `ids[spade index]` is the output vertex.
+    let mut cdt = Cdt::new();
+    let mut ids: Vec<u32> = Vec::new();
+    let mut handle = std::collections::HashMap::new();
+    let mut add = |cdt: &mut Cdt, ids: &mut Vec<u32>, v: u32, p: DVec3| {
+        if let Some(&h) = handle.get(&v) {
+            return h;
+        }
+        let q = plane.to_2d(p);
+        let h = cdt
+            .insert(Point2::new(q.x, q.y))
+            .expect("finite surface coordinates");
+        if h.index() >= ids.len() {
+            ids.resize(h.index() + 1, u32::MAX);
+        }
+        ids[h.index()] = v;
+        handle.insert(v, h);
+        h
+    };
+    let mut boundary = Vec::new();
+    for &t in tris_p {
+        for i in 0..3 {
+            let (a, b) = (tris[t][i], tris[t][(i + 1) % 3]);
+            let nb = nbrs[t][i] as usize;
+            for v in [a, b] {
+                add(&mut cdt, &mut ids, v, pts[v as usize]);
+            }
+            if patch_of[nb] == this {
+                continue;
+            }
+            let key = (a.min(b), a.max(b));
+            let chain = chains.get(&key).cloned().unwrap_or_else(|| vec![key.0, key.1]);
+            boundary.push(chain);
+        }
+    }
+    boundary.sort();
+    for chain in &boundary {
+        let hs: Vec<_> = chain
+            .iter()
+            .map(|&v| add(&mut cdt, &mut ids, v, out.points[v as usize]))
+            .collect();
+        for w in hs.windows(2) {
+            cdt.add_constraint(w[0], w[1]);
+        }
+    }
+    // Refinement rounds.
+    let size2d = |q: DVec2| -> Result<f64, RefineSurfaceError> {
+        let p = plane.to_3d(q);
+        h_at(parent_of(surface, tris_p, &plane, q), p)
+    };
+    // Each round inserts at least one vertex at least `0.5 H` from the
+    // vertices of the triangle it falls in; the cap is a safeguard.
+    for _round in 0..500 {
+        let outer = outer_faces(&mut cdt);
+        // (circumradius / H, [circumcentre, centroid, midpoint of the
+        // longest edge]) of the faces to split.
+        let mut cands: Vec<(f64, [DVec2; 3])> = Vec::new();
+        for f in cdt.inner_faces() {
+            if outer.contains(&f.fix()) {
+                continue;
+            }
+            let ps = f.positions().map(|p| DVec2::new(p.x, p.y));
+            let (cc, r2) = {
+                let c = f.circumcenter();
+                let c = DVec2::new(c.x, c.y);
+                (c, (c - ps[0]).length_squared())
+            };
+            let centroid = (ps[0] + ps[1] + ps[2]) / 3.0;
+            let h = size2d(centroid)?;
+            let ratio = r2.sqrt() / h;
+            if ratio > 0.75 && cc.is_finite() {
+                let longest = (0..3)
+                    .max_by(|&a, &b| {
+                        let la = ps[a].distance_squared(ps[(a + 1) % 3]);
+                        let lb = ps[b].distance_squared(ps[(b + 1) % 3]);
+                        la.total_cmp(&lb)
+                    })
+                    .expect("three edges");
+                let mid = 0.5 * (ps[longest] + ps[(longest + 1) % 3]);
+                cands.push((ratio, [cc, centroid, mid]));
+            }
+        }
+        if cands.is_empty() {
+            break;
+        }
+        cands.sort_by(|a, b| {
+            b.0.total_cmp(&a.0)
+                .then(a.1[0].x.total_cmp(&b.1[0].x))
+                .then(a.1[0].y.total_cmp(&b.1[0].y))
+        });
+        let mut inserted = 0;
+        for (_, options) in &cands {
+            // The circumcentre; where it falls outside the patch or next to
+            // a vertex, the centroid; in a thin wedge at a small input angle,
+            // where both are next to a vertex, the midpoint of the longest
+            // edge (never a constraint: the boundary is split at H).
+            let mut pick = None;
+            for &q in options {
+                let faces: Vec<FixedFaceHandle<InnerTag>> = match cdt.locate(Point2::new(q.x, q.y)) {
+                    PositionInTriangulation::OnFace(f) => vec![f],
+                    PositionInTriangulation::OnEdge(e) => {
+                        let e = cdt.directed_edge(e);
+                        if e.is_constraint_edge() {
+                            continue;
+                        }
+                        [e.face(), e.rev().face()]
+                            .into_iter()
+                            .filter_map(|f| f.as_inner().map(|f| f.fix()))
+                            .collect()
+                    }
+                    _ => continue,
+                };
+                if faces.is_empty() || faces.iter().any(|f| outer.contains(f)) {
+                    continue;
+                }
+                let h = size2d(q)?;
+                let near = faces.iter().any(|&f| {
+                    cdt.face(f).vertices().iter().any(|v| {
+                        let p = v.position();
+                        DVec2::new(p.x, p.y).distance(q) < 0.5 * h
+                    })
+                });
+                if !near {
+                    pick = Some(q);
+                    break;
+                }
+            }
+            let Some(q) = pick else {
+                continue;
+            };
+            if out.points.len() + 1 >= opts.max_vertices {
+                return Err(RefineSurfaceError::TooManyVertices {
+                    limit: opts.max_vertices,
+                });
+            }
+            let t = parent_of(surface, tris_p, &plane, q);
+            let v = push_point(out, plane.to_3d(q), t, tris, pts, opts)?;
+            let h = cdt.insert(Point2::new(q.x, q.y)).expect("finite");
+            if h.index() >= ids.len() {
+                ids.resize(h.index() + 1, u32::MAX);
+            }
+            ids[h.index()] = v;
+            inserted += 1;
+        }
+        if inserted == 0 {
+            break;
+        }
+    }
+    let outer = outer_faces(&mut cdt);
+    let r = surface.tri_refs()[t0];
+    for f in cdt.inner_faces() {
+        if outer.contains(&f.fix()) {
+            continue;
+        }
+        let [a, b, c] = f.vertices().map(|v| ids[v.fix().index()]);
+        out.triangles.push(if o { [a, b, c] } else { [a, c, b] });
+        out.tri_refs.push(r);
+    }
+    Ok(())
+}
+
+/// The input triangle of the patch holding the 2D point `q` (the one where
+/// its smallest barycentric coordinate is largest).
+fn parent_of(surface: &Surface, tris_p: &[usize], plane: &Plane, q: DVec2) -> usize {
+    let tris = surface.triangles();
+    let pts = surface.points();
+    let mut best = (f64::NEG_INFINITY, tris_p[0]);
+    for &t in tris_p {
+        let [a, b, c] = tris[t].map(|v| plane.to_2d(pts[v as usize]));
+        let area = (b - a).perp_dot(c - a);
+        let w = [
+            (b - q).perp_dot(c - q) / area,
+            (c - q).perp_dot(a - q) / area,
+            (a - q).perp_dot(b - q) / area,
+        ];
+        let m = w[0].min(w[1]).min(w[2]);
+        if m > best.0 {
+            best = (m, t);
+        }
+    }
+    best.1
+}

@@ -1,0 +1,249 @@
+//! Surface refinement to the sizing field: the refined surface is a valid
+//! closed surface covering exactly the input (area and enclosed volume per
+//! surface id, every new vertex on its input triangle), its edges follow
+//! `H`, its triangles are well shaped, the input's vertices stay first, and
+//! a surface already at the size is left alone.
+
+use cvdt_boundary_recovery::surface::{validate_surface, Surface};
+use cvdt_boundary_recovery::{
+    classify_regions, recover, refine_surface, RecoveryOptions, RefineSurfaceError, RefinedSurface,
+    SurfaceRefineOptions,
+};
+use cvdt_test_support as shapes;
+use cvdt_test_support::TriSurface;
+use glam::{DMat3, DVec3};
+
+fn surface(s: &TriSurface, refs: &[i32]) -> Surface {
+    validate_surface(&s.0, &s.1, refs, &Default::default()).expect("valid input")
+}
+
+fn area(p: [DVec3; 3]) -> f64 {
+    (p[1] - p[0]).cross(p[2] - p[0]).length() / 2.0
+}
+
+/// Signed volume enclosed by the triangles with surface id `r`.
+fn volume(points: &[DVec3], tris: &[[u32; 3]], refs: &[i32], r: i32) -> f64 {
+    tris.iter()
+        .zip(refs)
+        .filter(|(_, &x)| x == r)
+        .map(|(t, _)| {
+            let [a, b, c] = t.map(|v| points[v as usize]);
+            a.dot(b.cross(c)) / 6.0
+        })
+        .sum()
+}
+
+fn total_area(points: &[DVec3], tris: &[[u32; 3]], refs: &[i32], r: i32) -> f64 {
+    tris.iter()
+        .zip(refs)
+        .filter(|(_, &x)| x == r)
+        .map(|(t, _)| area(t.map(|v| points[v as usize])))
+        .sum()
+}
+
+/// Every property of a refined surface against its input, at size `h`.
+fn check(
+    name: &str,
+    input: &TriSurface,
+    refs: &[i32],
+    h: f64,
+    (longest_allowed, smallest_angle): (f64, f64),
+    out: &RefinedSurface,
+) {
+    let (points, tris) = input;
+    assert_eq!(
+        &out.points[..points.len()],
+        &points[..],
+        "{name}: input points first"
+    );
+    assert_eq!(out.points.len(), points.len() + out.parents.len(), "{name}");
+    // A valid closed surface (validation: closed, manifold, oriented, no
+    // self-intersection).
+    let refined = validate_surface(&out.points, &out.triangles, &out.tri_refs, &Default::default())
+        .unwrap_or_else(|e| panic!("{name}: refined surface invalid: {e}"));
+    assert_eq!(
+        refined.num_regions(),
+        surface(input, refs).num_regions(),
+        "{name}"
+    );
+    // Same area and enclosed volume per surface id.
+    let mut ids: Vec<i32> = refs.to_vec();
+    ids.sort_unstable();
+    ids.dedup();
+    for &r in &ids {
+        let (a0, a1) = (
+            total_area(points, tris, refs, r),
+            total_area(&out.points, &out.triangles, &out.tri_refs, r),
+        );
+        assert!(
+            (a0 - a1).abs() <= 1e-12 * a0,
+            "{name}: area of id {r}: {a0} -> {a1}"
+        );
+        let (v0, v1) = (
+            volume(points, tris, refs, r),
+            volume(&out.points, &out.triangles, &out.tri_refs, r),
+        );
+        assert!(
+            (v0 - v1).abs() <= 1e-12 * v0.abs().max(1.0),
+            "{name}: volume of id {r}: {v0} -> {v1}"
+        );
+    }
+    // Every new vertex on its input triangle.
+    for (k, &(t, w)) in out.parents.iter().enumerate() {
+        let p = out.points[points.len() + k];
+        let c = tris[t as usize].map(|v| points[v as usize]);
+        let q = c[0] * w[0] + c[1] * w[1] + c[2] * w[2];
+        let scale = c.iter().map(|x| x.abs().max_element()).fold(1.0, f64::max);
+        assert!(
+            w.iter().all(|&x| x > -1e-9),
+            "{name}: vertex {k} outside triangle {t}: {w:?}"
+        );
+        assert!(
+            p.distance(q) <= 1e-12 * scale,
+            "{name}: vertex {k} off triangle {t}"
+        );
+    }
+    // Edges follow H: none longer than `longest_allowed` H, mean near H;
+    // smallest angle.
+    let (mut longest, mut sum, mut n, mut min_angle) = (0.0f64, 0.0, 0, f64::INFINITY);
+    for t in &out.triangles {
+        let p = t.map(|v| out.points[v as usize]);
+        for i in 0..3 {
+            let (a, b, c) = (p[i], p[(i + 1) % 3], p[(i + 2) % 3]);
+            let e = a.distance(b) / h;
+            longest = longest.max(e);
+            sum += e;
+            n += 1;
+            min_angle = min_angle.min((b - a).angle_between(c - a).to_degrees());
+        }
+    }
+    let mean = sum / n as f64;
+    assert!(longest <= longest_allowed, "{name}: an edge of {longest} H");
+    assert!((0.75..=1.15).contains(&mean), "{name}: mean edge {mean} H");
+    assert!(
+        min_angle >= smallest_angle,
+        "{name}: a triangle angle of {min_angle}°"
+    );
+}
+
+fn refine(s: &TriSurface, refs: &[i32], h: f64) -> Result<Option<RefinedSurface>, RefineSurfaceError> {
+    refine_surface(&surface(s, refs), &|_, _| h, &SurfaceRefineOptions::default())
+}
+
+#[test]
+fn a_coarse_cube_is_refined_to_the_size_and_keeps_its_geometry() {
+    let cube = shapes::box_mesh(DVec3::ZERO, DVec3::ONE, 1);
+    let refs = vec![1; cube.1.len()];
+    let out = refine(&cube, &refs, 0.1).unwrap().expect("refined");
+    check("cube", &cube, &refs, 0.1, (1.6, 20.0), &out);
+    // The 12 cube edges; the faces' diagonals vanish in the retriangulation.
+    assert_eq!(out.split_edges, 12);
+    assert_eq!(out.patches, 6);
+    // On an axis-aligned face the constant coordinate is exact.
+    for p in &out.points {
+        assert!(
+            p.to_array().iter().any(|&x| x == 0.0 || x == 1.0),
+            "{p} off the faces"
+        );
+    }
+}
+
+#[test]
+fn a_tilted_box_keeps_its_planes() {
+    let (points, tris) = shapes::box_mesh(DVec3::ZERO, DVec3::new(1.0, 0.7, 0.4), 1);
+    let rot = DMat3::from_euler(glam::EulerRot::XYZ, 0.3, -0.5, 0.9);
+    let tilted = (
+        points.iter().map(|&p| rot * p + DVec3::splat(2.5)).collect(),
+        tris,
+    );
+    let refs = vec![7; tilted.1.len()];
+    let out = refine(&tilted, &refs, 0.08).unwrap().expect("refined");
+    // Each tilted face's two triangles are no longer exactly coplanar, so
+    // each is retriangulated alone, and the 21.8° corners between a
+    // diagonal and the long sides leave thin wedges where a few edges
+    // across the wedge reach 2.1 H and a few angles fall below the input's
+    // 21.8° (a small input angle bounds what any refinement can do there).
+    check("tilted box", &tilted, &refs, 0.08, (2.2, 15.0), &out);
+}
+
+#[test]
+fn a_plate_with_holes_and_an_inclusion_keep_their_ids_and_regions() {
+    // Planar patches with holes (the plate's faces around the through-holes).
+    let plate = shapes::plate_with_holes(2, 0.25, 0.125);
+    let refs = vec![1; plate.1.len()];
+    let out = refine(&plate, &refs, 0.04).unwrap().expect("refined");
+    check("plate", &plate, &refs, 0.04, (1.6, 20.0), &out);
+    // A box in a box, the inner one an interface with its own id.
+    let outer = shapes::box_mesh(DVec3::ZERO, DVec3::ONE, 1);
+    let inner = shapes::box_mesh(DVec3::splat(0.25), DVec3::splat(0.75), 1);
+    let (n_outer, n_inner) = (outer.1.len(), inner.1.len());
+    let nested = shapes::merge(outer, inner);
+    let refs: Vec<i32> = (0..n_outer).map(|_| 1).chain((0..n_inner).map(|_| 2)).collect();
+    let out = refine(&nested, &refs, 0.1).unwrap().expect("refined");
+    check("nested boxes", &nested, &refs, 0.1, (1.6, 20.0), &out);
+    // And it meshes: recovery of the refined surface, two regions.
+    let s = validate_surface(&out.points, &out.triangles, &out.tri_refs, &Default::default()).unwrap();
+    let mut rec = recover(&s, &RecoveryOptions::default()).unwrap();
+    let report = classify_regions(&mut rec, &s);
+    assert_eq!(report.regions.len(), 2, "{report:?}");
+}
+
+#[test]
+fn a_graded_size_grades_the_surface() {
+    let cube = shapes::box_mesh(DVec3::ZERO, DVec3::ONE, 1);
+    let refs = vec![1; cube.1.len()];
+    let h = |p: DVec3| 0.04 + 0.2 * p.x;
+    let out = refine_surface(
+        &surface(&cube, &refs),
+        &|_, p| h(p),
+        &SurfaceRefineOptions::default(),
+    )
+    .unwrap()
+    .expect("refined");
+    // Edges near x = 0 are about five times shorter than near x = 1.
+    let mean_len = |lo: f64, hi: f64| {
+        let (mut s, mut n) = (0.0, 0);
+        for t in &out.triangles {
+            let p = t.map(|v| out.points[v as usize]);
+            for i in 0..3 {
+                let m = 0.5 * (p[i] + p[(i + 1) % 3]);
+                if (lo..hi).contains(&m.x) {
+                    s += p[i].distance(p[(i + 1) % 3]) / h(m);
+                    n += 1;
+                }
+            }
+        }
+        s / n as f64
+    };
+    for (lo, hi) in [(0.0, 0.2), (0.8, 1.0)] {
+        let m = mean_len(lo, hi);
+        assert!((0.7..=1.2).contains(&m), "edges in x in [{lo}, {hi}): {m} H");
+    }
+}
+
+#[test]
+fn a_surface_at_the_size_is_kept_and_bad_sizes_are_refused() {
+    let cube = shapes::box_mesh(DVec3::ZERO, DVec3::ONE, 10);
+    let refs = vec![1; cube.1.len()];
+    assert_eq!(refine(&cube, &refs, 0.1).unwrap(), None);
+    let e = refine(&cube, &refs, f64::NAN).unwrap_err();
+    assert!(matches!(e, RefineSurfaceError::BadSize { .. }), "{e}");
+    let e = refine(&cube, &refs, -1.0).unwrap_err();
+    assert!(e.to_string().contains("must be finite and > 0"), "{e}");
+}
+
+#[test]
+fn refinement_is_deterministic_and_bounded() {
+    let cube = shapes::box_mesh(DVec3::ZERO, DVec3::ONE, 1);
+    let refs = vec![1; cube.1.len()];
+    assert_eq!(
+        refine(&cube, &refs, 0.07).unwrap(),
+        refine(&cube, &refs, 0.07).unwrap()
+    );
+    let opts = SurfaceRefineOptions {
+        max_vertices: 100,
+        ..SurfaceRefineOptions::default()
+    };
+    let e = refine_surface(&surface(&cube, &refs), &|_, _| 0.01, &opts).unwrap_err();
+    assert_eq!(e, RefineSurfaceError::TooManyVertices { limit: 100 });
+}

@@ -16,6 +16,7 @@ pub mod msh;
 pub mod obj;
 pub mod off;
 pub mod poly;
+mod polygon;
 pub mod sol;
 pub mod stl;
 pub mod tetgen;

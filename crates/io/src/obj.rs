@@ -1,5 +1,5 @@
 //! Wavefront OBJ surface reader and writer: `v x y z`, `f a b c ...` (1-based or negative
-//! relative indices, `i/t/n` forms; polygons fan-triangulated). Triangle refs count the `g`/`o`
+//! relative indices, `i/t/n` forms; polygons triangulated on their corners, see `polygon.rs`). Triangle refs count the `g`/`o`
 //! groups seen before the face (0 before any).
 
 use std::path::Path;
@@ -66,8 +66,8 @@ pub fn parse_obj(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
                     let i = if i < 0 { n as i64 + 1 + i } else { i };
                     idx.push(check_index(i, 1, n, path, at)?);
                 }
-                for j in 1..idx.len() - 1 {
-                    mesh.triangles.push([idx[0], idx[j], idx[j + 1]]);
+                for t in crate::polygon::triangles(&mesh.points, &idx, path, "OBJ", line, 1)? {
+                    mesh.triangles.push(t);
                     mesh.tri_refs.push(group);
                 }
             }

@@ -1,5 +1,6 @@
 //! Geomview OFF surface reader and writer: `OFF` header, `nv nf ne`, vertices, then faces
-//! `k i1 .. ik` (0-based; polygons are fan-triangulated, trailing colour values ignored).
+//! `k i1 .. ik` (0-based; polygons triangulated on their corners, see `polygon.rs`; trailing
+//! colour values ignored).
 
 use std::path::Path;
 
@@ -91,8 +92,8 @@ pub fn parse_off(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
                 .map_err(|_| syntax(path, *t, "a vertex index"))?;
             idx.push(check_index(i, 0, nv, path, Location::Line(line))?);
         }
-        for j in 1..k - 1 {
-            mesh.triangles.push([idx[0], idx[j], idx[j + 1]]);
+        for t in crate::polygon::triangles(&mesh.points, &idx, path, "OFF", line, 0)? {
+            mesh.triangles.push(t);
             mesh.tri_refs.push(0);
         }
     }

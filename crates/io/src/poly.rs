@@ -36,7 +36,7 @@ use crate::error::{Error, Location, Result};
 use crate::text::{capacity, check_index, lines, parse_f64, Token};
 use crate::SurfaceMesh;
 
-mod facet;
+pub(crate) mod facet;
 
 use facet::triangulate;
 

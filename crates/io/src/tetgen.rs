@@ -25,8 +25,18 @@ pub fn parse_node(src: &[u8], path: &Path) -> Result<(PointSet, i64)> {
             expected: "a .node header".into(),
         });
     }
+    // The header is one line whose trailing fields are optional, with
+    // TetGen's defaults (dimension 3, no attributes, no markers): reading
+    // them as a token stream took the first point's number and coordinates
+    // for them when a header such as `4 3` omitted some.
     let n = lx.count("the number of points")?;
-    let dim = lx.int("the dimension 3")?;
+    let dim = match lx.on_line()? {
+        Some(t) => t
+            .text
+            .parse::<i64>()
+            .map_err(|_| lx.syntax(t, "the dimension 3"))?,
+        None => 3,
+    };
     if dim != 3 {
         return Err(Error::WrongFormat {
             path: path.to_path_buf(),
@@ -34,8 +44,8 @@ pub fn parse_node(src: &[u8], path: &Path) -> Result<(PointSet, i64)> {
             why: format!("dimension {dim}, expected 3"),
         });
     }
-    let nattr = lx.count("the number of attributes")?;
-    let markers = flag(&mut lx, "the boundary marker flag (0 or 1)")?;
+    let nattr = opt_count(&mut lx, "the number of attributes")?;
+    let markers = opt_flag(&mut lx, "the boundary marker flag (0 or 1)")?;
     let mut set = PointSet {
         points: Vec::with_capacity(capacity(n, src.len())),
         num_attributes: nattr,
@@ -62,13 +72,23 @@ pub fn parse_node(src: &[u8], path: &Path) -> Result<(PointSet, i64)> {
     Ok((set, base))
 }
 
-/// A 0/1 flag.
-fn flag(lx: &mut Lexer<'_>, what: &str) -> Result<bool> {
-    let t = lx.expect(what)?;
-    match t.text {
-        "0" => Ok(false),
-        "1" => Ok(true),
-        _ => Err(lx.syntax(t, what)),
+/// An optional 0/1 flag at the end of a header line (0 when absent).
+fn opt_flag(lx: &mut Lexer<'_>, what: &str) -> Result<bool> {
+    match lx.on_line()? {
+        None => Ok(false),
+        Some(t) => match t.text {
+            "0" => Ok(false),
+            "1" => Ok(true),
+            _ => Err(lx.syntax(t, what)),
+        },
+    }
+}
+
+/// An optional count at the end of a header line (0 when absent).
+fn opt_count(lx: &mut Lexer<'_>, what: &str) -> Result<usize> {
+    match lx.on_line()? {
+        None => Ok(0),
+        Some(t) => t.text.parse::<usize>().map_err(|_| lx.syntax(t, what)),
     }
 }
 
@@ -123,7 +143,13 @@ pub fn parse_ele(src: &[u8], path: &Path, n_points: usize, base: i64) -> Result<
         });
     }
     let n = lx.count("the number of tetrahedra")?;
-    let per = lx.count("nodes per tetrahedron (4 or 10)")?;
+    let per = match lx.on_line()? {
+        Some(t) => t
+            .text
+            .parse::<usize>()
+            .map_err(|_| lx.syntax(t, "nodes per tetrahedron (4 or 10)"))?,
+        None => 4,
+    };
     if per != 4 && per != 10 {
         return Err(Error::WrongFormat {
             path: path.to_path_buf(),
@@ -131,7 +157,7 @@ pub fn parse_ele(src: &[u8], path: &Path, n_points: usize, base: i64) -> Result<
             why: format!("{per} nodes per tetrahedron"),
         });
     }
-    let nattr = lx.count("the number of attributes")?;
+    let nattr = opt_count(&mut lx, "the number of attributes")?;
     let mut tets = Vec::with_capacity(capacity(n, src.len()));
     let mut refs = Vec::with_capacity(capacity(n, src.len()));
     let mut numbering = Numbering::default();
@@ -172,7 +198,7 @@ pub fn parse_face(src: &[u8], path: &Path, n_points: usize, base: i64) -> Result
         });
     }
     let n = lx.count("the number of faces")?;
-    let markers = flag(&mut lx, "the boundary marker flag (0 or 1)")?;
+    let markers = opt_flag(&mut lx, "the boundary marker flag (0 or 1)")?;
     let mut tris = Vec::with_capacity(capacity(n, src.len()));
     let mut refs = Vec::with_capacity(capacity(n, src.len()));
     let mut numbering = Numbering::default();
@@ -334,6 +360,32 @@ mod tests {
         assert_eq!((set.points.len(), base, set.markers), (3, 0, None));
         let (t, r) = parse_ele(b"1 4 0\n0 0 1 2 3\n", Path::new("z.ele"), 4, 0).unwrap();
         assert_eq!((t, r), (vec![[0, 1, 2, 3]], vec![0]));
+    }
+
+    /// TetGen's headers end in optional fields (`4 3`, or just `4`): they
+    /// used to be read across the line end, taking the first point's
+    /// number and coordinates for the attribute count and marker flag.
+    #[test]
+    fn short_headers_take_tetgen_defaults() {
+        let pts = "0 0 0 0\n1 1 0 0\n2 0 1 0\n3 0 0 1\n";
+        for head in ["4 3 0 0", "4 3 0", "4 3", "4"] {
+            let src = format!("{head}\n{pts}");
+            let (set, base) =
+                parse_node(src.as_bytes(), Path::new("s.node")).unwrap_or_else(|e| panic!("{head}: {e}"));
+            assert_eq!((set.points.len(), base, set.num_attributes), (4, 0, 0), "{head}");
+            assert_eq!(set.points[3], DVec3::new(0.0, 0.0, 1.0), "{head}");
+            assert_eq!(set.markers, None, "{head}");
+        }
+        let (set, _) = parse_node(b"2 3 1\n1 0 0 0 5\n2 1 1 1 6\n", Path::new("a.node")).unwrap();
+        assert_eq!((set.attributes, set.markers), (vec![5.0, 6.0], None));
+        for head in ["1 4", "1"] {
+            let src = format!("{head}\n0 0 1 2 3\n");
+            let (t, r) =
+                parse_ele(src.as_bytes(), Path::new("s.ele"), 4, 0).unwrap_or_else(|e| panic!("{head}: {e}"));
+            assert_eq!((t, r), (vec![[0, 1, 2, 3]], vec![0]), "{head}");
+        }
+        let (t, r) = parse_face(b"1\n0 0 1 2\n", Path::new("s.face"), 4, 0).unwrap();
+        assert_eq!((t, r), (vec![[0, 1, 2]], vec![0]));
     }
 
     #[test]

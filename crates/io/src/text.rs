@@ -91,6 +91,16 @@ impl<'a> Lexer<'a> {
         t
     }
 
+    /// The next token if it is on the same line as the last one read (an
+    /// optional trailing header field), else `None` and nothing consumed.
+    pub(crate) fn on_line(&mut self) -> Result<Option<Token<'a>>> {
+        let last = self.last_line;
+        match self.peek()? {
+            Some(t) if t.line == last => self.next(),
+            _ => Ok(None),
+        }
+    }
+
     /// Location of the last token read.
     pub(crate) fn at(&self) -> Location {
         Location::Line(self.last_line)

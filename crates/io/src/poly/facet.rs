@@ -11,7 +11,7 @@ use super::PLANARITY_TOLERANCE;
 
 /// Why a facet cannot be triangulated: the polygon at fault (0-based) and the defect.
 #[derive(Debug)]
-pub(super) struct Defect {
+pub(crate) struct Defect {
     pub polygon: Option<usize>,
     pub unsupported: bool,
     pub what: String,
@@ -79,7 +79,7 @@ fn area2(q: &[DVec2], r: &[usize]) -> f64 {
 /// Triangulates a facet whose polygons (0-based corner lists) are not all a lone triangle:
 /// triangles on the facet's corners, turning like its outermost polygons. `base` numbers
 /// vertices in messages.
-pub(super) fn triangulate(
+pub(crate) fn triangulate(
     points: &[DVec3],
     polys: &[&[u32]],
     holes: &[DVec3],

@@ -17,6 +17,5 @@ pub struct ConfigArgs {
 
 /// Print the template on stdout.
 pub fn run(args: &ConfigArgs) -> Result<(), CliError> {
-    print!("{}", cvdt_pipeline::case::template(&args.surface));
-    Ok(())
+    crate::error::print(&cvdt_pipeline::case::template(&args.surface))
 }

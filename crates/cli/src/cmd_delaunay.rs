@@ -72,12 +72,11 @@ pub fn run(args: &DelaunayArgs) -> Result<(), CliError> {
         s.commit()?;
     }
     let duplicates = report.duplicates.len();
-    println!(
-        "{} points ({duplicates} duplicate{} merged), {} tetrahedra, {:.3} s",
+    crate::error::print(&format!(
+        "{} points ({duplicates} duplicate{} merged), {} tetrahedra, {:.3} s\n",
         report.inserted,
         if duplicates == 1 { "" } else { "s" },
         tets.len(),
         seconds
-    );
-    Ok(())
+    ))
 }

@@ -49,9 +49,9 @@ pub struct MeshArgs {
     /// first appearance); replaces a case's sizing.
     #[arg(long, value_name = "FILE.sol")]
     pub sizing: Option<PathBuf>,
-    /// Stop after this stage.
-    #[arg(long, value_enum, default_value_t = Until::Local)]
-    pub until: Until,
+    /// Stop after this stage (default: the case's `until`, else local).
+    #[arg(long, value_enum)]
+    pub until: Option<Until>,
     /// Also run the LOCAL baseline (Laplacian smoothing + flips) on INITIAL.
     #[arg(long)]
     pub baseline: bool,
@@ -320,11 +320,15 @@ fn load(args: &MeshArgs) -> Result<(Input, Config), CliError> {
 }
 
 fn apply_overrides(args: &MeshArgs, config: &mut Config) {
-    config.until = match args.until {
-        Until::Initial => Stage::Initial,
-        Until::Ccvdt => Stage::Ccvdt,
-        Until::Local => Stage::Local,
-    };
+    // Only when given: a case's own `until` used to be replaced by the
+    // flag's default (local) and so was never honoured.
+    if let Some(until) = args.until {
+        config.until = match until {
+            Until::Initial => Stage::Initial,
+            Until::Ccvdt => Stage::Ccvdt,
+            Until::Local => Stage::Local,
+        };
+    }
     config.baseline |= args.baseline;
     if let Some(n) = args.lloyd_iters {
         config.lloyd.max_iters = n as usize;
@@ -529,7 +533,7 @@ pub fn run(args: &MeshArgs) -> Result<(), CliError> {
             surface: if is_case { case_surface(&args.input) } else { None },
         };
         let outcome = mesh(&source, &input, &config, args)?;
-        print!("{}", table(&outcome, None));
+        crate::error::print(&table(&outcome, None))?;
         Ok(())
     })
 }
@@ -584,7 +588,7 @@ pub fn run_builtin() -> Result<(), CliError> {
         output: None,
         size: None,
         sizing: None,
-        until: Until::Local,
+        until: None,
         baseline: true,
         lloyd_iters: None,
         lloyd_tol: None,
@@ -599,13 +603,13 @@ pub fn run_builtin() -> Result<(), CliError> {
         threads: None,
         quiet: false,
     };
-    println!("cvdt: meshing the built-in case (Du & Wang 2003, Example 1: graded unit cube)");
+    crate::error::print("cvdt: meshing the built-in case (Du & Wang 2003, Example 1: graded unit cube)\n")?;
     let source = Source {
         input: builtin,
         surface: None,
     };
     let outcome = mesh(&source, &input, &config, &args)?;
-    print!("{}", table(&outcome, Some(1)));
+    crate::error::print(&table(&outcome, Some(1)))?;
     Ok(())
 }
 

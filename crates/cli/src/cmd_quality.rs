@@ -137,6 +137,5 @@ pub fn run(args: &QualityArgs) -> Result<(), CliError> {
             table.to_text()
         }
     };
-    print!("{out}");
-    Ok(())
+    crate::error::print(&out)
 }

@@ -49,6 +49,21 @@ impl CliError {
     }
 }
 
+/// Print `text` on standard output. `print!` panicked (exit 101) when
+/// stdout was a pipe closed early (`cvdt quality m.mesh | head -1`, or a
+/// reader that quits) or a full disk: a closed pipe now ends the output
+/// quietly, as for the usual Unix tools, and any other failure is an error
+/// naming standard output (exit 1, like an unwritable OUT).
+pub fn print(text: &str) -> Result<(), CliError> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(CliError::BadInput(format!("standard output: cannot write: {e}"))),
+    }
+}
+
 impl From<cvdt_io::Error> for CliError {
     /// Reader and writer errors already name the file and the place. A
     /// writer refusing inconsistent data is our bug; everything else

@@ -157,7 +157,7 @@ mod tests {
         assert_eq!(m.input.to_str(), Some("cube.stl"));
         assert_eq!(m.output.as_deref().and_then(|p| p.to_str()), Some("out.vtu"));
         assert_eq!(m.size, Some(0.05));
-        assert_eq!(m.until, cmd_mesh::Until::Ccvdt);
+        assert_eq!(m.until, Some(cmd_mesh::Until::Ccvdt));
         assert!(m.baseline && m.quiet);
         assert_eq!(m.lloyd_iters, Some(200));
         assert_eq!(m.lloyd_tol, Some(1e-4));
@@ -167,11 +167,12 @@ mod tests {
     }
 
     #[test]
-    fn mesh_defaults_to_local_stage() {
+    fn mesh_leaves_the_stage_to_the_case() {
+        // No --until: the case's `until` (Config's default: local) decides.
         let Some(Command::Mesh(m)) = parse(&["mesh", "a.stl"]).unwrap().command else {
             panic!("not mesh")
         };
-        assert_eq!(m.until, cmd_mesh::Until::Local);
+        assert_eq!(m.until, None);
         assert!(!m.baseline);
     }
 

@@ -462,3 +462,118 @@ fn lost_generators_next_to_coarse_faces_are_warned_about() {
     assert_eq!(t.status.code(), Some(0), "{}", stderr(&t));
     assert!(!stderr(&t).contains("could not insert"), "{}", stderr(&t));
 }
+
+/// A case's `until` used to be replaced by `--until`'s default (local), so
+/// `until: initial` in a `.ron` file still ran Lloyd and the flips; now it
+/// is honoured, and `--until` still overrides it.
+#[test]
+fn case_until_is_honoured_unless_overridden() {
+    let dir = tempfile::tempdir().unwrap();
+    let (cube, _) = write_cubes(dir.path());
+    let case = dir.path().join("c.ron");
+    std::fs::write(
+        &case,
+        format!(
+            "Case(surface: {:?}, config: Config(sizing: Some(Constant(0.3)), until: initial))",
+            cube.file_name().unwrap().to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let stats = dir.path().join("s.json");
+    let keys = |args: &[&str]| -> Vec<String> {
+        let o = cvdt(args);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let j: serde_json::Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+        let mut k: Vec<String> = j.as_object().unwrap().keys().cloned().collect();
+        k.sort();
+        k
+    };
+    assert_eq!(
+        keys(&["mesh", s(&case), "-q", "--stats-json", s(&stats)]),
+        ["initial"]
+    );
+    assert_eq!(
+        keys(&[
+            "mesh",
+            s(&case),
+            "-q",
+            "--until",
+            "ccvdt",
+            "--stats-json",
+            s(&stats)
+        ]),
+        ["ccvdt", "initial"]
+    );
+}
+
+/// A vertex on no triangle without a sizing: the default sizing (the mean
+/// surface edge length at each vertex) gave it 0, refused as "sizing:
+/// vertex 8 has size 0" although the user gave no size; it now takes the
+/// mean over the surface vertices.
+#[test]
+fn loose_vertices_mesh_with_the_default_sizing() {
+    let dir = tempfile::tempdir().unwrap();
+    let cube = dir.path().join("loose.mesh");
+    std::fs::write(
+        &cube,
+        CUBE.replace("Vertices\n8\n", "Vertices\n9\n")
+            .replace("0 1 1 0\n", "0 1 1 0\n0.5 0.5 0.5 0\n"),
+    )
+    .unwrap();
+    let o = cvdt(&["mesh", s(&cube), "--quiet"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+/// Signed volumes per tetrahedron reference of a written mesh.
+fn region_volumes(path: &Path) -> std::collections::BTreeMap<i32, f64> {
+    let m = cvdt_io::read_volume(path).unwrap();
+    let mut v = std::collections::BTreeMap::new();
+    for (t, r) in m.tets.iter().zip(&m.tet_refs) {
+        let [a, b, c, d] = t.map(|i| m.points[i as usize]);
+        *v.entry(*r).or_insert(0.0) += (b - a).cross(c - a).dot(d - a) / 6.0;
+    }
+    v
+}
+
+/// An output with an inclusion, meshed again as a surface, keeps the
+/// inclusion: its interface triangles used to point into the inclusion
+/// (out of the matrix), so reading them back made it a cavity and the
+/// volume dropped from 1 to 0.875 without a word.
+#[test]
+fn meshing_an_output_again_keeps_its_inclusions() {
+    let dir = tempfile::tempdir().unwrap();
+    let stl = dir.path().join("nested.stl");
+    std::fs::write(&stl, nested_cubes_stl()).unwrap();
+    for ext in ["mesh", "msh"] {
+        let first = dir.path().join(format!("first.{ext}"));
+        let again = dir.path().join(format!("again.{ext}"));
+        for (from, to) in [(&stl, &first), (&first, &again)] {
+            let o = cvdt(&[
+                "mesh",
+                s(from),
+                "--size",
+                "0.3",
+                "--until",
+                "initial",
+                "-q",
+                "-o",
+                s(to),
+            ]);
+            assert_eq!(o.status.code(), Some(0), "{ext}: {}", stderr(&o));
+        }
+        for out in [&first, &again] {
+            let v = region_volumes(out);
+            assert_eq!(
+                v.keys().copied().collect::<Vec<_>>(),
+                [1, 2],
+                "{}: {v:?}",
+                out.display()
+            );
+            assert!(
+                (v[&1] - 0.875).abs() < 1e-12 && (v[&2] - 0.125).abs() < 1e-12,
+                "{}: {v:?}",
+                out.display()
+            );
+        }
+    }
+}

@@ -494,3 +494,31 @@ fn bad_case_is_named_once() {
         assert!(err.contains(what), "{err}");
     }
 }
+
+/// Standard output closed before cvdt writes (a pipe into a reader that
+/// has quit): `print!` panicked with exit 101; the output now just stops,
+/// exit 0, nothing on stderr. A full disk is an error naming stdout.
+#[test]
+fn closed_or_full_stdout_does_not_panic() {
+    use std::process::{Command, Stdio};
+    let mesh = fixture("paper1_cube_gmsh_volume.mesh");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cvdt"))
+        .args(["quality", s(&mesh)])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty(), "{}", stderr(&o));
+    if let Ok(full) = std::fs::File::create("/dev/full") {
+        let o = Command::new(env!("CARGO_BIN_EXE_cvdt"))
+            .args(["config"])
+            .stdout(full)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert!(stderr(&o).contains("standard output"), "{}", stderr(&o));
+    }
+}

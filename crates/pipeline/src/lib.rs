@@ -887,7 +887,10 @@ fn barycentric(c: [DVec3; 3], p: DVec3) -> [f64; 3] {
     [w0, w1, 1.0 - w0 - w1]
 }
 
-/// Mean length of the surface edges at each point (0 for unused points).
+/// Mean length of the surface edges at each point. A point on no triangle
+/// (a volume mesh's interior vertex, a stray OBJ point: kept as an interior
+/// point) gets the mean over the points that are on triangles; it used to
+/// get 0, which the sizing field then refused as the user's "size 0".
 pub fn mean_edge_lengths(points: &[DVec3], triangles: &[[u32; 3]]) -> Vec<f64> {
     let mut sum = vec![0.0; points.len()];
     let mut count = vec![0u32; points.len()];
@@ -901,10 +904,14 @@ pub fn mean_edge_lengths(points: &[DVec3], triangles: &[[u32; 3]]) -> Vec<f64> {
             count[b] += 1;
         }
     }
-    sum.iter()
+    let mean: Vec<Option<f64>> = sum
+        .iter()
         .zip(&count)
-        .map(|(s, &c)| if c > 0 { s / c as f64 } else { 0.0 })
-        .collect()
+        .map(|(s, &c)| (c > 0).then(|| s / c as f64))
+        .collect();
+    let used = mean.iter().flatten().count();
+    let fill = mean.iter().flatten().sum::<f64>() / used.max(1) as f64;
+    mean.into_iter().map(|m| m.unwrap_or(fill)).collect()
 }
 
 /// Sizes of all boundary-mesh vertices: the input values for surface

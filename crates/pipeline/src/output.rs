@@ -3,14 +3,45 @@
 //! reference), only the vertices they use, renumbered in first-use order.
 
 use cvdt_io::VolumeMesh;
-use cvdt_tetmesh::{TetMesh, VertId, VertKind};
+use cvdt_tetmesh::{TetFace, TetMesh, VertId, VertKind, EXTERIOR};
+use glam::DVec3;
 use std::collections::HashMap;
 
 /// Surface id of each boundary face of `mesh` (faces between different
 /// regions or between the domain and the exterior), looked up in
 /// `face_refs` (sorted vertex triples); unknown faces get 0.
+///
+/// Faces on the exterior point outwards. The faces between two regions
+/// (an inclusion's shell) point out of the region they enclose, as in the
+/// input surfaces, so an output read back as a surface gives the same
+/// regions: they used to point out of the region with the smaller id (the
+/// matrix, into the inclusion), which made every inclusion a cavity when
+/// the mesh was meshed again.
 pub fn boundary_face_refs(mesh: &TetMesh, face_refs: &HashMap<[VertId; 3], i32>) -> Vec<([VertId; 3], i32)> {
-    mesh.boundary_faces()
+    let faces = mesh.boundary_faces();
+    // Per pair of regions, the volume enclosed by their faces as oriented
+    // out of the smaller id's side (reported from that side), about one of
+    // their points: positive when that region is the enclosed one.
+    let beyond = |f: TetFace| {
+        let n = mesh.adj(f.tet(), f.local());
+        if n == TetFace::NONE {
+            EXTERIOR
+        } else {
+            mesh.region(n.tet())
+        }
+    };
+    let mut enclosed: HashMap<(u32, u32), (DVec3, f64)> = HashMap::new();
+    for &f in &faces {
+        let rn = beyond(f);
+        if rn == EXTERIOR {
+            continue;
+        }
+        let [a, b, c] = mesh.face(f).map(|v| mesh.point(v));
+        let e = enclosed.entry((mesh.region(f.tet()), rn)).or_insert((a, 0.0));
+        let o = e.0;
+        e.1 += (a - o).dot((c - o).cross(b - o));
+    }
+    faces
         .into_iter()
         .map(|f| {
             // Seen from the domain side: counter-clockwise from inside, so
@@ -18,7 +49,17 @@ pub fn boundary_face_refs(mesh: &TetMesh, face_refs: &HashMap<[VertId; 3], i32>)
             let [a, b, c] = mesh.face(f);
             let mut k = [a, b, c];
             k.sort_unstable();
-            ([a, c, b], face_refs.get(&k).copied().unwrap_or(0))
+            let r = face_refs.get(&k).copied().unwrap_or(0);
+            let rn = beyond(f);
+            let inner_is_beyond = rn != EXTERIOR
+                && enclosed
+                    .get(&(mesh.region(f.tet()), rn))
+                    .is_some_and(|&(_, v)| v < 0.0);
+            if inner_is_beyond {
+                ([a, b, c], r)
+            } else {
+                ([a, c, b], r)
+            }
         })
         .collect()
 }

@@ -76,6 +76,16 @@ pub enum RefineSurfaceError {
         /// The size there.
         value: f64,
     },
+    /// A planar patch could not be retriangulated in its plane: its
+    /// projected boundary crosses itself or holds coincident points (from
+    /// rounding, on a nearly degenerate patch), or a coordinate is out of
+    /// the 2D triangulator's range. The surface can still be meshed as it
+    /// is.
+    #[error("the flat patch of surface triangle {triangle} cannot be retriangulated in its plane")]
+    Degenerate {
+        /// An input triangle of the patch (0-based).
+        triangle: usize,
+    },
     /// The refined surface would have more vertices than allowed.
     #[error("refining the surface to the sizing field needs more than {limit} vertices")]
     TooManyVertices {
@@ -354,20 +364,25 @@ fn retriangulate(
     let mut cdt = Cdt::new();
     let mut ids: Vec<u32> = Vec::new();
     let mut handle = std::collections::HashMap::new();
+    let degenerate = RefineSurfaceError::Degenerate { triangle: t0 };
     let mut add = |cdt: &mut Cdt, ids: &mut Vec<u32>, v: u32, p: DVec3| {
         if let Some(&h) = handle.get(&v) {
-            return h;
+            return Ok(h);
         }
         let q = plane.to_2d(p);
         let h = cdt
             .insert(Point2::new(q.x, q.y))
-            .expect("finite surface coordinates");
+            .map_err(|_| degenerate.clone())?;
         if h.index() >= ids.len() {
             ids.resize(h.index() + 1, u32::MAX);
         }
+        if ids[h.index()] != u32::MAX {
+            // Two vertices at one point of the plane.
+            return Err(degenerate.clone());
+        }
         ids[h.index()] = v;
         handle.insert(v, h);
-        h
+        Ok(h)
     };
     let mut boundary = Vec::new();
     for &t in tris_p {
@@ -375,7 +390,7 @@ fn retriangulate(
             let (a, b) = (tris[t][i], tris[t][(i + 1) % 3]);
             let nb = nbrs[t][i] as usize;
             for v in [a, b] {
-                add(&mut cdt, &mut ids, v, pts[v as usize]);
+                add(&mut cdt, &mut ids, v, pts[v as usize])?;
             }
             if patch_of[nb] == this {
                 continue;
@@ -387,12 +402,15 @@ fn retriangulate(
     }
     boundary.sort();
     for chain in &boundary {
-        let hs: Vec<_> = chain
+        let hs = chain
             .iter()
             .map(|&v| add(&mut cdt, &mut ids, v, out.points[v as usize]))
-            .collect();
+            .collect::<Result<Vec<_>, _>>()?;
         for w in hs.windows(2) {
-            cdt.add_constraint(w[0], w[1]);
+            if cdt.try_add_constraint(w[0], w[1]).len() != 1 {
+                // A crossing, or a vertex on the segment.
+                return Err(degenerate.clone());
+            }
         }
     }
     // Refinement rounds.
@@ -487,7 +505,9 @@ fn retriangulate(
             }
             let t = parent_of(surface, tris_p, &plane, q);
             let v = push_point(out, plane.to_3d(q), t, tris, pts, opts)?;
-            let h = cdt.insert(Point2::new(q.x, q.y)).expect("finite");
+            let h = cdt
+                .insert(Point2::new(q.x, q.y))
+                .map_err(|_| degenerate.clone())?;
             if h.index() >= ids.len() {
                 ids.resize(h.index() + 1, u32::MAX);
             }

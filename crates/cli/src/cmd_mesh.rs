@@ -418,6 +418,14 @@ fn mesh(source: &Source<'_>, input: &Input, config: &Config, args: &MeshArgs) ->
         pipeline_error(source, e)
     })?;
     bar.finish_and_clear();
+    if let Some(t) = outcome.initial.stats.extra().get("surface_refine_failed") {
+        if !args.quiet {
+            eprintln!(
+                "cvdt: warning: the flat patch of surface triangle {t} cannot be retriangulated in its plane \
+                 (nearly degenerate); the surface is meshed as it is, not refined to the size"
+            );
+        }
+    }
     let coarse = outcome.surface_coarseness();
     if coarse > 2.0 && !args.quiet {
         eprintln!(

@@ -554,6 +554,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
     let built = build_boundary(input, &surface, closed.clone(), surface_sizes.clone(), config)?;
     // Surface refinement, once the size is known to be within
     // `max_elements` (on the input surface, which bounds the same volume).
+    let mut refine_failed = None;
     let refined = match config.surface_refine {
         Some(max_edge) => {
             let size = |t: usize, p: DVec3| -> f64 {
@@ -572,7 +573,16 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
                 max_edge,
                 ..SurfaceRefineOptions::default()
             };
-            refine_surface(&surface, &size, &opts)?
+            match refine_surface(&surface, &size, &opts) {
+                // A patch that cannot be retriangulated (rounding on a
+                // nearly degenerate one): the surface is meshed as it is,
+                // and the stats say so (`surface_refine_failed`).
+                Err(RefineSurfaceError::Degenerate { triangle }) => {
+                    refine_failed = Some(triangle);
+                    None
+                }
+                other => other?,
+            }
         }
         None => None,
     };
@@ -628,6 +638,9 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
     }
     stats.set_seconds(t0.elapsed().as_secs_f64());
     stats.set_extra("steiner_points", steiner_points as f64);
+    if let Some(t) = refine_failed {
+        stats.set_extra("surface_refine_failed", t as f64);
+    }
     if let Some((edges, patches, added)) = refined_stats {
         stats.set_extra("surface_refined_edges", edges as f64);
         stats.set_extra("surface_refined_patches", patches as f64);
@@ -996,7 +1009,12 @@ mod tests {
             refined.surface_coarseness()
         );
         assert!(kept.surface_coarseness() > 5.0);
-        assert!(r.q_avg() > 0.74 && r.q_min() > 0.25, "{} {}", r.q_avg(), r.q_min());
+        assert!(
+            r.q_avg() > 0.74 && r.q_min() > 0.25,
+            "{} {}",
+            r.q_avg(),
+            r.q_min()
+        );
         assert!(r.q_avg() > k.q_avg() + 0.05, "{} vs {}", r.q_avg(), k.q_avg());
         let volume: f64 = refined
             .stages

@@ -184,8 +184,10 @@ pub fn refine_surface(
         let (u, v) = e;
         let (points, t) = &splits[&e];
         let mut ids = vec![u];
+        let scale = pts[u as usize].abs().max(pts[v as usize].abs()).max_element();
         for &p in points {
             let t = *t;
+            let p = clean_point(p, scale).ok_or(RefineSurfaceError::Degenerate { triangle: t })?;
             ids.push(push_point(&mut out, p, t, tris, pts, opts)?);
         }
         ids.push(v);
@@ -253,6 +255,31 @@ fn split_points(a: DVec3, b: DVec3, pieces: &[f64; 8], k: usize) -> Vec<DVec3> {
     out
 }
 
+/// `v` with a non-zero magnitude below what the exact predicates accept
+/// ([`cvdt_predicates::MIN_MAGNITUDE`]: the refined surface would be refused
+/// by the surface validation) flushed to 0 where it is rounding noise next to
+/// the coordinates' `scale` (a circumcentre on the symmetry plane of a box
+/// `[-1e-25, 1e-25]^3` comes out at 1e-41 instead of 0); `None` where it is
+/// not noise.
+fn clean(v: f64, scale: f64) -> Option<f64> {
+    if v == 0.0 || v.abs() >= cvdt_predicates::MIN_MAGNITUDE {
+        Some(v)
+    } else if v.abs() <= 4.0 * f64::EPSILON * scale {
+        Some(0.0)
+    } else {
+        None
+    }
+}
+
+/// [`clean`] on every coordinate of `p`.
+fn clean_point(p: DVec3, scale: f64) -> Option<DVec3> {
+    Some(DVec3::new(
+        clean(p.x, scale)?,
+        clean(p.y, scale)?,
+        clean(p.z, scale)?,
+    ))
+}
+
 /// Append a new vertex at `p` on input triangle `t`.
 fn push_point(
     out: &mut RefinedSurface,
@@ -289,7 +316,11 @@ struct Plane {
     drop: usize,
     keep: [usize; 2],
     n: DVec3,
-    d: f64,
+    /// A point of the plane (an input vertex of the patch): lifting is done
+    /// relative to it, so a patch far from the origin (coordinates 1e6, size
+    /// 0.1) keeps its new points within rounding of the plane instead of
+    /// shifting them all by the rounding of `n · origin`.
+    origin: DVec3,
     fixed: Option<f64>,
 }
 
@@ -304,7 +335,10 @@ impl Plane {
         p[self.keep[1]] = q.y;
         p[self.drop] = match self.fixed {
             Some(x) => x,
-            None => (self.d - self.n[self.keep[0]] * q.x - self.n[self.keep[1]] * q.y) / self.n[self.drop],
+            None => {
+                let (o, [k0, k1]) = (self.origin, self.keep);
+                o[self.drop] - (self.n[k0] * (q.x - o[k0]) + self.n[k1] * (q.y - o[k1])) / self.n[self.drop]
+            }
         };
         p
     }
@@ -347,11 +381,16 @@ fn retriangulate(
         .iter()
         .all(|&t| tris[t].iter().all(|&v| pts[v as usize][drop] == first))
         .then_some(first);
+    // Largest coordinate magnitude of the patch (what rounding is relative to).
+    let scale = tris_p
+        .iter()
+        .flat_map(|&t| tris[t].map(|v| pts[v as usize].abs().max_element()))
+        .fold(0.0, f64::max);
     let plane = Plane {
         drop,
         keep,
         n,
-        d: n.dot(c0[0]),
+        origin: c0[0],
         fixed,
     };
     // Orientation of the input triangles in the 2D frame.
@@ -414,9 +453,10 @@ fn retriangulate(
         }
     }
     // Refinement rounds.
+    let parents = Parents::new(surface, tris_p, &plane);
     let size2d = |q: DVec2| -> Result<f64, RefineSurfaceError> {
         let p = plane.to_3d(q);
-        h_at(parent_of(surface, tris_p, &plane, q), p)
+        h_at(parents.parent_of(q), p)
     };
     // Each round inserts at least one vertex at least `0.5 H` from the
     // vertices of the triangle it falls in; the cap is a safeguard.
@@ -466,6 +506,13 @@ fn retriangulate(
             // edge (never a constraint: the boundary is split at H).
             let mut pick = None;
             for &q in options {
+                let (Some(x), Some(y)) = (clean(q.x, scale), clean(q.y, scale)) else {
+                    continue;
+                };
+                let q = DVec2::new(x, y);
+                let Some(p) = clean_point(plane.to_3d(q), scale) else {
+                    continue;
+                };
                 let faces: Vec<FixedFaceHandle<InnerTag>> = match cdt.locate(Point2::new(q.x, q.y)) {
                     PositionInTriangulation::OnFace(f) => vec![f],
                     PositionInTriangulation::OnEdge(e) => {
@@ -491,11 +538,11 @@ fn retriangulate(
                     })
                 });
                 if !near {
-                    pick = Some(q);
+                    pick = Some((q, p));
                     break;
                 }
             }
-            let Some(q) = pick else {
+            let Some((q, p)) = pick else {
                 continue;
             };
             if out.points.len() + 1 >= opts.max_vertices {
@@ -503,8 +550,8 @@ fn retriangulate(
                     limit: opts.max_vertices,
                 });
             }
-            let t = parent_of(surface, tris_p, &plane, q);
-            let v = push_point(out, plane.to_3d(q), t, tris, pts, opts)?;
+            let t = parents.parent_of(q);
+            let v = push_point(out, p, t, tris, pts, opts)?;
             let h = cdt
                 .insert(Point2::new(q.x, q.y))
                 .map_err(|_| degenerate.clone())?;
@@ -531,24 +578,104 @@ fn retriangulate(
     Ok(())
 }
 
-/// The input triangle of the patch holding the 2D point `q` (the one where
-/// its smallest barycentric coordinate is largest).
-fn parent_of(surface: &Surface, tris_p: &[usize], plane: &Plane, q: DVec2) -> usize {
-    let tris = surface.triangles();
-    let pts = surface.points();
-    let mut best = (f64::NEG_INFINITY, tris_p[0]);
-    for &t in tris_p {
-        let [a, b, c] = tris[t].map(|v| plane.to_2d(pts[v as usize]));
+/// The input triangle of the patch holding a 2D point (the one where its
+/// smallest barycentric coordinate is largest), found through a uniform grid
+/// over the patch: the sizing is asked at every face's centroid in every
+/// round, and scanning the whole patch there made a patch of 40 000 input
+/// triangles take a minute.
+struct Parents {
+    /// The patch's triangles in 2D, with their index in the surface.
+    tris: Vec<(usize, [DVec2; 3])>,
+    lo: DVec2,
+    cell: DVec2,
+    side: usize,
+    /// Per cell, the positions in `tris` whose bounding box meets it.
+    cells: Vec<Vec<u32>>,
+}
+
+impl Parents {
+    fn new(surface: &Surface, tris_p: &[usize], plane: &Plane) -> Self {
+        let pts = surface.points();
+        let tris: Vec<(usize, [DVec2; 3])> = tris_p
+            .iter()
+            .map(|&t| (t, surface.triangles()[t].map(|v| plane.to_2d(pts[v as usize]))))
+            .collect();
+        let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+        for (_, c) in &tris {
+            for p in c {
+                lo = lo.min(*p);
+                hi = hi.max(*p);
+            }
+        }
+        // Few triangles: one cell, a plain scan.
+        let side = if tris.len() <= 32 {
+            1
+        } else {
+            ((tris.len() as f64).sqrt().ceil() as usize).clamp(1, 64)
+        };
+        let cell = ((hi - lo) / side as f64).max(DVec2::splat(f64::MIN_POSITIVE));
+        let mut cells = vec![Vec::new(); side * side];
+        let index = |x: f64, lo: f64, cell: f64| (((x - lo) / cell).floor().max(0.0) as usize).min(side - 1);
+        for (k, (_, c)) in tris.iter().enumerate() {
+            let (a, b) = (c[0].min(c[1]).min(c[2]), c[0].max(c[1]).max(c[2]));
+            for i in index(a.x, lo.x, cell.x)..=index(b.x, lo.x, cell.x) {
+                for j in index(a.y, lo.y, cell.y)..=index(b.y, lo.y, cell.y) {
+                    cells[i * side + j].push(k as u32);
+                }
+            }
+        }
+        Parents {
+            tris,
+            lo,
+            cell,
+            side,
+            cells,
+        }
+    }
+
+    /// The smallest barycentric coordinate of `q` in triangle `c`.
+    fn min_weight(c: &[DVec2; 3], q: DVec2) -> f64 {
+        let [a, b, c] = *c;
         let area = (b - a).perp_dot(c - a);
         let w = [
             (b - q).perp_dot(c - q) / area,
             (c - q).perp_dot(a - q) / area,
             (a - q).perp_dot(b - q) / area,
         ];
-        let m = w[0].min(w[1]).min(w[2]);
-        if m > best.0 {
-            best = (m, t);
-        }
+        w[0].min(w[1]).min(w[2])
     }
-    best.1
+
+    /// The best of the triangles at positions `ks` (in increasing order:
+    /// ties go to the first, as over the whole patch).
+    fn best(&self, ks: impl Iterator<Item = usize>, q: DVec2) -> (f64, usize) {
+        let mut best = (f64::NEG_INFINITY, self.tris[0].0);
+        for k in ks {
+            let (t, c) = &self.tris[k];
+            let m = Self::min_weight(c, q);
+            if m > best.0 {
+                best = (m, *t);
+            }
+        }
+        best
+    }
+
+    fn parent_of(&self, q: DVec2) -> usize {
+        if self.side > 1 {
+            let d = (q - self.lo) / self.cell;
+            if d.x >= 0.0 && d.y >= 0.0 && d.x.is_finite() && d.y.is_finite() {
+                let (i, j) = (
+                    (d.x as usize).min(self.side - 1),
+                    (d.y as usize).min(self.side - 1),
+                );
+                let cands = &self.cells[i * self.side + j];
+                let best = self.best(cands.iter().map(|&k| k as usize), q);
+                // Inside one of them: no triangle elsewhere holds `q`. On
+                // the cell's border or outside, the whole patch decides.
+                if best.0 > 0.0 {
+                    return best.1;
+                }
+            }
+        }
+        self.best(0..self.tris.len(), q).1
+    }
 }

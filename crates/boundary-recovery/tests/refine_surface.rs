@@ -247,3 +247,90 @@ fn refinement_is_deterministic_and_bounded() {
     let e = refine_surface(&surface(&cube, &refs), &|_, _| 0.01, &opts).unwrap_err();
     assert_eq!(e, RefineSurfaceError::TooManyVertices { limit: 100 });
 }
+
+/// Largest distance of a new vertex from the plane of its input triangle.
+fn off_plane(input: &TriSurface, out: &RefinedSurface) -> f64 {
+    let (points, tris) = input;
+    let mut worst = 0.0f64;
+    for (k, &(t, _)) in out.parents.iter().enumerate() {
+        let p = out.points[points.len() + k];
+        let [a, b, c] = tris[t as usize].map(|v| points[v as usize]);
+        let n = (b - a).cross(c - a).normalize();
+        worst = worst.max((p - a).dot(n).abs());
+    }
+    worst
+}
+
+#[test]
+fn a_tilted_box_far_from_the_origin_keeps_its_planes_to_rounding() {
+    // Lifting a point onto a tilted plane through `n · x = n · origin`
+    // cancelled catastrophically at 1e6 and shifted every new point of a
+    // patch the same way, by up to 2.4 ulp (the enclosed volume 1e-10 off);
+    // relative to a vertex of the patch, a new point is within rounding.
+    let (points, tris) = shapes::box_mesh(DVec3::ZERO, DVec3::ONE, 1);
+    let rot = DMat3::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 0.3);
+    let shift = DVec3::new(1e6, -1e6, 1e6);
+    let input = (points.iter().map(|&p| rot * p + shift).collect::<Vec<_>>(), tris);
+    let refs = vec![1; input.1.len()];
+    let out = refine(&input, &refs, 0.1).unwrap().expect("refined");
+    let ulp = 1e6f64.next_up() - 1e6;
+    let worst = off_plane(&input, &out);
+    assert!(worst <= ulp, "a new vertex {} ulp off its plane", worst / ulp);
+    // The enclosed volume, relative to a corner (exact differences).
+    let o = input.0[0];
+    let rel = |ps: &[DVec3]| ps.iter().map(|&p| p - o).collect::<Vec<_>>();
+    let (v0, v1) = (
+        volume(&rel(&input.0), &input.1, &refs, 1),
+        volume(&rel(&out.points), &out.triangles, &out.tri_refs, 1),
+    );
+    assert!((v0 - v1).abs() <= 3e-11, "volume {v0} -> {v1}");
+}
+
+#[test]
+fn tiny_coordinates_stay_in_the_predicates_range() {
+    // A box [-s, s]^3: circumcentres on its symmetry planes came out at
+    // 1e-41 (refused by the surface validation: the pipeline failed on a
+    // valid input) or below 2e-43 (refused by spade: the whole surface was
+    // left unrefined); such rounding noise is now 0.
+    for s in [1e-25, 1e-27, 1e-30] {
+        let (points, tris) = shapes::box_mesh(DVec3::splat(-s), DVec3::splat(s), 1);
+        let refs = vec![1; tris.len()];
+        let input = (points, tris);
+        let out = refine(&input, &refs, 0.3 * s)
+            .unwrap_or_else(|e| panic!("{s}: {e}"))
+            .expect("refined");
+        validate_surface(&out.points, &out.triangles, &out.tri_refs, &Default::default())
+            .unwrap_or_else(|e| panic!("{s}: refined surface invalid: {e}"));
+        let v = volume(&out.points, &out.triangles, &out.tri_refs, 1);
+        assert!((v / (8.0 * s * s * s) - 1.0).abs() < 1e-12, "{s}: volume {v}");
+    }
+}
+
+#[test]
+fn a_large_fine_patch_with_a_coarse_part_is_refined_and_parents_hold_their_points() {
+    // One face of a box much finer than the rest (the parent lookup used to
+    // scan the whole patch for every face in every round).
+    let fine = shapes::box_mesh(DVec3::ZERO, DVec3::new(1.0, 1.0, 0.25), 40);
+    let (mut points, tris) = fine;
+    // Stretch the part x > 0.5 to x in (0.5, 10.5]: its triangles become
+    // 0.5 long, 5 H.
+    for p in &mut points {
+        if p.x > 0.5 {
+            p.x = 0.5 + (p.x - 0.5) * 20.0;
+        }
+    }
+    let input = (points, tris);
+    let refs = vec![1; input.1.len()];
+    let out = refine(&input, &refs, 0.1).unwrap().expect("refined");
+    let (points, tris) = &input;
+    for (k, &(t, w)) in out.parents.iter().enumerate() {
+        let p = out.points[points.len() + k];
+        let c = tris[t as usize].map(|v| points[v as usize]);
+        assert!(
+            w.iter().all(|&x| x > -1e-9),
+            "vertex {k} outside triangle {t}: {w:?}"
+        );
+        assert!(p.distance(c[0] * w[0] + c[1] * w[1] + c[2] * w[2]) < 1e-12);
+    }
+    validate_surface(&out.points, &out.triangles, &out.tri_refs, &Default::default()).unwrap();
+}

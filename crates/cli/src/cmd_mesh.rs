@@ -426,6 +426,18 @@ fn mesh(source: &Source<'_>, input: &Input, config: &Config, args: &MeshArgs) ->
             );
         }
     }
+    if outcome
+        .initial
+        .stats
+        .extra()
+        .contains_key("surface_refine_rejected")
+        && !args.quiet
+    {
+        eprintln!(
+            "cvdt: warning: the surface refined to the size could not be recovered (rounding on a tilted \
+             flat patch); the surface is meshed as it is, not refined to the size"
+        );
+    }
     let coarse = outcome.surface_coarseness();
     if coarse > 2.0 && !args.quiet {
         eprintln!(

@@ -557,7 +557,13 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
     let mut refine_failed = None;
     let refined = match config.surface_refine {
         Some(max_edge) => {
+            // With a gradation the field meshed is the graded one, finer
+            // than the size given where that rises fast: refine to it (the
+            // field built on the input surface), not to the raw size.
             let size = |t: usize, p: DVec3| -> f64 {
+                if config.gradation.is_some() {
+                    return built.sizing.eval(p);
+                }
                 match (&closed, &surface_sizes) {
                     (Some(f), _) => f.eval(p),
                     (None, Some(s)) => {
@@ -586,6 +592,12 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         }
         None => None,
     };
+    // A refined surface that does not validate or cannot be recovered (the
+    // rounding of new points on a tilted plane, which leaves its patch not
+    // quite flat) is not the user's input's fault: the input surface, already
+    // recovered above, is meshed as it is, and the stats say so
+    // (`surface_refine_rejected`).
+    let mut refine_rejected = false;
     let (surface, built, refined_stats) = match refined {
         None => (surface, built, None),
         Some(r) => {
@@ -603,15 +615,23 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
                 tri_refs: r.tri_refs,
                 point_sizes: None,
             };
-            let surface = validate_surface(
+            let added = refined_input.points.len() - input.points.len();
+            let rebuilt = validate_surface(
                 &refined_input.points,
                 &refined_input.triangles,
                 &refined_input.tri_refs,
                 &opts,
-            )?;
-            let added = refined_input.points.len() - input.points.len();
-            let built = build_boundary(&refined_input, &surface, closed, sizes, config)?;
-            (surface, built, Some((r.split_edges, r.patches, added)))
+            )
+            .map_err(Error::from)
+            .and_then(|s2| Ok((build_boundary(&refined_input, &s2, closed, sizes, config)?, s2)));
+            match rebuilt {
+                Ok((b2, s2)) => (s2, b2, Some((r.split_edges, r.patches, added))),
+                Err(Error::Surface(_) | Error::Recovery(_)) => {
+                    refine_rejected = true;
+                    (surface, built, None)
+                }
+                Err(e) => return Err(e),
+            }
         }
     };
     let recovery = RecoveryOptions::default();
@@ -640,6 +660,9 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
     stats.set_extra("steiner_points", steiner_points as f64);
     if let Some(t) = refine_failed {
         stats.set_extra("surface_refine_failed", t as f64);
+    }
+    if refine_rejected {
+        stats.set_extra("surface_refine_rejected", 1.0);
     }
     if let Some((edges, patches, added)) = refined_stats {
         stats.set_extra("surface_refined_edges", edges as f64);
@@ -1029,6 +1052,32 @@ mod tests {
     }
 
     /// A size that would need 1e19 tetrahedra is refused at once.
+    /// With a gradation the surface is refined to the graded field (finer
+    /// than the sizes given where they rise fast), not to the raw sizes: it
+    /// used to keep surface edges 1.3 times longer than the field meshed.
+    #[test]
+    fn the_surface_is_refined_to_the_graded_size() {
+        let (points, triangles) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 1);
+        let sizes = points
+            .iter()
+            .map(|p| if p.x == 0.0 && p.y == 0.0 { 0.05 } else { 0.3 })
+            .collect();
+        let input = Input {
+            tri_refs: vec![1; triangles.len()],
+            points,
+            triangles,
+            point_sizes: Some(sizes),
+        };
+        let config = Config {
+            gradation: Some(0.1),
+            until: Stage::Initial,
+            ..Config::default()
+        };
+        let out = run(&input, &config, &mut |_| {}).unwrap();
+        let c = out.surface_coarseness();
+        assert!(c < 1.1, "surface edges {c} H of the graded field");
+    }
+
     #[test]
     fn absurd_sizes_are_refused_before_refinement() {
         let (points, triangles) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 1);

@@ -4,19 +4,23 @@
 //! keep them, and every tetrahedron at the boundary would stretch from a
 //! fine interior to a coarse surface.
 //!
-//! The geometry is kept: new vertices lie on the input triangles, so the
-//! refined surface covers exactly the same set (up to the rounding of a
-//! point on a tilted plane; on an axis-aligned plane the constant coordinate
-//! is copied bit for bit, and a point on an axis-aligned edge keeps the two
-//! coordinates the edge holds constant).
+//! The geometry is kept exactly: only planar patches in an axis-aligned
+//! plane are refined, whose new vertices copy the constant coordinate bit
+//! for bit (a point on an edge between two of them keeps the two
+//! coordinates the edge holds constant), so the refined surface covers
+//! exactly the same set. Tilted planes and curved parts keep their
+//! triangles: a new vertex there would be off the plane by rounding, and
+//! the folds that makes become flat tetrahedra between two surface faces.
 //!
-//! 1. Every input edge gets its length in units of `H` (the integral of
-//!    `1/H` along it, 8-point midpoint rule). An edge longer than
+//! 1. Every input edge between two axis-aligned patches gets its length in
+//!    units of `H` (the integral of `1/H` along it, 8-point midpoint
+//!    rule). An edge longer than
 //!    [`SurfaceRefineOptions::max_edge`] is split into `round(length)`
 //!    pieces of equal length in that unit, the same points for both of its
 //!    triangles.
-//! 2. Each planar patch (connected, exactly coplanar triangles of one
-//!    surface id, [`Surface::tri_planar_patch`]) with a split edge is
+//! 2. Each axis-aligned planar patch (connected, exactly coplanar
+//!    triangles of one surface id, [`Surface::tri_planar_patch`]) with a
+//!    long edge is
 //!    retriangulated in its plane: the 2D constrained Delaunay
 //!    triangulation (spade) of its vertices and the split points, the
 //!    patch's boundary (with its split points) as constraints, refined by
@@ -26,9 +30,11 @@
 //!    it falls in, round after round until none is left. (Measured on a
 //!    12-triangle unit cube at `H` = 0.1 / 0.05, `cvdt mesh cube.stl --size
 //!    H`: with `0.62` the surface edges average 0.84 / 0.83 H and the mean
-//!    Q is 0.766 / 0.786, with `0.76` 0.96 / 0.99 H and 0.773 / 0.790.) Faces outside the patch (and in its holes)
-//!    are told apart by spade's winding-parity flood fill.
-//! 3. Patches without a split edge are kept as they are.
+//!    Q is 0.766 / 0.786, with `0.76` 0.96 / 0.99 H and 0.773 / 0.790.)
+//!    Faces outside the patch (and in its holes) are told apart by
+//!    spade's winding-parity flood fill.
+//! 3. Patches without a long edge, and all tilted or curved ones, are kept
+//!    as they are.
 //!
 //! The input's vertices stay first, in their order; each new vertex records
 //! the input triangle it lies on and its barycentric coordinates there, so
@@ -142,7 +148,34 @@ pub fn refine_surface(
     let mut splits: std::collections::HashMap<(u32, u32), (Vec<DVec3>, usize)> =
         std::collections::HashMap::new();
     let mut any = false;
-    let mut refine_patch = vec![false; surface.num_planar_patches() as usize];
+    let np = surface.num_planar_patches() as usize;
+    let mut refine_patch = vec![false; np];
+    // Only patches in an axis-aligned plane, where a new vertex is exactly
+    // on the plane (its constant coordinate copied): on a tilted plane a
+    // new vertex is off it by rounding, and where the 2D mesh has nearly
+    // cocircular quads the 3D Delaunay fills those folds with flat
+    // tetrahedra (Q about 1e-16) between two surface faces, which no flip
+    // can remove (a review found them on 7 of 24 rotated boxes and on an
+    // icosahedron at H = 0.1). Curved parts (each triangle its own tilted
+    // patch) are kept as they are too.
+    let mut axis: Vec<Option<(usize, f64)>> = vec![None; np];
+    let mut seen = vec![false; np];
+    for (t, tri) in tris.iter().enumerate() {
+        let p = patch_of[t] as usize;
+        let c = tri.map(|v| pts[v as usize]);
+        if !seen[p] {
+            seen[p] = true;
+            axis[p] = (0..3)
+                .find(|&a| c[1][a] == c[0][a] && c[2][a] == c[0][a])
+                .map(|a| (a, c[0][a]));
+        }
+        if let Some((a, x)) = axis[p] {
+            if c.iter().any(|q| q[a] != x) {
+                axis[p] = None;
+            }
+        }
+    }
+    let refinable = |t: usize| axis[patch_of[t] as usize].is_some();
     for (t, tri) in tris.iter().enumerate() {
         for i in 0..3 {
             let n = nbrs[t][i] as usize;
@@ -153,7 +186,7 @@ pub fn refine_surface(
             let (a, b) = (pts[u as usize], pts[v as usize]);
             let pieces = metric_pieces(a, b, |p| h_at(t, p))?;
             let m = pieces.iter().sum::<f64>();
-            if m <= opts.max_edge {
+            if m <= opts.max_edge || !refinable(t) || !refinable(n) {
                 continue;
             }
             any = true;

@@ -149,7 +149,10 @@ fn a_coarse_cube_is_refined_to_the_size_and_keeps_its_geometry() {
 }
 
 #[test]
-fn a_tilted_box_keeps_its_planes() {
+fn tilted_planes_are_kept_as_they_are() {
+    // A new vertex on a tilted plane is off it by rounding; the folds that
+    // makes became flat tetrahedra between two surface faces (Q 1e-16) in
+    // the meshes of rotated boxes, so only axis-aligned patches are refined.
     let (points, tris) = shapes::box_mesh(DVec3::ZERO, DVec3::new(1.0, 0.7, 0.4), 1);
     let rot = DMat3::from_euler(glam::EulerRot::XYZ, 0.3, -0.5, 0.9);
     let tilted = (
@@ -157,13 +160,52 @@ fn a_tilted_box_keeps_its_planes() {
         tris,
     );
     let refs = vec![7; tilted.1.len()];
-    let out = refine(&tilted, &refs, 0.08).unwrap().expect("refined");
-    // Each tilted face's two triangles are no longer exactly coplanar, so
-    // each is retriangulated alone, and the 21.8° corners between a
-    // diagonal and the long sides leave thin wedges where a few edges
-    // across the wedge reach 2.1 H and a few angles fall below the input's
-    // 21.8° (a small input angle bounds what any refinement can do there).
-    check("tilted box", &tilted, &refs, 0.08, (2.2, 15.0), &out);
+    assert_eq!(refine(&tilted, &refs, 0.08).unwrap(), None);
+    // A box with one tilted face (a wedge cut off a cube corner region):
+    // the axis-aligned faces are refined, the tilted one and its long
+    // edges are kept.
+    let wedge: TriSurface = (
+        vec![
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+            DVec3::new(0.0, 0.0, 1.0),
+            DVec3::new(1.0, 0.0, 1.0),
+            DVec3::new(0.0, 1.0, 1.0),
+        ],
+        vec![
+            [0, 2, 1],
+            [3, 4, 5],
+            [0, 1, 4],
+            [0, 4, 3],
+            [0, 3, 5],
+            [0, 5, 2],
+            [1, 2, 5],
+            [1, 5, 4],
+        ],
+    );
+    let refs = vec![1; wedge.1.len()];
+    let out = refine(&wedge, &refs, 0.1).unwrap().expect("refined");
+    let kept = out
+        .triangles
+        .iter()
+        .filter(|t| {
+            let mut t = **t;
+            t.sort_unstable();
+            t == [1, 2, 5] || t == [1, 4, 5]
+        })
+        .count();
+    assert_eq!(kept, 2, "the tilted face's two triangles are kept");
+    let sv = |ps: &[DVec3], ts: &[[u32; 3]]| -> f64 {
+        ts.iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|v| ps[v as usize]);
+                a.dot(b.cross(c)) / 6.0
+            })
+            .sum()
+    };
+    assert!((sv(&out.points, &out.triangles) - 0.5).abs() < 1e-15);
+    validate_surface(&out.points, &out.triangles, &out.tri_refs, &Default::default()).unwrap();
 }
 
 #[test]
@@ -262,28 +304,22 @@ fn off_plane(input: &TriSurface, out: &RefinedSurface) -> f64 {
 }
 
 #[test]
-fn a_tilted_box_far_from_the_origin_keeps_its_planes_to_rounding() {
-    // Lifting a point onto a tilted plane through `n · x = n · origin`
-    // cancelled catastrophically at 1e6 and shifted every new point of a
-    // patch the same way, by up to 2.4 ulp (the enclosed volume 1e-10 off);
-    // relative to a vertex of the patch, a new point is within rounding.
+fn a_box_far_from_the_origin_keeps_its_planes_exactly() {
+    // Lifting a point onto its plane is exact on an axis-aligned patch,
+    // at 1e6 too (through `n · x = n · origin` it would cancel).
     let (points, tris) = shapes::box_mesh(DVec3::ZERO, DVec3::ONE, 1);
-    let rot = DMat3::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 0.3);
     let shift = DVec3::new(1e6, -1e6, 1e6);
-    let input = (points.iter().map(|&p| rot * p + shift).collect::<Vec<_>>(), tris);
+    let input = (points.iter().map(|&p| p + shift).collect::<Vec<_>>(), tris);
     let refs = vec![1; input.1.len()];
     let out = refine(&input, &refs, 0.1).unwrap().expect("refined");
-    let ulp = 1e6f64.next_up() - 1e6;
-    let worst = off_plane(&input, &out);
-    assert!(worst <= ulp, "a new vertex {} ulp off its plane", worst / ulp);
-    // The enclosed volume, relative to a corner (exact differences).
+    assert_eq!(off_plane(&input, &out), 0.0);
     let o = input.0[0];
     let rel = |ps: &[DVec3]| ps.iter().map(|&p| p - o).collect::<Vec<_>>();
     let (v0, v1) = (
         volume(&rel(&input.0), &input.1, &refs, 1),
         volume(&rel(&out.points), &out.triangles, &out.tri_refs, 1),
     );
-    assert!((v0 - v1).abs() <= 3e-11, "volume {v0} -> {v1}");
+    assert!((v0 - v1).abs() <= 1e-12, "volume {v0} -> {v1}");
 }
 
 #[test]

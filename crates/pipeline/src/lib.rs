@@ -119,8 +119,8 @@ pub struct Config {
     /// Refine the input surface to the sizing field before meshing
     /// (`cvdt_boundary_recovery::refine_surface`): edges longer than this
     /// many times `H` are split and their planar patches retriangulated in
-    /// their plane, new vertices on the input triangles (the geometry is
-    /// kept). `None` keeps the surface as it is. Default `Some(1.6)`:
+    /// their plane, new vertices exactly on the input triangles (only
+    /// patches in axis-aligned planes; tilted and curved parts are kept). `None` keeps the surface as it is. Default `Some(1.6)`:
     /// surfaces meshed at the size asked for (the fixtures' edges are about
     /// 0.95 H) are untouched; a 12-triangle unit cube at `--size 0.1` gets
     /// about 1200 surface vertices instead of 8.

@@ -578,11 +578,6 @@ fn retriangulate(
             let Some((q, p)) = pick else {
                 continue;
             };
-            if out.points.len() + 1 >= opts.max_vertices {
-                return Err(RefineSurfaceError::TooManyVertices {
-                    limit: opts.max_vertices,
-                });
-            }
             let t = parents.parent_of(q);
             let v = push_point(out, p, t, tris, pts, opts)?;
             let h = cdt

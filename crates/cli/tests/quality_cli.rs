@@ -512,7 +512,14 @@ fn closed_or_full_stdout_does_not_panic() {
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(stderr(&o).is_empty(), "{}", stderr(&o));
-    if let Ok(full) = std::fs::File::create("/dev/full") {
+    // Only where /dev/full is the device (a sandbox's /dev may lack it,
+    // and creating it would make a plain file that takes every write).
+    use std::os::unix::fs::FileTypeExt;
+    let device = std::fs::metadata("/dev/full").is_ok_and(|m| m.file_type().is_char_device());
+    if let Some(full) = device
+        .then(|| std::fs::OpenOptions::new().write(true).open("/dev/full").ok())
+        .flatten()
+    {
         let o = Command::new(env!("CARGO_BIN_EXE_cvdt"))
             .args(["config"])
             .stdout(full)

@@ -26,8 +26,8 @@
 //!    patch's boundary (with its split points) as constraints, refined by
 //!    inserting the circumcentre of every triangle whose circumradius
 //!    exceeds `0.75 H` (an equilateral triangle of side `1.3 H`), worst
-//!    first, while it is at least `0.5 H` from the vertices of the triangle
-//!    it falls in, round after round until none is left. (Measured on a
+//!    first, while it is at least `0.5 H` from every vertex, round after
+//!    round until none is left. (Measured on a
 //!    12-triangle unit cube at `H` = 0.1 / 0.05, `cvdt mesh cube.stl --size
 //!    H`: with `0.62` the surface edges average 0.84 / 0.83 H and the mean
 //!    Q is 0.766 / 0.786, with `0.76` 0.96 / 0.99 H and 0.773 / 0.790.)
@@ -379,6 +379,42 @@ impl Plane {
 
 type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
 
+/// 2D points in a hash grid, for "is a point within `r` of `q`?".
+struct PointGrid {
+    cell: f64,
+    cells: std::collections::HashMap<(i64, i64), Vec<DVec2>>,
+}
+
+impl PointGrid {
+    fn new(cell: f64) -> PointGrid {
+        PointGrid {
+            cell: if cell.is_finite() && cell > 0.0 { cell } else { 1.0 },
+            cells: std::collections::HashMap::new(),
+        }
+    }
+
+    fn key(&self, q: DVec2) -> (i64, i64) {
+        ((q.x / self.cell).floor() as i64, (q.y / self.cell).floor() as i64)
+    }
+
+    fn insert(&mut self, q: DVec2) {
+        let k = self.key(q);
+        self.cells.entry(k).or_default().push(q);
+    }
+
+    /// Whether a point lies closer than `r` to `q`.
+    fn near(&self, q: DVec2, r: f64) -> bool {
+        let (lo, hi) = (self.key(q - DVec2::splat(r)), self.key(q + DVec2::splat(r)));
+        (lo.0..=hi.0).any(|i| {
+            (lo.1..=hi.1).any(|j| {
+                self.cells
+                    .get(&(i, j))
+                    .is_some_and(|ps| ps.iter().any(|p| p.distance(q) < r))
+            })
+        })
+    }
+}
+
 /// The faces of `cdt` outside its closed constraint loops (spade's
 /// winding-parity flood fill).
 fn outer_faces(cdt: &mut Cdt) -> HashSet<FixedFaceHandle<InnerTag>> {
@@ -491,8 +527,21 @@ fn retriangulate(
         let p = plane.to_3d(q);
         h_at(parents.parent_of(q), p)
     };
-    // Each round inserts at least one vertex at least `0.5 H` from the
-    // vertices of the triangle it falls in; the cap is a safeguard.
+    // Every vertex, in a hash grid: a new vertex keeps `0.5 H` from all of
+    // them, so the rounds end (H has a positive minimum on the patch); the
+    // cap is a safeguard.
+    let (mut h_min, mut h_max) = (f64::INFINITY, 0.0f64);
+    for v in cdt.vertices() {
+        let h = size2d(DVec2::new(v.position().x, v.position().y))?;
+        h_min = h_min.min(h);
+        h_max = h_max.max(h);
+    }
+    // Cells of half the smallest size, but a query spans at most about 32
+    // cells a side where the sizes vary a lot.
+    let mut grid = PointGrid::new((0.5 * h_min).max(h_max / 32.0));
+    for v in cdt.vertices() {
+        grid.insert(DVec2::new(v.position().x, v.position().y));
+    }
     for _round in 0..500 {
         let outer = outer_faces(&mut cdt);
         // (circumradius / H, [circumcentre, centroid, midpoint of the
@@ -564,13 +613,7 @@ fn retriangulate(
                     continue;
                 }
                 let h = size2d(q)?;
-                let near = faces.iter().any(|&f| {
-                    cdt.face(f).vertices().iter().any(|v| {
-                        let p = v.position();
-                        DVec2::new(p.x, p.y).distance(q) < 0.5 * h
-                    })
-                });
-                if !near {
+                if !grid.near(q, 0.5 * h) {
                     pick = Some((q, p));
                     break;
                 }
@@ -580,6 +623,7 @@ fn retriangulate(
             };
             let t = parents.parent_of(q);
             let v = push_point(out, p, t, tris, pts, opts)?;
+            grid.insert(q);
             let h = cdt
                 .insert(Point2::new(q.x, q.y))
                 .map_err(|_| degenerate.clone())?;

@@ -328,13 +328,14 @@ fn push_point(
         });
     }
     let c = tris[t].map(|v| pts[v as usize]);
-    out.parents.push((t as u32, barycentric_3d(c, p)));
+    out.parents.push((t as u32, barycentric(c, p)));
     out.points.push(p);
     Ok(out.points.len() as u32 - 1)
 }
 
-/// Barycentric coordinates of `p` (on the plane of `c`) in the triangle `c`.
-fn barycentric_3d(c: [DVec3; 3], p: DVec3) -> [f64; 3] {
+/// Barycentric coordinates of `p` (on the plane of `c`) in the triangle
+/// `c`, for interpolating per-vertex values at a point of a triangle.
+pub fn barycentric(c: [DVec3; 3], p: DVec3) -> [f64; 3] {
     let n = (c[1] - c[0]).cross(c[2] - c[0]);
     let nn = n.length_squared();
     let w0 = (c[1] - p).cross(c[2] - p).dot(n) / nn;

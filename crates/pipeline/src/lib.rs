@@ -120,7 +120,8 @@ pub struct Config {
     /// (`cvdt_boundary_recovery::refine_surface`): edges longer than this
     /// many times `H` are split and their planar patches retriangulated in
     /// their plane, new vertices exactly on the input triangles (only
-    /// patches in axis-aligned planes; tilted and curved parts are kept). `None` keeps the surface as it is. Default `Some(1.6)`:
+    /// patches in axis-aligned planes; tilted and curved parts are kept).
+    /// `None` keeps the surface as it is. Default `Some(1.6)`:
     /// surfaces meshed at the size asked for (the fixtures' edges are about
     /// 0.95 H) are untouched; a 12-triangle unit cube at `--size 0.1` gets
     /// about 1200 surface vertices instead of 8.
@@ -569,7 +570,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
                     (None, Some(s)) => {
                         let tri = input.triangles[t];
                         let c = tri.map(|v| input.points[v as usize]);
-                        let w = barycentric(c, p);
+                        let w = cvdt_boundary_recovery::refine_surface::barycentric(c, p);
                         (0..3).map(|k| w[k] * s[tri[k] as usize]).sum()
                     }
                     (None, None) => f64::NAN,
@@ -592,9 +593,9 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         }
         None => None,
     };
-    // A refined surface that does not validate or cannot be recovered (the
-    // rounding of new points on a tilted plane, which leaves its patch not
-    // quite flat) is not the user's input's fault: the input surface, already
+    // A refined surface that does not validate or cannot be recovered (seen
+    // from rounding on tilted planes, before only axis-aligned ones were
+    // refined) is not the user's input's fault: the input surface, already
     // recovered above, is meshed as it is, and the stats say so
     // (`surface_refine_rejected`).
     let mut refine_rejected = false;
@@ -912,15 +913,6 @@ fn build_boundary(
         face_refs,
         steiner_points,
     })
-}
-
-/// Barycentric coordinates of `p` (on the plane of `c`) in the triangle `c`.
-fn barycentric(c: [DVec3; 3], p: DVec3) -> [f64; 3] {
-    let n = (c[1] - c[0]).cross(c[2] - c[0]);
-    let nn = n.length_squared();
-    let w0 = (c[1] - p).cross(c[2] - p).dot(n) / nn;
-    let w1 = (c[2] - p).cross(c[0] - p).dot(n) / nn;
-    [w0, w1, 1.0 - w0 - w1]
 }
 
 /// Mean length of the surface edges at each point. A point on no triangle

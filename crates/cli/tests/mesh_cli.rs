@@ -298,19 +298,25 @@ fn non_positive_sizes_name_the_sol_file_and_line() {
     }
 }
 
-/// Vertices on no triangle (a volume mesh given as the surface, stray OBJ
-/// points) are kept as interior points, so `--size` no longer decides the
-/// interior: say so on stderr instead of silently (not with --quiet).
-#[test]
-fn vertices_on_no_triangle_are_warned_about() {
-    let dir = tempfile::tempdir().unwrap();
-    let cube = dir.path().join("loose.mesh");
+/// The cube with one more vertex, at its centre, on no triangle.
+fn loose_cube(dir: &Path) -> std::path::PathBuf {
+    let cube = dir.join("loose.mesh");
     std::fs::write(
         &cube,
         CUBE.replace("Vertices\n8\n", "Vertices\n9\n")
             .replace("0 1 1 0\n", "0 1 1 0\n0.5 0.5 0.5 0\n"),
     )
     .unwrap();
+    cube
+}
+
+/// Vertices on no triangle (a volume mesh given as the surface, stray OBJ
+/// points) are kept as interior points, so `--size` no longer decides the
+/// interior: say so on stderr instead of silently (not with --quiet).
+#[test]
+fn vertices_on_no_triangle_are_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let cube = loose_cube(dir.path());
     let o = cvdt(&["mesh", s(&cube), "--size", "0.5"]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(0), "{err}");
@@ -513,13 +519,7 @@ fn case_until_is_honoured_unless_overridden() {
 #[test]
 fn loose_vertices_mesh_with_the_default_sizing() {
     let dir = tempfile::tempdir().unwrap();
-    let cube = dir.path().join("loose.mesh");
-    std::fs::write(
-        &cube,
-        CUBE.replace("Vertices\n8\n", "Vertices\n9\n")
-            .replace("0 1 1 0\n", "0 1 1 0\n0.5 0.5 0.5 0\n"),
-    )
-    .unwrap();
+    let cube = loose_cube(dir.path());
     let o = cvdt(&["mesh", s(&cube), "--quiet"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }

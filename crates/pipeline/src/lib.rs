@@ -987,19 +987,24 @@ pub fn any_domain_tet(mesh: &TetMesh) -> TetId {
 mod tests {
     use super::*;
 
+    /// The unit cube as 12 triangles, one surface id.
+    fn unit_box_12() -> Input {
+        let (points, triangles) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 1);
+        Input {
+            tri_refs: vec![1; triangles.len()],
+            points,
+            triangles,
+            point_sizes: None,
+        }
+    }
+
     /// A box given as 12 triangles and meshed at H = 0.1: its surface is
     /// refined to the size (the input triangles exactly tiled: same
     /// volume), so the elements at the boundary follow H; kept as it is,
     /// they stretch from 0.1 inside to 1 on the surface.
     #[test]
     fn a_coarse_surface_is_refined_to_the_size() {
-        let (points, triangles) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 1);
-        let input = Input {
-            tri_refs: vec![1; triangles.len()],
-            points,
-            triangles,
-            point_sizes: None,
-        };
+        let input = unit_box_12();
         let config = Config {
             sizing: Some(SizingSpec::Constant(0.1)),
             ..Config::default()
@@ -1049,17 +1054,13 @@ mod tests {
     /// used to keep surface edges 1.3 times longer than the field meshed.
     #[test]
     fn the_surface_is_refined_to_the_graded_size() {
-        let (points, triangles) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 1);
-        let sizes = points
+        let mut input = unit_box_12();
+        let sizes = input
+            .points
             .iter()
             .map(|p| if p.x == 0.0 && p.y == 0.0 { 0.05 } else { 0.3 })
             .collect();
-        let input = Input {
-            tri_refs: vec![1; triangles.len()],
-            points,
-            triangles,
-            point_sizes: Some(sizes),
-        };
+        input.point_sizes = Some(sizes);
         let config = Config {
             gradation: Some(0.1),
             until: Stage::Initial,
@@ -1072,13 +1073,7 @@ mod tests {
 
     #[test]
     fn absurd_sizes_are_refused_before_refinement() {
-        let (points, triangles) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 1);
-        let input = Input {
-            tri_refs: vec![1; triangles.len()],
-            points,
-            triangles,
-            point_sizes: None,
-        };
+        let input = unit_box_12();
         let config = Config {
             sizing: Some(SizingSpec::Constant(1e-6)),
             ..Config::default()

@@ -627,6 +627,30 @@ mod tests {
         BoundaryIndex::new(&mesh)
     }
 
+    /// The clearance is the minimum over every triangle, by brute force,
+    /// capped at `reach`: at points inside, on and outside a flat box, for
+    /// reaches short and long of the nearest face.
+    #[test]
+    fn clearance_is_the_distance_to_the_nearest_face_capped_at_reach() {
+        let sel = RegionSel::One(1);
+        let index = box_index(DVec3::new(1.0, 0.7, 0.1));
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut unit = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for i in 0..2000 {
+            let z = DVec3::new(1.4 * unit() - 0.2, 1.1 * unit() - 0.2, 0.5 * unit() - 0.2);
+            let reach = [0.01, 0.05, 0.3, 2.0][i % 4];
+            let brute = (0..index.tris.len())
+                .map(|k| (closest_point_on_triangle(z, index.tris[k]).0 - z).length())
+                .fold(reach, f64::min);
+            assert_eq!(index.clearance(z, sel, reach), brute, "at {z} with reach {reach}");
+        }
+    }
+
     #[test]
     fn thickness_of_a_slab_is_its_width_and_corners_do_not_count() {
         let sel = RegionSel::One(1);

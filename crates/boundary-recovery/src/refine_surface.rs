@@ -4,23 +4,31 @@
 //! keep them, and every tetrahedron at the boundary would stretch from a
 //! fine interior to a coarse surface.
 //!
-//! The geometry is kept exactly: only planar patches in an axis-aligned
-//! plane are refined, whose new vertices copy the constant coordinate bit
-//! for bit (a point on an edge between two of them keeps the two
-//! coordinates the edge holds constant), so the refined surface covers
-//! exactly the same set. Tilted planes and curved parts keep their
-//! triangles: a new vertex there would be off the plane by rounding, and
-//! the folds that makes become flat tetrahedra between two surface faces.
+//! The surface is cut into flat patches: connected triangles of one
+//! surface id lying in one plane, exactly or within rounding (`1e-12` of a
+//! triangle's size: the two triangles of a rectangle of a rotated box are
+//! one patch). On a curved part each triangle is its own patch.
+//! * A patch in an axis-aligned plane keeps the geometry exactly: new
+//!   vertices copy the constant coordinate bit for bit (a point on an edge
+//!   between two of them keeps the two coordinates the edge holds
+//!   constant), so the refined surface covers exactly the same set.
+//! * A tilted patch (and every triangle of a curved part) is refined in an
+//!   orthonormal frame of its plane; new vertices are within rounding of the
+//!   plane (a few ulps of the coordinates). Where four of them are nearly
+//!   cocircular as well, the 3D Delaunay tetrahedralization can hold a flat
+//!   tetrahedron between two faces of the patch; [`crate::folds`] moves it
+//!   out of the domain, which changes the domain by its volume (about
+//!   `1e-17` of `H^3`). This is done only where the patch bounds the
+//!   exterior: on a face between two regions the flat tetrahedron would stay
+//!   in one of them, so tilted and curved interfaces keep their triangles.
 //!
-//! 1. Every input edge between two axis-aligned patches gets its length in
+//! 1. Every input edge between two refinable patches gets its length in
 //!    units of `H` (the integral of `1/H` along it, 8-point midpoint
 //!    rule). An edge longer than
 //!    [`SurfaceRefineOptions::max_edge`] is split into `round(length)`
 //!    pieces of equal length in that unit, the same points for both of its
 //!    triangles.
-//! 2. Each axis-aligned planar patch (connected, exactly coplanar
-//!    triangles of one surface id, [`Surface::tri_planar_patch`]) with a
-//!    long edge is
+//! 2. Each refinable patch with a long edge is
 //!    retriangulated in its plane: the 2D constrained Delaunay
 //!    triangulation (spade) of its vertices and the split points, the
 //!    patch's boundary (with its split points) as constraints, refined by
@@ -33,14 +41,15 @@
 //!    Q is 0.766 / 0.786, with `0.76` 0.96 / 0.99 H and 0.773 / 0.790.)
 //!    Faces outside the patch (and in its holes) are told apart by
 //!    spade's winding-parity flood fill.
-//! 3. Patches without a long edge, and all tilted or curved ones, are kept
-//!    as they are.
+//! 3. Patches without a long edge, and tilted or curved patches between two
+//!    regions, are kept as they are.
 //!
 //! The input's vertices stay first, in their order; each new vertex records
 //! the input triangle it lies on and its barycentric coordinates there, so
 //! per-vertex data (sizes `H_B`) can be interpolated onto it.
 
 use crate::surface::Surface;
+use cvdt_tetmesh::EXTERIOR;
 use glam::{DVec2, DVec3};
 use spade::handles::{FixedFaceHandle, InnerTag};
 use spade::{
@@ -109,6 +118,11 @@ pub struct RefinedSurface {
     pub triangles: Vec<[u32; 3]>,
     /// Surface id of each triangle (its input triangle's).
     pub tri_refs: Vec<i32>,
+    /// The flat patch of the input each triangle lies in (the module docs):
+    /// triangles of one patch lie in one plane, exactly where it is
+    /// axis-aligned and within rounding elsewhere, for
+    /// [`crate::folds::open_folds`].
+    pub tri_patch: Vec<u32>,
     /// For each new vertex (`points[input_points + k]`): the input triangle
     /// it lies on and its barycentric coordinates in it.
     pub parents: Vec<(u32, [f64; 3])>,
@@ -129,7 +143,7 @@ pub fn refine_surface(
     let pts = surface.points();
     let tris = surface.triangles();
     let nbrs = surface.neighbours();
-    let patch_of = surface.tri_planar_patch();
+    let (patch_of, np) = flat_patches(surface);
     let h_at = |t: usize, p: DVec3| -> Result<f64, RefineSurfaceError> {
         let h = size(t, p);
         if h.is_finite() && h > 0.0 {
@@ -148,18 +162,19 @@ pub fn refine_surface(
     let mut splits: std::collections::HashMap<(u32, u32), (Vec<DVec3>, usize)> =
         std::collections::HashMap::new();
     let mut any = false;
-    let np = surface.num_planar_patches() as usize;
     let mut refine_patch = vec![false; np];
-    // Only patches in an axis-aligned plane, where a new vertex is exactly
-    // on the plane (its constant coordinate copied): on a tilted plane a
-    // new vertex is off it by rounding, and where the 2D mesh has nearly
-    // cocircular quads the 3D Delaunay fills those folds with flat
-    // tetrahedra (Q about 1e-16) between two surface faces, which no flip
-    // can remove (a review found them on 7 of 24 rotated boxes and on an
-    // icosahedron at H = 0.1). Curved parts (each triangle its own tilted
-    // patch) are kept as they are too.
+    // A patch in an axis-aligned plane keeps it exactly (the constant
+    // coordinate copied). A new vertex on a tilted plane, or on a triangle of
+    // a curved part (each its own patch), is off it by rounding; the 3D
+    // Delaunay then fills some of those folds with flat tetrahedra (Q about
+    // 1e-16) between two faces of one patch, which
+    // [`crate::folds::open_folds`] moves out of the domain. Only where the
+    // other side is the exterior: on a face between two regions the flat
+    // tetrahedron would stay in one of them, so such tilted patches keep
+    // their triangles.
     let mut axis: Vec<Option<(usize, f64)>> = vec![None; np];
     let mut seen = vec![false; np];
+    let mut outer = vec![true; np];
     for (t, tri) in tris.iter().enumerate() {
         let p = patch_of[t] as usize;
         let c = tri.map(|v| pts[v as usize]);
@@ -174,8 +189,14 @@ pub fn refine_surface(
                 axis[p] = None;
             }
         }
+        if !surface.triangle_regions(t as u32).contains(&EXTERIOR) {
+            outer[p] = false;
+        }
     }
-    let refinable = |t: usize| axis[patch_of[t] as usize].is_some();
+    let refinable = |t: usize| {
+        let p = patch_of[t] as usize;
+        axis[p].is_some() || outer[p]
+    };
     for (t, tri) in tris.iter().enumerate() {
         for i in 0..3 {
             let n = nbrs[t][i] as usize;
@@ -205,6 +226,7 @@ pub fn refine_surface(
         points: pts.to_vec(),
         triangles: Vec::new(),
         tri_refs: Vec::new(),
+        tri_patch: Vec::new(),
         parents: Vec::new(),
         split_edges: splits.len(),
         patches: refine_patch.iter().filter(|&&r| r).count(),
@@ -237,15 +259,71 @@ pub fn refine_surface(
         if !refine_patch[p] {
             out.triangles.push(tris[t]);
             out.tri_refs.push(surface.tri_refs()[t]);
+            out.tri_patch.push(p as u32);
             continue;
         }
         if done[p] {
             continue;
         }
         done[p] = true;
-        retriangulate(surface, &patch_tris[p], &chain_ids, &h_at, opts, &mut out)?;
+        retriangulate(
+            surface,
+            &patch_of,
+            &patch_tris[p],
+            &chain_ids,
+            &h_at,
+            opts,
+            &mut out,
+        )?;
     }
     Ok(Some(out))
+}
+
+/// The flat patches of `surface` and their number: connected sets of
+/// triangles of one surface id, across edges, whose vertices all lie within
+/// rounding (`1e-12` of the patch's first triangle's longest edge) of the
+/// plane of that triangle. Where every vertex has one coordinate exactly,
+/// these are the exactly planar patches ([`Surface::tri_planar_patch`]);
+/// elsewhere a rectangle of a rotated box, whose two triangles are not
+/// exactly coplanar after rounding, is one patch, retriangulated as a whole
+/// like an axis-aligned one.
+fn flat_patches(surface: &Surface) -> (Vec<u32>, usize) {
+    let (pts, tris, nbrs, refs) = (
+        surface.points(),
+        surface.triangles(),
+        surface.neighbours(),
+        surface.tri_refs(),
+    );
+    let mut patch = vec![u32::MAX; tris.len()];
+    let mut count = 0;
+    let mut stack = Vec::new();
+    for seed in 0..tris.len() {
+        if patch[seed] != u32::MAX {
+            continue;
+        }
+        let c = tris[seed].map(|v| pts[v as usize]);
+        let n = (c[1] - c[0]).cross(c[2] - c[0]);
+        let longest = (0..3).map(|i| c[i].distance(c[(i + 1) % 3])).fold(0.0, f64::max);
+        let (n, tol) = (n / n.length(), 1e-12 * longest);
+        let on_plane = |t: usize| {
+            tris[t]
+                .iter()
+                .all(|&v| (pts[v as usize] - c[0]).dot(n).abs() <= tol)
+        };
+        patch[seed] = count;
+        stack.push(seed);
+        while let Some(t) = stack.pop() {
+            for &nb in &nbrs[t] {
+                let nb = nb as usize;
+                if patch[nb] == u32::MAX && refs[nb] == refs[seed] && on_plane(nb) {
+                    patch[nb] = count;
+                    stack.push(nb);
+                }
+            }
+        }
+        count += 1;
+    }
+    (patch, count as usize)
 }
 
 /// The length of each eighth of the segment `ab` over `H` at its midpoint.
@@ -343,38 +421,64 @@ pub fn barycentric(c: [DVec3; 3], p: DVec3) -> [f64; 3] {
     [w0, w1, 1.0 - w0 - w1]
 }
 
-/// The patch's plane in 2D: the coordinates but the one along which the
-/// normal is largest; `fixed` when every point of the patch has that
-/// coordinate exactly (an axis-aligned plane).
-struct Plane {
-    drop: usize,
-    keep: [usize; 2],
-    n: DVec3,
-    /// A point of the plane (an input vertex of the patch): lifting is done
-    /// relative to it, so a patch far from the origin (coordinates 1e6, size
-    /// 0.1) keeps its new points within rounding of the plane instead of
-    /// shifting them all by the rounding of `n · origin`.
-    origin: DVec3,
-    fixed: Option<f64>,
+/// The patch's plane in 2D.
+enum Plane {
+    /// Every point of the patch has coordinate `drop` exactly `x`: the two
+    /// other coordinates, and lifting copies `x`, so new points are exactly
+    /// on the plane.
+    Axis { drop: usize, keep: [usize; 2], x: f64 },
+    /// A tilted plane: an orthonormal frame `u`, `v` at `origin` (an input
+    /// vertex of the patch), so that lengths and circles in 2D are those of
+    /// the plane, and the size and the Delaunay refinement measure the real
+    /// triangles. Lifting is relative to `origin`, so a patch far from the
+    /// origin of coordinates (1e6, size 0.1) keeps its new points within
+    /// rounding of the plane.
+    Frame { origin: DVec3, u: DVec3, v: DVec3 },
 }
 
 impl Plane {
+    /// The plane of the patch through `c0`, one of its triangles; `fixed`
+    /// when every point of the patch has coordinate `drop` (the normal's
+    /// largest component) equal to `c0`'s.
+    fn new(c0: [DVec3; 3], fixed: impl Fn(usize, f64) -> bool) -> Plane {
+        let n = (c0[1] - c0[0]).cross(c0[2] - c0[0]);
+        let drop = (0..3)
+            .max_by(|&a, &b| n[a].abs().total_cmp(&n[b].abs()))
+            .expect("three axes");
+        let x = c0[0][drop];
+        if fixed(drop, x) {
+            return Plane::Axis {
+                drop,
+                keep: [(drop + 1) % 3, (drop + 2) % 3],
+                x,
+            };
+        }
+        let u = (c0[1] - c0[0]).normalize();
+        let v = n.normalize().cross(u);
+        Plane::Frame { origin: c0[0], u, v }
+    }
+
     fn to_2d(&self, p: DVec3) -> DVec2 {
-        DVec2::new(p[self.keep[0]], p[self.keep[1]])
+        match *self {
+            Plane::Axis { keep, .. } => DVec2::new(p[keep[0]], p[keep[1]]),
+            Plane::Frame { origin, u, v } => {
+                let d = p - origin;
+                DVec2::new(d.dot(u), d.dot(v))
+            }
+        }
     }
 
     fn to_3d(&self, q: DVec2) -> DVec3 {
-        let mut p = DVec3::ZERO;
-        p[self.keep[0]] = q.x;
-        p[self.keep[1]] = q.y;
-        p[self.drop] = match self.fixed {
-            Some(x) => x,
-            None => {
-                let (o, [k0, k1]) = (self.origin, self.keep);
-                o[self.drop] - (self.n[k0] * (q.x - o[k0]) + self.n[k1] * (q.y - o[k1])) / self.n[self.drop]
+        match *self {
+            Plane::Axis { drop, keep, x } => {
+                let mut p = DVec3::ZERO;
+                p[keep[0]] = q.x;
+                p[keep[1]] = q.y;
+                p[drop] = x;
+                p
             }
-        };
-        p
+            Plane::Frame { origin, u, v } => origin + (u * q.x + v * q.y),
+        }
     }
 }
 
@@ -428,6 +532,7 @@ fn outer_faces(cdt: &mut Cdt) -> HashSet<FixedFaceHandle<InnerTag>> {
 /// Retriangulate the planar patch made of the input triangles `tris_p`.
 fn retriangulate(
     surface: &Surface,
+    patch_of: &[u32],
     tris_p: &[usize],
     chains: &std::collections::HashMap<(u32, u32), Vec<u32>>,
     h_at: &dyn Fn(usize, DVec3) -> Result<f64, RefineSurfaceError>,
@@ -436,33 +541,20 @@ fn retriangulate(
 ) -> Result<(), RefineSurfaceError> {
     let tris = surface.triangles();
     let nbrs = surface.neighbours();
-    let patch_of = surface.tri_planar_patch();
     let pts = surface.points();
     let this = patch_of[tris_p[0]];
     let t0 = tris_p[0];
     let c0 = tris[t0].map(|v| pts[v as usize]);
-    let n = (c0[1] - c0[0]).cross(c0[2] - c0[0]);
-    let drop = (0..3)
-        .max_by(|&a, &b| n[a].abs().total_cmp(&n[b].abs()))
-        .expect("three axes");
-    let keep = [(drop + 1) % 3, (drop + 2) % 3];
-    let first = c0[0][drop];
-    let fixed = tris_p
-        .iter()
-        .all(|&t| tris[t].iter().all(|&v| pts[v as usize][drop] == first))
-        .then_some(first);
+    let plane = Plane::new(c0, |drop, x| {
+        tris_p
+            .iter()
+            .all(|&t| tris[t].iter().all(|&v| pts[v as usize][drop] == x))
+    });
     // Largest coordinate magnitude of the patch (what rounding is relative to).
     let scale = tris_p
         .iter()
         .flat_map(|&t| tris[t].map(|v| pts[v as usize].abs().max_element()))
         .fold(0.0, f64::max);
-    let plane = Plane {
-        drop,
-        keep,
-        n,
-        origin: c0[0],
-        fixed,
-    };
     // Orientation of the input triangles in the 2D frame.
     let o = {
         let [a, b, c] = c0.map(|p| plane.to_2d(p));
@@ -647,6 +739,7 @@ fn retriangulate(
         let [a, b, c] = f.vertices().map(|v| ids[v.fix().index()]);
         out.triangles.push(if o { [a, b, c] } else { [a, c, b] });
         out.tri_refs.push(r);
+        out.tri_patch.push(this);
     }
     Ok(())
 }

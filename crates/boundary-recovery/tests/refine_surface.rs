@@ -6,8 +6,8 @@
 
 use cvdt_boundary_recovery::surface::{validate_surface, Surface};
 use cvdt_boundary_recovery::{
-    classify_regions, recover, refine_surface, RecoveryOptions, RefineSurfaceError, RefinedSurface,
-    SurfaceRefineOptions,
+    classify_regions, open_folds, recover, refine_surface, RecoveryOptions, RefineSurfaceError,
+    RefinedSurface, SurfaceRefineOptions,
 };
 use cvdt_test_support as shapes;
 use cvdt_test_support::TriSurface;
@@ -148,64 +148,128 @@ fn a_coarse_cube_is_refined_to_the_size_and_keeps_its_geometry() {
     }
 }
 
-#[test]
-fn tilted_planes_are_kept_as_they_are() {
-    // A new vertex on a tilted plane is off it by rounding; the folds that
-    // makes became flat tetrahedra between two surface faces (Q 1e-16) in
-    // the meshes of rotated boxes, so only axis-aligned patches are refined.
-    let (points, tris) = shapes::box_mesh(DVec3::ZERO, DVec3::new(1.0, 0.7, 0.4), 1);
+/// A box rotated off the axes, 12 triangles.
+fn tilted_box(hi: DVec3) -> TriSurface {
+    let (points, tris) = shapes::box_mesh(DVec3::ZERO, hi, 1);
     let rot = DMat3::from_euler(glam::EulerRot::XYZ, 0.3, -0.5, 0.9);
-    let tilted = (
+    (
         points.iter().map(|&p| rot * p + DVec3::splat(2.5)).collect(),
         tris,
-    );
+    )
+}
+
+/// The refined surface recovered and classified, its folds opened: the
+/// number opened, the domain's volume and the smallest `6 V / L^3` (`L`
+/// the longest edge) of its tetrahedra on the boundary (with a constrained
+/// face). Flat tetrahedra of four nearly coplanar and cocircular points
+/// inside the domain are left: the symmetry of these inputs makes them (a
+/// rectangle through the middle of the icosahedron), and interior points
+/// inserted later take their place.
+fn mesh_refined(out: &RefinedSurface) -> (usize, f64, f64) {
+    let s = validate_surface(&out.points, &out.triangles, &out.tri_refs, &Default::default()).unwrap();
+    let mut rec = recover(&s, &RecoveryOptions::default()).unwrap();
+    classify_regions(&mut rec, &s);
+    let opened = open_folds(&mut rec, &out.tri_patch);
+    let mesh = rec.delaunay.mesh();
+    // Still valid, and Delaunay: only regions and constraint marks changed.
+    mesh.check(cvdt_tetmesh::CheckOptions::delaunay())
+        .unwrap_or_else(|e| panic!("invalid mesh after opening folds: {e}"));
+    let (mut volume, mut flattest) = (0.0, f64::INFINITY);
+    for t in mesh.finite_tets() {
+        if mesh.region(t) == cvdt_tetmesh::EXTERIOR {
+            continue;
+        }
+        let p = mesh.tet(t).map(|v| mesh.point(v));
+        let l = (0..4)
+            .flat_map(|i| (0..4).map(move |j| (i, j)))
+            .map(|(i, j)| p[i].distance(p[j]))
+            .fold(0.0, f64::max);
+        volume += mesh.volume(t);
+        if (0..4).any(|i| mesh.is_constrained(t, i)) {
+            flattest = flattest.min(6.0 * mesh.volume(t) / l.powi(3));
+        }
+    }
+    (opened, volume, flattest)
+}
+
+#[test]
+fn tilted_and_curved_outer_surfaces_are_refined_without_flat_tetrahedra() {
+    // A rotated box: its faces are refined in their (tilted) planes, new
+    // vertices within rounding of them.
+    let tilted = tilted_box(DVec3::new(1.0, 0.7, 0.4));
     let refs = vec![7; tilted.1.len()];
-    assert_eq!(refine(&tilted, &refs, 0.08).unwrap(), None);
-    // A box with one tilted face (a wedge cut off a cube corner region):
-    // the axis-aligned faces are refined, the tilted one and its long
-    // edges are kept.
-    let wedge: TriSurface = (
-        vec![
-            DVec3::new(0.0, 0.0, 0.0),
-            DVec3::new(1.0, 0.0, 0.0),
-            DVec3::new(0.0, 1.0, 0.0),
-            DVec3::new(0.0, 0.0, 1.0),
-            DVec3::new(1.0, 0.0, 1.0),
-            DVec3::new(0.0, 1.0, 1.0),
-        ],
-        vec![
-            [0, 2, 1],
-            [3, 4, 5],
-            [0, 1, 4],
-            [0, 4, 3],
-            [0, 3, 5],
-            [0, 5, 2],
-            [1, 2, 5],
-            [1, 5, 4],
-        ],
-    );
-    let refs = vec![1; wedge.1.len()];
-    let out = refine(&wedge, &refs, 0.1).unwrap().expect("refined");
-    let kept = out
+    let out = refine(&tilted, &refs, 0.08).unwrap().expect("refined");
+    // Rounding makes each face two patches, the halves of a rectangle
+    // (the input's angles go down to atan(0.4) = 21.8°).
+    check("tilted box", &tilted, &refs, 0.08, (1.6, 15.0), &out);
+    assert!(off_plane(&tilted, &out) <= 4.0 * f64::EPSILON * 3.5);
+    // A coarse sphere (icosahedron): every triangle its own patch.
+    let ico = shapes::icosphere(DVec3::new(0.3, -0.2, 0.1), 1.0, 0, true);
+    let ico_refs = vec![1; ico.1.len()];
+    let ico_out = refine(&ico, &ico_refs, 0.1).unwrap().expect("refined");
+    check("icosahedron", &ico, &ico_refs, 0.1, (1.6, 20.0), &ico_out);
+    // Meshed: the 3D Delaunay fills some folds of the rounding with flat
+    // tetrahedra between two faces of one patch, and `open_folds` moves
+    // them all out of the domain, whose volume stays that of the input.
+    let mut opened = 0;
+    for (name, input, out) in [("tilted box", &tilted, &out), ("icosahedron", &ico, &ico_out)] {
+        let (n, volume, flattest) = mesh_refined(out);
+        opened += n;
+        let v0 = volume_of(input);
+        assert!(
+            (volume - v0).abs() <= 1e-12 * v0,
+            "{name}: volume {volume} for {v0}"
+        );
+        assert!(
+            flattest > 1e-6,
+            "{name}: a flat tetrahedron ({flattest}) on the boundary"
+        );
+    }
+    assert!(opened > 0, "no fold to open: the test no longer tests it");
+}
+
+#[test]
+fn tilted_faces_between_two_regions_are_kept() {
+    // A flat tetrahedron on a face between two regions would stay in one of
+    // them, so a tilted interface keeps its triangles; the axis-aligned
+    // outer box is refined.
+    let outer = shapes::box_mesh(DVec3::ZERO, DVec3::splat(6.0), 1);
+    let inner = tilted_box(DVec3::ONE);
+    let (n_outer, n_inner) = (outer.1.len(), inner.1.len());
+    let nested = shapes::merge(outer, inner);
+    let refs: Vec<i32> = (0..n_outer).map(|_| 1).chain((0..n_inner).map(|_| 2)).collect();
+    let out = refine(&nested, &refs, 0.5).unwrap().expect("refined");
+    let inner_tris: Vec<[u32; 3]> = out
         .triangles
         .iter()
-        .filter(|t| {
-            let mut t = **t;
-            t.sort_unstable();
-            t == [1, 2, 5] || t == [1, 4, 5]
-        })
-        .count();
-    assert_eq!(kept, 2, "the tilted face's two triangles are kept");
-    let sv = |ps: &[DVec3], ts: &[[u32; 3]]| -> f64 {
-        ts.iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|v| ps[v as usize]);
-                a.dot(b.cross(c)) / 6.0
-            })
-            .sum()
+        .zip(&out.tri_refs)
+        .filter(|(_, &r)| r == 2)
+        .map(|(t, _)| *t)
+        .collect();
+    let mut kept = nested.1[n_outer..].to_vec();
+    assert_eq!(inner_tris.len(), kept.len());
+    let canon = |t: &mut Vec<[u32; 3]>| {
+        for f in t.iter_mut() {
+            let k = (0..3).min_by_key(|&i| f[i]).unwrap();
+            f.rotate_left(k);
+        }
+        t.sort_unstable();
     };
-    assert!((sv(&out.points, &out.triangles) - 0.5).abs() < 1e-15);
-    validate_surface(&out.points, &out.triangles, &out.tri_refs, &Default::default()).unwrap();
+    let mut got = inner_tris;
+    canon(&mut got);
+    canon(&mut kept);
+    assert_eq!(got, kept, "the tilted interface's triangles are kept");
+    assert!(out.triangles.len() > nested.1.len(), "the outer box is refined");
+}
+
+/// Volume enclosed by a closed surface.
+fn volume_of(s: &TriSurface) -> f64 {
+    s.1.iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| s.0[v as usize]);
+            a.dot(b.cross(c)) / 6.0
+        })
+        .sum()
 }
 
 #[test]

@@ -64,10 +64,11 @@ pub struct MeshArgs {
     /// Keep every surface vertex fixed during Lloyd (no §4.3 projection/merge).
     #[arg(long)]
     pub fixed_boundary: bool,
-    /// Mesh the input surface triangles as they are. By default, on flat
-    /// faces in axis-aligned planes, edges longer than 1.6 H are split and
-    /// the faces retriangulated to the size, new vertices exactly on the
-    /// input triangles (tilted and curved parts are always kept).
+    /// Mesh the input surface triangles as they are. By default edges
+    /// longer than 1.6 H are split and the flat faces around them
+    /// retriangulated to the size: new vertices exactly on axis-aligned
+    /// faces, within rounding of tilted and curved ones (tilted and curved
+    /// faces between two regions are kept).
     #[arg(long)]
     pub keep_surface: bool,
     /// Lloyd over-relaxation factor in (0, 2): vertices move to z + W (c - z);
@@ -435,17 +436,17 @@ fn mesh(source: &Source<'_>, input: &Input, config: &Config, args: &MeshArgs) ->
         && !args.quiet
     {
         eprintln!(
-            "cvdt: warning: the surface refined to the size could not be recovered (rounding on a tilted \
-             flat patch); the surface is meshed as it is, not refined to the size"
+            "cvdt: warning: the surface refined to the size could not be recovered (rounding on a nearly \
+             degenerate patch); the surface is meshed as it is, not refined to the size"
         );
     }
     let coarse = outcome.surface_coarseness();
     if coarse > 2.0 && !args.quiet {
         eprintln!(
             "cvdt: warning: the surface edges are on average {coarse:.1} times longer than the sizing field asks \
-             and are kept (with --keep-surface or the case's surface_refine: None; otherwise cvdt refines only \
-             flat faces in axis-aligned planes, where new vertices lie exactly on the input), so elements at the \
-             boundary follow the surface, not the size"
+             and are kept (with --keep-surface or the case's surface_refine: None; otherwise cvdt keeps only \
+             tilted and curved faces between two regions), so elements at the boundary follow the surface, not \
+             the size"
         );
     }
     // Generators the Lloyd rebuild could not insert (next to constrained

@@ -23,8 +23,8 @@ pub use refine::{refine_interior, RefineConfig, RefineReport};
 
 use cvdt_boundary_recovery::surface::{validate_surface, Surface, SurfaceError, SurfaceOptions};
 use cvdt_boundary_recovery::{
-    classify_regions, recover, refine_surface, OnSurface, RecoveryError, RecoveryOptions, RefineSurfaceError,
-    SurfaceRefineOptions,
+    classify_regions, open_folds, recover, refine_surface, OnSurface, RecoveryError, RecoveryOptions,
+    RefineSurfaceError, SurfaceRefineOptions,
 };
 use cvdt_delaunay3d::Delaunay;
 use cvdt_flips::{
@@ -118,9 +118,11 @@ pub struct Config {
     pub angles: Option<AngleConfig>,
     /// Refine the input surface to the sizing field before meshing
     /// (`cvdt_boundary_recovery::refine_surface`): edges longer than this
-    /// many times `H` are split and their planar patches retriangulated in
-    /// their plane, new vertices exactly on the input triangles (only
-    /// patches in axis-aligned planes; tilted and curved parts are kept).
+    /// many times `H` are split and their flat patches retriangulated in
+    /// their plane: new vertices exactly on axis-aligned patches, within
+    /// rounding of tilted and curved ones, whose flat folds are moved out
+    /// of the domain (`cvdt_boundary_recovery::folds`); tilted and curved
+    /// patches between two regions are kept.
     /// `None` keeps the surface as it is. Default `Some(1.6)`:
     /// surfaces meshed at the size asked for (the fixtures' edges are about
     /// 0.95 H) are untouched; a 12-triangle unit cube at `--size 0.1` gets
@@ -552,7 +554,14 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
     }
     progress(Progress::Stage("initial"));
     let t0 = Instant::now();
-    let built = build_boundary(input, &surface, closed.clone(), surface_sizes.clone(), config)?;
+    let built = build_boundary(
+        input,
+        &surface,
+        None,
+        closed.clone(),
+        surface_sizes.clone(),
+        config,
+    )?;
     // Surface refinement, once the size is known to be within
     // `max_elements` (on the input surface, which bounds the same volume).
     let mut refine_failed = None;
@@ -593,9 +602,9 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         }
         None => None,
     };
-    // A refined surface that does not validate or cannot be recovered (seen
-    // from rounding on tilted planes, before only axis-aligned ones were
-    // refined) is not the user's input's fault: the input surface, already
+    // A refined surface that does not validate or cannot be recovered
+    // (rounding on a nearly degenerate patch) is not the user's input's
+    // fault: the input surface, already
     // recovered above, is meshed as it is, and the stats say so
     // (`surface_refine_rejected`).
     let mut refine_rejected = false;
@@ -610,6 +619,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
                 }));
                 s2
             });
+            let tri_patch = r.tri_patch;
             let refined_input = Input {
                 points: r.points,
                 triangles: r.triangles,
@@ -624,7 +634,10 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
                 &opts,
             )
             .map_err(Error::from)
-            .and_then(|s2| Ok((build_boundary(&refined_input, &s2, closed, sizes, config)?, s2)));
+            .and_then(|s2| {
+                let b2 = build_boundary(&refined_input, &s2, Some(&tri_patch), closed, sizes, config)?;
+                Ok((b2, s2))
+            });
             match rebuilt {
                 Ok((b2, s2)) => (s2, b2, Some((r.split_edges, r.patches, added))),
                 Err(Error::Surface(_) | Error::Recovery(_)) => {
@@ -641,6 +654,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         sizing,
         face_refs,
         steiner_points,
+        folds,
     } = built;
     let mut d = Delaunay::from_mesh(boundary.clone());
     d.set_fully_delaunay(cvdt_delaunay3d::is_fully_delaunay(&boundary));
@@ -669,6 +683,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         stats.set_extra("surface_refined_edges", edges as f64);
         stats.set_extra("surface_refined_patches", patches as f64);
         stats.set_extra("surface_refined_vertices", added as f64);
+        stats.set_extra("surface_folds_opened", folds as f64);
     }
     stats.set_extra("refine_rounds", report.rounds as f64);
     stats.set_extra("refine_blocked", report.rejected_blocked as f64);
@@ -845,15 +860,20 @@ struct Built {
     sizing: SizingField,
     face_refs: HashMap<[VertId; 3], i32>,
     steiner_points: usize,
+    /// Flat tetrahedra moved out of the domain ([`open_folds`]).
+    folds: usize,
 }
 
-/// Recover `surface` (of `input`), classify its regions, and build the
+/// Recover `surface` (of `input`), classify its regions, move the folds of
+/// refined patches out of the domain (`tri_patch`: the planar patch of the
+/// input each triangle of a refined surface lies in), and build the
 /// sizing field: `closed` when given in closed form, else the per-vertex
 /// `surface_sizes` interpolated over the boundary tetrahedralization; then
 /// refuse it when it asks for more than `max_elements` tetrahedra.
 fn build_boundary(
     input: &Input,
     surface: &Surface,
+    tri_patch: Option<&[u32]>,
     closed: Option<SizingField>,
     surface_sizes: Option<Vec<f64>>,
     config: &Config,
@@ -861,6 +881,7 @@ fn build_boundary(
     let recovery = RecoveryOptions::default();
     let mut rec = recover(surface, &recovery)?;
     classify_regions(&mut rec, surface);
+    let folds = tri_patch.map_or(0, |p| open_folds(&mut rec, p));
     let steiner_points = rec.steiner_edge + rec.steiner_face;
     let mut face_refs = HashMap::new();
     for (t, faces) in rec.subfaces.iter().enumerate() {
@@ -912,6 +933,7 @@ fn build_boundary(
         sizing,
         face_refs,
         steiner_points,
+        folds,
     })
 }
 
@@ -1046,6 +1068,78 @@ mod tests {
             .map(|t| refined.stages.last().unwrap().1.mesh.volume(t))
             .sum();
         assert!((volume - 1.0).abs() < 1e-12, "{volume}");
+    }
+
+    /// A rotated 12-triangle box and an icosahedron, meshed at a size far
+    /// below their triangles: tilted and curved faces are refined too, in
+    /// their planes, and the flat tetrahedra the rounding of their new
+    /// vertices would leave at the boundary are moved out (Q ~ 1e-16 there
+    /// before). Kept as they are, the boundary elements stretch to the
+    /// surface triangles.
+    #[test]
+    fn coarse_tilted_and_curved_surfaces_are_refined_without_flat_elements() {
+        let rot = glam::DMat3::from_euler(glam::EulerRot::XYZ, 0.3, 0.7, -0.4);
+        let mut tilted = unit_box_12();
+        for p in &mut tilted.points {
+            *p = rot * *p + DVec3::new(3.0, -1.0, 0.5);
+        }
+        let (points, triangles) = cvdt_test_support::icosphere(DVec3::ZERO, 1.0, 0, true);
+        let ico = Input {
+            tri_refs: vec![1; triangles.len()],
+            points,
+            triangles,
+            point_sizes: None,
+        };
+        let mut folds = 0.0;
+        for (name, input, h) in [("tilted box", &tilted, 0.15), ("icosahedron", &ico, 0.1)] {
+            let config = Config {
+                sizing: Some(SizingSpec::Constant(h)),
+                ..Config::default()
+            };
+            let refined = run(input, &config, &mut |_| {}).unwrap();
+            let kept = run(
+                input,
+                &Config {
+                    surface_refine: None,
+                    ..config.clone()
+                },
+                &mut |_| {},
+            )
+            .unwrap();
+            let (mesh, r) = {
+                let s = &refined.stages.last().unwrap().1;
+                (&s.mesh, &s.stats)
+            };
+            let k = &kept.stages.last().unwrap().1.stats;
+            folds += refined.initial.stats.extra()["surface_folds_opened"];
+            assert!(
+                refined.surface_coarseness() < 1.1,
+                "{name}: {}",
+                refined.surface_coarseness()
+            );
+            assert!(r.q_min() > 0.2, "{name}: Q_min {}", r.q_min());
+            assert!(
+                r.q_avg() > k.q_avg() + 0.05,
+                "{name}: {} vs {}",
+                r.q_avg(),
+                k.q_avg()
+            );
+            // The volume enclosed by the input, to rounding.
+            let enclosed: f64 = input
+                .triangles
+                .iter()
+                .map(|t| {
+                    let [a, b, c] = t.map(|v| input.points[v as usize]);
+                    a.dot(b.cross(c)) / 6.0
+                })
+                .sum();
+            let volume: f64 = mesh.domain_tets().map(|t| mesh.volume(t)).sum();
+            assert!(
+                (volume - enclosed).abs() < 1e-12 * enclosed,
+                "{name}: {volume} for {enclosed}"
+            );
+        }
+        assert!(folds > 0.0, "no flat fold to open: the test no longer tests it");
     }
 
     /// A size that would need 1e19 tetrahedra is refused at once.

@@ -8,7 +8,7 @@ pub mod refine_surface;
 pub mod regions;
 pub mod surface;
 
-pub use folds::open_folds;
+pub use folds::{count_folds, face_patches, open_folds};
 pub use recover::{recover, OnSurface, Recovered, RecoveryError, RecoveryOptions};
 pub use refine_surface::{refine_surface, RefineSurfaceError, RefinedSurface, SurfaceRefineOptions};
 pub use regions::{classify_regions, RegionReport};

@@ -15,20 +15,17 @@
 //! * A tilted patch (and every triangle of a curved part) is refined in an
 //!   orthonormal frame of its plane; new vertices are within rounding of the
 //!   plane (a few ulps of the coordinates). Where four of them are nearly
-//!   cocircular as well, the 3D Delaunay tetrahedralization can hold a flat
-//!   tetrahedron between two faces of the patch; [`crate::folds`] moves it
-//!   out of the domain, which changes the domain by its volume (about
-//!   `1e-17` of `H^3`). This is done only where the patch bounds the
-//!   exterior: on a face between two regions the flat tetrahedron would stay
-//!   in one of them, so tilted and curved interfaces keep their triangles.
+//!   coplanar and the 3D Delaunay tetrahedralization holds a flat
+//!   tetrahedron between two faces of the patch, [`crate::folds`] deals with
+//!   it.
 //!
-//! 1. Every input edge between two refinable patches gets its length in
+//! 1. Every input edge gets its length in
 //!    units of `H` (the integral of `1/H` along it, 8-point midpoint
 //!    rule). An edge longer than
 //!    [`SurfaceRefineOptions::max_edge`] is split into `round(length)`
 //!    pieces of equal length in that unit, the same points for both of its
 //!    triangles.
-//! 2. Each refinable patch with a long edge is
+//! 2. Each patch with a long edge is
 //!    retriangulated in its plane: the 2D constrained Delaunay
 //!    triangulation (spade) of its vertices and the split points, the
 //!    patch's boundary (with its split points) as constraints, refined by
@@ -41,15 +38,13 @@
 //!    Q is 0.766 / 0.786, with `0.76` 0.96 / 0.99 H and 0.773 / 0.790.)
 //!    Faces outside the patch (and in its holes) are told apart by
 //!    spade's winding-parity flood fill.
-//! 3. Patches without a long edge, and tilted or curved patches between two
-//!    regions, are kept as they are.
+//! 3. Patches without a long edge are kept as they are.
 //!
 //! The input's vertices stay first, in their order; each new vertex records
 //! the input triangle it lies on and its barycentric coordinates there, so
 //! per-vertex data (sizes `H_B`) can be interpolated onto it.
 
 use crate::surface::Surface;
-use cvdt_tetmesh::EXTERIOR;
 use glam::{DVec2, DVec3};
 use spade::handles::{FixedFaceHandle, InnerTag};
 use spade::{
@@ -163,40 +158,7 @@ pub fn refine_surface(
         std::collections::HashMap::new();
     let mut any = false;
     let mut refine_patch = vec![false; np];
-    // A patch in an axis-aligned plane keeps it exactly (the constant
-    // coordinate copied). A new vertex on a tilted plane, or on a triangle of
-    // a curved part (each its own patch), is off it by rounding; the 3D
-    // Delaunay then fills some of those folds with flat tetrahedra (Q about
-    // 1e-16) between two faces of one patch, which
-    // [`crate::folds::open_folds`] moves out of the domain. Only where the
-    // other side is the exterior: on a face between two regions the flat
-    // tetrahedron would stay in one of them, so such tilted patches keep
-    // their triangles.
-    let mut axis: Vec<Option<(usize, f64)>> = vec![None; np];
-    let mut seen = vec![false; np];
-    let mut outer = vec![true; np];
-    for (t, tri) in tris.iter().enumerate() {
-        let p = patch_of[t] as usize;
-        let c = tri.map(|v| pts[v as usize]);
-        if !seen[p] {
-            seen[p] = true;
-            axis[p] = (0..3)
-                .find(|&a| c[1][a] == c[0][a] && c[2][a] == c[0][a])
-                .map(|a| (a, c[0][a]));
-        }
-        if let Some((a, x)) = axis[p] {
-            if c.iter().any(|q| q[a] != x) {
-                axis[p] = None;
-            }
-        }
-        if !surface.triangle_regions(t as u32).contains(&EXTERIOR) {
-            outer[p] = false;
-        }
-    }
-    let refinable = |t: usize| {
-        let p = patch_of[t] as usize;
-        axis[p].is_some() || outer[p]
-    };
+    let tilted = tilted_patches(surface, &patch_of, np);
     for (t, tri) in tris.iter().enumerate() {
         for i in 0..3 {
             let n = nbrs[t][i] as usize;
@@ -207,7 +169,7 @@ pub fn refine_surface(
             let (a, b) = (pts[u as usize], pts[v as usize]);
             let pieces = metric_pieces(a, b, |p| h_at(t, p))?;
             let m = pieces.iter().sum::<f64>();
-            if m <= opts.max_edge || !refinable(t) || !refinable(n) {
+            if m <= opts.max_edge {
                 continue;
             }
             any = true;
@@ -215,7 +177,8 @@ pub fn refine_surface(
             refine_patch[patch_of[n] as usize] = true;
             if patch_of[t] != patch_of[n] {
                 let k = (m.round() as usize).max(2);
-                splits.insert((u, v), (split_points(a, b, &pieces, k), t));
+                let jitter = (tilted[patch_of[t] as usize] || tilted[patch_of[n] as usize]).then_some((u, v));
+                splits.insert((u, v), (split_points(a, b, &pieces, k, jitter), t));
             }
         }
     }
@@ -287,7 +250,7 @@ pub fn refine_surface(
 /// elsewhere a rectangle of a rotated box, whose two triangles are not
 /// exactly coplanar after rounding, is one patch, retriangulated as a whole
 /// like an axis-aligned one.
-fn flat_patches(surface: &Surface) -> (Vec<u32>, usize) {
+pub fn flat_patches(surface: &Surface) -> (Vec<u32>, usize) {
     let (pts, tris, nbrs, refs) = (
         surface.points(),
         surface.triangles(),
@@ -343,13 +306,22 @@ fn metric_pieces(
 
 /// `k - 1` points splitting `ab` into pieces of equal metric length
 /// (`pieces`: the metric length of each eighth). Coordinates `a` and `b`
-/// share are copied exactly.
-fn split_points(a: DVec3, b: DVec3, pieces: &[f64; 8], k: usize) -> Vec<DVec3> {
+/// share are copied exactly. With `jitter` (the edge's vertex ids), on an
+/// edge of a tilted patch, each point moves along the edge by up to
+/// `JITTER` of its piece ([`jitter`]).
+fn split_points(
+    a: DVec3,
+    b: DVec3,
+    pieces: &[f64; 8],
+    k: usize,
+    jitter_key: Option<(u32, u32)>,
+) -> Vec<DVec3> {
     let total: f64 = pieces.iter().sum();
     let mut out = Vec::with_capacity(k - 1);
     let (mut acc, mut piece) = (0.0, 0);
     for j in 1..k {
-        let target = total * j as f64 / k as f64;
+        let shift = jitter_key.map_or(0.0, |(u, v)| JITTER * jitter(&[u as u64, v as u64, j as u64]));
+        let target = total * (j as f64 + shift) / k as f64;
         while piece < 7 && acc + pieces[piece] < target {
             acc += pieces[piece];
             piece += 1;
@@ -364,6 +336,53 @@ fn split_points(a: DVec3, b: DVec3, pieces: &[f64; 8], k: usize) -> Vec<DVec3> {
         out.push(p);
     }
     out
+}
+
+/// Relative size of the shifts that break the symmetry of new vertices on
+/// tilted patches: split points along their edge, and refinement points
+/// in the plane, by up to this fraction of their spacing. Four new vertices
+/// that would be cocircular (the rows of an evenly split triangle make
+/// isosceles trapezoids) are then `1e-6` away from it, far above the
+/// rounding (`1e-16`) that puts them off their plane, so a flat tetrahedron
+/// of them has its huge circumsphere on its own side of the surface, where
+/// the interior points inserted later replace it (`crate::folds`). On an
+/// axis-aligned patch the vertices are exactly coplanar and no flat
+/// tetrahedron can form: no shift.
+const JITTER: f64 = 1e-6;
+
+/// A number in `[-1, 1]` that depends only on `key` (splitmix64).
+fn jitter(key: &[u64]) -> f64 {
+    let mut h = 0x9e37_79b9_7f4a_7c15u64;
+    for &k in key {
+        h = (h ^ k).wrapping_add(0x9e37_79b9_7f4a_7c15);
+        h = (h ^ (h >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        h = (h ^ (h >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        h ^= h >> 31;
+    }
+    (h >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+}
+
+/// Whether each flat patch is tilted: no coordinate is the same at all its
+/// vertices.
+fn tilted_patches(surface: &Surface, patch_of: &[u32], np: usize) -> Vec<bool> {
+    let (pts, tris) = (surface.points(), surface.triangles());
+    let mut common: Vec<Option<[Option<f64>; 3]>> = vec![None; np];
+    for (t, tri) in tris.iter().enumerate() {
+        let c = &mut common[patch_of[t] as usize];
+        for &v in tri {
+            let p = pts[v as usize];
+            let k = c.get_or_insert([Some(p.x), Some(p.y), Some(p.z)]);
+            for a in 0..3 {
+                if k[a] != Some(p[a]) {
+                    k[a] = None;
+                }
+            }
+        }
+    }
+    common
+        .into_iter()
+        .map(|c| c.is_none_or(|k| k.iter().all(Option::is_none)))
+        .collect()
 }
 
 /// `v` with a non-zero magnitude below what the exact predicates accept
@@ -635,11 +654,11 @@ fn retriangulate(
     for v in cdt.vertices() {
         grid.insert(DVec2::new(v.position().x, v.position().y));
     }
-    for _round in 0..500 {
+    for round in 0..500 {
         let outer = outer_faces(&mut cdt);
         // (circumradius / H, [circumcentre, centroid, midpoint of the
         // longest edge]) of the faces to split.
-        let mut cands: Vec<(f64, [DVec2; 3])> = Vec::new();
+        let mut cands: Vec<(f64, [DVec2; 3], f64)> = Vec::new();
         for f in cdt.inner_faces() {
             if outer.contains(&f.fix()) {
                 continue;
@@ -662,7 +681,7 @@ fn retriangulate(
                     })
                     .expect("three edges");
                 let mid = 0.5 * (ps[longest] + ps[(longest + 1) % 3]);
-                cands.push((ratio, [cc, centroid, mid]));
+                cands.push((ratio, [cc, centroid, mid], r2.sqrt()));
             }
         }
         if cands.is_empty() {
@@ -674,13 +693,21 @@ fn retriangulate(
                 .then(a.1[0].y.total_cmp(&b.1[0].y))
         });
         let mut inserted = 0;
-        for (_, options) in &cands {
+        for (k, (_, options, radius)) in cands.iter().enumerate() {
             // The circumcentre; where it falls outside the patch or next to
             // a vertex, the centroid; in a thin wedge at a small input angle,
             // where both are next to a vertex, the midpoint of the longest
             // edge (never a constraint: the boundary is split at H).
             let mut pick = None;
-            for &q in options {
+            for (i, &q) in options.iter().enumerate() {
+                let q = match plane {
+                    Plane::Axis { .. } => q,
+                    Plane::Frame { .. } => {
+                        let key = [this as u64, round as u64, k as u64, i as u64];
+                        let d = DVec2::new(jitter(&key), jitter(&[key[0], key[1], key[2], key[3] + 4]));
+                        q + d * (JITTER * radius)
+                    }
+                };
                 let (Some(x), Some(y)) = (clean(q.x, scale), clean(q.y, scale)) else {
                     continue;
                 };

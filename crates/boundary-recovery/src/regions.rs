@@ -7,6 +7,7 @@
 
 use crate::recover::Recovered;
 use crate::surface::Surface;
+use cvdt_predicates::{orient3d, Sign};
 use cvdt_tetmesh::{TetFace, TetId, VertId, EXTERIOR};
 use std::collections::HashMap;
 
@@ -55,12 +56,16 @@ pub fn classify_regions(rec: &mut Recovered, surface: &Surface) -> RegionReport 
                         k.sort_unstable();
                         if let Some(&(tri, f)) = face_tri.get(&k) {
                             // Is t behind the oriented triangle? Its fourth
-                            // vertex is then on the negative side.
+                            // vertex is then on the negative side: exactly,
+                            // for a flat tetrahedron (four nearly coplanar
+                            // points of a rotated face) is as good a witness
+                            // as any, and rounding gave a rotated 12-triangle
+                            // cube no region at all.
                             let w = mesh.tet(t)[i];
-                            let [a, b, c] = f.map(|v| mesh.point(v));
-                            let side = (b - a).cross(c - a).dot(mesh.point(w) - a);
+                            let [a, b, c] = f.map(|v| mesh.p(v));
+                            let side = orient3d(a, b, c, mesh.p(w));
                             let [behind, front] = sides(surface, tri);
-                            region = Some(if side < 0.0 { behind } else { front });
+                            region = Some(if side == Sign::Negative { behind } else { front });
                         }
                     }
                     continue;

@@ -208,13 +208,11 @@ fn tilted_and_curved_outer_surfaces_are_refined_without_flat_tetrahedra() {
     let ico_refs = vec![1; ico.1.len()];
     let ico_out = refine(&ico, &ico_refs, 0.1).unwrap().expect("refined");
     check("icosahedron", &ico, &ico_refs, 0.1, (1.6, 20.0), &ico_out);
-    // Meshed: the 3D Delaunay fills some folds of the rounding with flat
-    // tetrahedra between two faces of one patch, and `open_folds` moves
-    // them all out of the domain, whose volume stays that of the input.
-    let mut opened = 0;
+    // Meshed: no flat tetrahedron between two faces of one patch (the
+    // symmetric new vertices are shifted off their cocircular positions),
+    // and the volume is the input's.
     for (name, input, out) in [("tilted box", &tilted, &out), ("icosahedron", &ico, &ico_out)] {
-        let (n, volume, flattest) = mesh_refined(out);
-        opened += n;
+        let (_, volume, flattest) = mesh_refined(out);
         let v0 = volume_of(input);
         assert!(
             (volume - v0).abs() <= 1e-12 * v0,
@@ -225,41 +223,85 @@ fn tilted_and_curved_outer_surfaces_are_refined_without_flat_tetrahedra() {
             "{name}: a flat tetrahedron ({flattest}) on the boundary"
         );
     }
+}
+
+#[test]
+fn folds_of_nearly_coplanar_faces_are_opened() {
+    // Rotated 12-triangle cubes, not refined: rounding puts the four
+    // corners of a face (cocircular) off one plane, and the Delaunay
+    // tetrahedralization of the corners may hold the flat tetrahedron of
+    // a face on the inside of its two triangles. `open_folds` moves every
+    // such one out.
+    let mut opened = 0;
+    for k in 0..40 {
+        let (points, tris) = shapes::box_mesh(DVec3::ZERO, DVec3::ONE, 1);
+        let a = k as f64 * 0.37;
+        let rot = DMat3::from_euler(glam::EulerRot::XYZ, a, 0.5 * a + 0.1, 0.3 * a - 0.2);
+        let cube: TriSurface = (points.iter().map(|&p| rot * p).collect(), tris);
+        let refs = vec![1; cube.1.len()];
+        let s = surface(&cube, &refs);
+        let (patches, _) = cvdt_boundary_recovery::refine_surface::flat_patches(&s);
+        let out = RefinedSurface {
+            points: cube.0.clone(),
+            triangles: cube.1.clone(),
+            tri_refs: refs,
+            tri_patch: patches,
+            parents: Vec::new(),
+            split_edges: 0,
+            patches: 0,
+        };
+        let (n, volume, flattest) = mesh_refined(&out);
+        opened += n;
+        assert!((volume - 1.0).abs() <= 1e-12, "rotation {k}: volume {volume}");
+        assert!(
+            flattest > 1e-6,
+            "rotation {k}: a flat tetrahedron ({flattest}) on the boundary"
+        );
+    }
     assert!(opened > 0, "no fold to open: the test no longer tests it");
 }
 
 #[test]
-fn tilted_faces_between_two_regions_are_kept() {
-    // A flat tetrahedron on a face between two regions would stay in one of
-    // them, so a tilted interface keeps its triangles; the axis-aligned
-    // outer box is refined.
-    let outer = shapes::box_mesh(DVec3::ZERO, DVec3::splat(6.0), 1);
+fn a_tilted_interface_is_refined_and_keeps_its_two_regions() {
+    // A rotated unit box inside an axis-aligned one, two regions: both
+    // surfaces are refined, and the mesh has both regions with their
+    // volumes and no flat tetrahedron at either surface.
+    let outer = shapes::box_mesh(DVec3::ZERO, DVec3::splat(5.0), 1);
     let inner = tilted_box(DVec3::ONE);
     let (n_outer, n_inner) = (outer.1.len(), inner.1.len());
     let nested = shapes::merge(outer, inner);
     let refs: Vec<i32> = (0..n_outer).map(|_| 1).chain((0..n_inner).map(|_| 2)).collect();
-    let out = refine(&nested, &refs, 0.5).unwrap().expect("refined");
-    let inner_tris: Vec<[u32; 3]> = out
-        .triangles
-        .iter()
-        .zip(&out.tri_refs)
-        .filter(|(_, &r)| r == 2)
-        .map(|(t, _)| *t)
-        .collect();
-    let mut kept = nested.1[n_outer..].to_vec();
-    assert_eq!(inner_tris.len(), kept.len());
-    let canon = |t: &mut Vec<[u32; 3]>| {
-        for f in t.iter_mut() {
-            let k = (0..3).min_by_key(|&i| f[i]).unwrap();
-            f.rotate_left(k);
+    let out = refine(&nested, &refs, 0.25).unwrap().expect("refined");
+    check("tilted inclusion", &nested, &refs, 0.25, (1.6, 20.0), &out);
+    let inner_refined = out.tri_refs.iter().filter(|&&r| r == 2).count();
+    assert!(
+        inner_refined > 8 * n_inner,
+        "{inner_refined} triangles on the inclusion"
+    );
+    let s = validate_surface(&out.points, &out.triangles, &out.tri_refs, &Default::default()).unwrap();
+    let mut rec = recover(&s, &RecoveryOptions::default()).unwrap();
+    let report = classify_regions(&mut rec, &s);
+    open_folds(&mut rec, &out.tri_patch);
+    assert_eq!(report.regions.len(), 2, "{report:?}");
+    let mesh = rec.delaunay.mesh();
+    let mut volumes = std::collections::BTreeMap::new();
+    for t in mesh.domain_tets() {
+        *volumes.entry(mesh.region(t)).or_insert(0.0) += mesh.volume(t);
+        if (0..4).any(|i| mesh.is_constrained(t, i)) {
+            let p = mesh.tet(t).map(|v| mesh.point(v));
+            let l = (1..4).map(|i| p[0].distance(p[i])).fold(0.0, f64::max);
+            assert!(
+                mesh.volume(t) > 1e-9 * l.powi(3),
+                "a flat tetrahedron at a surface"
+            );
         }
-        t.sort_unstable();
-    };
-    let mut got = inner_tris;
-    canon(&mut got);
-    canon(&mut kept);
-    assert_eq!(got, kept, "the tilted interface's triangles are kept");
-    assert!(out.triangles.len() > nested.1.len(), "the outer box is refined");
+    }
+    let v: Vec<f64> = volumes.values().copied().collect();
+    let (big, small) = (v[0].max(v[1]), v[0].min(v[1]));
+    assert!(
+        (small - 1.0).abs() < 1e-12 && (big - 124.0).abs() < 1e-10,
+        "{volumes:?}"
+    );
 }
 
 /// Volume enclosed by a closed surface.

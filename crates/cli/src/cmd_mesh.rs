@@ -67,8 +67,7 @@ pub struct MeshArgs {
     /// Mesh the input surface triangles as they are. By default edges
     /// longer than 1.6 H are split and the flat faces around them
     /// retriangulated to the size: new vertices exactly on axis-aligned
-    /// faces, within rounding of tilted and curved ones (tilted and curved
-    /// faces between two regions are kept).
+    /// faces, within rounding of tilted and curved ones.
     #[arg(long)]
     pub keep_surface: bool,
     /// Lloyd over-relaxation factor in (0, 2): vertices move to z + W (c - z);
@@ -444,9 +443,8 @@ fn mesh(source: &Source<'_>, input: &Input, config: &Config, args: &MeshArgs) ->
     if coarse > 2.0 && !args.quiet {
         eprintln!(
             "cvdt: warning: the surface edges are on average {coarse:.1} times longer than the sizing field asks \
-             and are kept (with --keep-surface or the case's surface_refine: None; otherwise cvdt keeps only \
-             tilted and curved faces between two regions), so elements at the boundary follow the surface, not \
-             the size"
+             and are kept (--keep-surface, or the case's surface_refine: None), so elements at the boundary \
+             follow the surface, not the size"
         );
     }
     // Generators the Lloyd rebuild could not insert (next to constrained

@@ -23,8 +23,8 @@ pub use refine::{refine_interior, RefineConfig, RefineReport};
 
 use cvdt_boundary_recovery::surface::{validate_surface, Surface, SurfaceError, SurfaceOptions};
 use cvdt_boundary_recovery::{
-    classify_regions, open_folds, recover, refine_surface, OnSurface, RecoveryError, RecoveryOptions,
-    RefineSurfaceError, SurfaceRefineOptions,
+    classify_regions, count_folds, face_patches, open_folds, recover, refine_surface, OnSurface,
+    RecoveryError, RecoveryOptions, RefineSurfaceError, SurfaceRefineOptions,
 };
 use cvdt_delaunay3d::Delaunay;
 use cvdt_flips::{
@@ -120,9 +120,8 @@ pub struct Config {
     /// (`cvdt_boundary_recovery::refine_surface`): edges longer than this
     /// many times `H` are split and their flat patches retriangulated in
     /// their plane: new vertices exactly on axis-aligned patches, within
-    /// rounding of tilted and curved ones, whose flat folds are moved out
-    /// of the domain (`cvdt_boundary_recovery::folds`); tilted and curved
-    /// patches between two regions are kept.
+    /// rounding of tilted and curved ones (flat tetrahedra between two
+    /// faces of one of those: `cvdt_boundary_recovery::folds`).
     /// `None` keeps the surface as it is. Default `Some(1.6)`:
     /// surfaces meshed at the size asked for (the fixtures' edges are about
     /// 0.95 H) are untouched; a 12-triangle unit cube at `--size 0.1` gets
@@ -655,6 +654,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         face_refs,
         steiner_points,
         folds,
+        face_patch,
     } = built;
     let mut d = Delaunay::from_mesh(boundary.clone());
     d.set_fully_delaunay(cvdt_delaunay3d::is_fully_delaunay(&boundary));
@@ -684,6 +684,9 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         stats.set_extra("surface_refined_patches", patches as f64);
         stats.set_extra("surface_refined_vertices", added as f64);
         stats.set_extra("surface_folds_opened", folds as f64);
+        if let Some(fp) = &face_patch {
+            stats.set_extra("surface_folds_left", count_folds(&initial_mesh, fp) as f64);
+        }
     }
     stats.set_extra("refine_rounds", report.rounds as f64);
     stats.set_extra("refine_blocked", report.rejected_blocked as f64);
@@ -862,6 +865,9 @@ struct Built {
     steiner_points: usize,
     /// Flat tetrahedra moved out of the domain ([`open_folds`]).
     folds: usize,
+    /// With a refined surface, the flat patch of each constrained face
+    /// ([`face_patches`]), to count the folds left ([`count_folds`]).
+    face_patch: Option<HashMap<[VertId; 3], u32>>,
 }
 
 /// Recover `surface` (of `input`), classify its regions, move the folds of
@@ -882,6 +888,7 @@ fn build_boundary(
     let mut rec = recover(surface, &recovery)?;
     classify_regions(&mut rec, surface);
     let folds = tri_patch.map_or(0, |p| open_folds(&mut rec, p));
+    let face_patch = tri_patch.map(|p| face_patches(&rec, p));
     let steiner_points = rec.steiner_edge + rec.steiner_face;
     let mut face_refs = HashMap::new();
     for (t, faces) in rec.subfaces.iter().enumerate() {
@@ -934,6 +941,7 @@ fn build_boundary(
         face_refs,
         steiner_points,
         folds,
+        face_patch,
     })
 }
 
@@ -1070,12 +1078,13 @@ mod tests {
         assert!((volume - 1.0).abs() < 1e-12, "{volume}");
     }
 
-    /// A rotated 12-triangle box and an icosahedron, meshed at a size far
-    /// below their triangles: tilted and curved faces are refined too, in
-    /// their planes, and the flat tetrahedra the rounding of their new
-    /// vertices would leave at the boundary are moved out (Q ~ 1e-16 there
-    /// before). Kept as they are, the boundary elements stretch to the
-    /// surface triangles.
+    /// A rotated 12-triangle box, an icosahedron, and an axis-aligned box
+    /// holding a rotated one (two regions), meshed at a size far below
+    /// their triangles: tilted and curved faces are refined too, in their
+    /// planes, with no flat tetrahedron left at a surface (`open_folds`,
+    /// and the shifted symmetric vertices). Kept as they are, the boundary
+    /// elements stretch to the surface triangles (mean Q 0.47 and 7
+    /// elements below 0.1 for the nested boxes at H = 0.12).
     #[test]
     fn coarse_tilted_and_curved_surfaces_are_refined_without_flat_elements() {
         let rot = glam::DMat3::from_euler(glam::EulerRot::XYZ, 0.3, 0.7, -0.4);
@@ -1090,8 +1099,24 @@ mod tests {
             triangles,
             point_sizes: None,
         };
-        let mut folds = 0.0;
-        for (name, input, h) in [("tilted box", &tilted, 0.15), ("icosahedron", &ico, 0.1)] {
+        let (outer, inner) = (
+            cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::splat(2.0), 1),
+            cvdt_test_support::box_mesh(DVec3::splat(-0.5), DVec3::splat(0.5), 1),
+        );
+        let inner = (inner.0.iter().map(|&p| rot * p + DVec3::ONE).collect(), inner.1);
+        let (points, triangles) = cvdt_test_support::merge(outer, inner);
+        let nested = Input {
+            tri_refs: (0..24).map(|k| if k < 12 { 1 } else { 2 }).collect(),
+            points,
+            triangles,
+            point_sizes: None,
+        };
+        let cases = [
+            ("tilted box", &tilted, 0.2, vec![1.0]),
+            ("icosahedron", &ico, 0.2, vec![2.5361507101204]),
+            ("nested boxes", &nested, 0.2, vec![7.0, 1.0]),
+        ];
+        for (name, input, h, volumes) in cases {
             let config = Config {
                 sizing: Some(SizingSpec::Constant(h)),
                 ..Config::default()
@@ -1111,12 +1136,12 @@ mod tests {
                 (&s.mesh, &s.stats)
             };
             let k = &kept.stages.last().unwrap().1.stats;
-            folds += refined.initial.stats.extra()["surface_folds_opened"];
             assert!(
                 refined.surface_coarseness() < 1.1,
                 "{name}: {}",
                 refined.surface_coarseness()
             );
+            assert_eq!(refined.initial.stats.extra()["surface_folds_left"], 0.0, "{name}");
             assert!(r.q_min() > 0.2, "{name}: Q_min {}", r.q_min());
             assert!(
                 r.q_avg() > k.q_avg() + 0.05,
@@ -1124,22 +1149,19 @@ mod tests {
                 r.q_avg(),
                 k.q_avg()
             );
-            // The volume enclosed by the input, to rounding.
-            let enclosed: f64 = input
-                .triangles
-                .iter()
-                .map(|t| {
-                    let [a, b, c] = t.map(|v| input.points[v as usize]);
-                    a.dot(b.cross(c)) / 6.0
-                })
-                .sum();
-            let volume: f64 = mesh.domain_tets().map(|t| mesh.volume(t)).sum();
-            assert!(
-                (volume - enclosed).abs() < 1e-12 * enclosed,
-                "{name}: {volume} for {enclosed}"
-            );
+            // The volume of each region, to rounding (the icosahedron's
+            // from its formula, to 13 digits).
+            let mut got = std::collections::BTreeMap::new();
+            for t in mesh.domain_tets() {
+                *got.entry(mesh.region(t)).or_insert(0.0) += mesh.volume(t);
+            }
+            let mut got: Vec<f64> = got.into_values().collect();
+            got.sort_by(|a, b| b.total_cmp(a));
+            assert_eq!(got.len(), volumes.len(), "{name}");
+            for (g, v) in got.iter().zip(&volumes) {
+                assert!((g - v).abs() < 1e-12 * v, "{name}: {got:?} for {volumes:?}");
+            }
         }
-        assert!(folds > 0.0, "no flat fold to open: the test no longer tests it");
     }
 
     /// A size that would need 1e19 tetrahedra is refused at once.

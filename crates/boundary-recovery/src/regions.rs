@@ -7,7 +7,6 @@
 
 use crate::recover::Recovered;
 use crate::surface::Surface;
-use cvdt_predicates::{orient3d, Sign};
 use cvdt_tetmesh::{TetFace, TetId, VertId, EXTERIOR};
 use std::collections::HashMap;
 
@@ -55,17 +54,20 @@ pub fn classify_regions(rec: &mut Recovered, surface: &Surface) -> RegionReport 
                         let mut k = mesh.face_verts(t, i);
                         k.sort_unstable();
                         if let Some(&(tri, f)) = face_tri.get(&k) {
-                            // Is t behind the oriented triangle? Its fourth
-                            // vertex is then on the negative side: exactly,
-                            // for a flat tetrahedron (four nearly coplanar
-                            // points of a rotated face) is as good a witness
-                            // as any, and rounding gave a rotated 12-triangle
-                            // cube no region at all.
-                            let w = mesh.tet(t)[i];
-                            let [a, b, c] = f.map(|v| mesh.p(v));
-                            let side = orient3d(a, b, c, mesh.p(w));
+                            // Is t in front of the oriented triangle? Decided
+                            // combinatorially, not by the sign of a rounded
+                            // volume: `t` is positively oriented and its face
+                            // `i` is counter-clockwise seen from its fourth
+                            // vertex, so that vertex is in front of `f`
+                            // exactly when `f` lists the face in the same
+                            // cyclic order. (A flat tetrahedron between two
+                            // faces of a rotated box's rectangle, volume 1e-17,
+                            // can have a rounded volume of the wrong sign; the
+                            // whole domain was then classified as exterior.)
+                            let fv = mesh.face_verts(t, i);
+                            let same = (0..3).any(|r| [fv[r], fv[(r + 1) % 3], fv[(r + 2) % 3]] == f);
                             let [behind, front] = sides(surface, tri);
-                            region = Some(if side == Sign::Negative { behind } else { front });
+                            region = Some(if same { front } else { behind });
                         }
                     }
                     continue;

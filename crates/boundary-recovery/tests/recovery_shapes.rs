@@ -112,3 +112,43 @@ fn icosphere_and_uv_sphere() {
     check("icosphere", &shapes::icosphere(DVec3::ZERO, 1.0, 3, true));
     check("uv sphere", &shapes::uv_sphere(DVec3::ZERO, 1.0, 16, 32, true));
 }
+
+/// A unit box rotated at random, as 12 triangles: its 8 corners are
+/// cospherical and each rectangle's 4 corners cocircular and coplanar within
+/// rounding, so the Delaunay tetrahedralization holds a flat tetrahedron
+/// (volume 1e-17) between the two triangles of a rectangle. The region is
+/// decided combinatorially there: the rounded volume of that tetrahedron
+/// has the wrong sign, and the whole box was classified as exterior (no
+/// tetrahedron at all, `cvdt mesh --keep-surface` writing an empty mesh).
+#[test]
+fn rotated_box_with_a_flat_tetrahedron_between_two_triangles() {
+    let points = [
+        [1.6807951764722753, -0.28312270828614894, 1.0279095549613073],
+        [0.3411868208458314, -0.25980409913732894, 0.5752444513767931],
+        [0.7924712798235347, -0.1174347153009776, 1.45619467450592],
+        [1.2295107174945716, -0.4254920921225003, 0.14695933183218035],
+        [1.5958069906580157, -1.2589702617116842, 1.2291520970477103],
+        [0.7074830940092754, -1.093282268726513, 1.657437216592323],
+        [0.25619863503157203, -1.2356516525628642, 0.776486993463196],
+        [1.1445225316803125, -1.4013396455480356, 0.34820187391858337],
+    ]
+    .map(DVec3::from_array)
+    .to_vec();
+    let triangles = vec![
+        [0, 1, 2],
+        [0, 3, 1],
+        [4, 5, 6],
+        [4, 6, 7],
+        [0, 2, 5],
+        [0, 5, 4],
+        [1, 3, 7],
+        [1, 7, 6],
+        [2, 1, 6],
+        [2, 6, 5],
+        [3, 0, 4],
+        [3, 4, 7],
+    ];
+    let (_, regions) = check("rotated box", &(points, triangles));
+    assert_eq!(regions.len(), 1, "{regions:?}");
+    assert!((regions[0].1 - 1.0).abs() < 1e-12, "{regions:?}");
+}

@@ -563,7 +563,24 @@ fn retriangulate(
     let pts = surface.points();
     let this = patch_of[tris_p[0]];
     let t0 = tris_p[0];
-    let c0 = tris[t0].map(|v| pts[v as usize]);
+    // The plane of the patch's best-shaped triangle (largest area over its
+    // longest edge squared), not of its first one: a thin first triangle
+    // (a fan of long triangles) has a normal off by rounding over its small
+    // angle, and new vertices far along the patch were lifted up to 1e-12
+    // off the input plane.
+    let shape = |t: usize| {
+        let c = tris[t].map(|v| pts[v as usize]);
+        let l2 = (0..3)
+            .map(|i| c[i].distance_squared(c[(i + 1) % 3]))
+            .fold(0.0, f64::max);
+        (c[1] - c[0]).cross(c[2] - c[0]).length() / l2
+    };
+    let best = tris_p
+        .iter()
+        .copied()
+        .max_by(|&a, &b| shape(a).total_cmp(&shape(b)))
+        .expect("a patch has a triangle");
+    let c0 = tris[best].map(|v| pts[v as usize]);
     let plane = Plane::new(c0, |drop, x| {
         tris_p
             .iter()

@@ -476,3 +476,65 @@ fn a_large_fine_patch_with_a_coarse_part_is_refined_and_parents_hold_their_point
     }
     validate_surface(&out.points, &out.triangles, &out.tri_refs, &Default::default()).unwrap();
 }
+
+/// A rotated wedge whose two caps are fans of long thin triangles from one
+/// apex, the first of each fan 4 long and 1e-4 wide (2.5e-5 rad), at 20 rotations: the plane
+/// of a patch is taken from its best-shaped triangle, so its new vertices
+/// are within rounding of the input plane. (From the first triangle, whose
+/// normal is off by rounding over its small angle, they were up to 1.3e-12
+/// off it, 4 from the apex.)
+#[test]
+fn a_fan_of_thin_triangles_is_refined_on_its_plane() {
+    let ys = [-0.3, -0.3 + 1e-4, -0.3 + 2e-4, 0.0, 0.3 - 1e-4, 0.3];
+    for k in 0..20 {
+        let a = k as f64;
+        let rot = DMat3::from_euler(
+            glam::EulerRot::XYZ,
+            0.7 + 0.31 * a,
+            -0.4 + 0.17 * a,
+            1.1 - 0.23 * a,
+        );
+        let mut cap = vec![DVec3::ZERO];
+        cap.extend(ys.iter().map(|&y| DVec3::new(4.0, y, 0.0)));
+        let n = cap.len() as u32;
+        let points: Vec<DVec3> = cap
+            .iter()
+            .chain(
+                cap.iter()
+                    .map(|p| *p + DVec3::new(0.0, 0.0, 0.5))
+                    .collect::<Vec<_>>()
+                    .iter(),
+            )
+            .map(|&p| rot * p)
+            .collect();
+        let mut tris = Vec::new();
+        for k in 1..n - 1 {
+            tris.push([0, k + 1, k]);
+            tris.push([n, n + k, n + k + 1]);
+        }
+        for k in 0..n {
+            let k1 = (k + 1) % n;
+            tris.push([k, k1, n + k1]);
+            tris.push([k, n + k1, n + k]);
+        }
+        let input = (points, tris);
+        let refs = vec![1; input.1.len()];
+        let out = refine(&input, &refs, 0.1).unwrap().expect("refined");
+        // The caps' planes, from the rotation (not from any input triangle).
+        let normal = rot * DVec3::Z;
+        let mut worst = 0.0f64;
+        for (k, &(t, _)) in out.parents.iter().enumerate() {
+            let p = out.points[input.0.len() + k];
+            let a = input.0[input.1[t as usize][0] as usize];
+            if t < 2 * (n - 2) {
+                worst = worst.max((p - a).dot(normal).abs());
+            }
+        }
+        assert!(
+            worst < 1e-14,
+            "rotation {k}: new cap vertices {worst:e} off their plane"
+        );
+        validate_surface(&out.points, &out.triangles, &out.tri_refs, &Default::default())
+            .expect("the refined surface is valid");
+    }
+}

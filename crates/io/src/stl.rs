@@ -1,6 +1,9 @@
 //! STL reader (ASCII and binary) and binary writer. Binary is recognised by its exact size
-//! (84 + 50 n bytes), since binary files may also start with `solid`; vertices are welded by
-//! exact coordinate equality (hash on the bit patterns of the `f64` coordinates, `-0` = `0`).
+//! (84 + 50 n bytes for the n triangles its header declares), since binary files may also start
+//! with `solid`; otherwise a text file starting with `solid` is ASCII, and a binary file with
+//! bytes after its n triangles (padding some exporters write) is read without them. Vertices are
+//! welded by exact coordinate equality (hash on the bit patterns of the `f64` coordinates,
+//! `-0` = `0`).
 
 use std::collections::HashMap;
 use std::io::{self, Write};
@@ -34,11 +37,7 @@ pub fn parse_stl(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
             return parse_binary(src, n as usize, path);
         }
     }
-    let trimmed = src
-        .iter()
-        .position(|c| !c.is_ascii_whitespace())
-        .and_then(|i| src.get(i..i + 5));
-    if trimmed.is_some_and(|s| s.eq_ignore_ascii_case(b"solid")) && std::str::from_utf8(src).is_ok() {
+    if is_ascii_stl(src) {
         return parse_ascii(src, path);
     }
     match declared {
@@ -51,20 +50,31 @@ pub fn parse_stl(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
             path: path.to_path_buf(),
             at: Location::Byte(src.len() as u64),
             expected: format!(
-                "{n} triangles ({} bytes), as a binary STL header declares at byte 80 \
-                 (an ASCII STL starts with `solid`)",
-                84 + 50 * n
+                "{n} triangles ({} bytes), as a binary STL header declares at byte 80, but the file has \
+                 {} bytes (an ASCII STL starts with `solid`)",
+                84 + 50 * n,
+                src.len()
             ),
         }),
-        Some(n) => Err(Error::Count {
-            path: path.to_path_buf(),
-            at: Location::Byte(84 + 50 * n),
-            what: format!(
-                "header declares {n} triangles but {} bytes follow them",
-                src.len() as u64 - 84 - 50 * n
-            ),
-        }),
+        // Padding after the declared triangles (some exporters write it) is
+        // not part of the mesh: ignored.
+        Some(n) => parse_binary(src, n as usize, path),
     }
+}
+
+/// Whether `src` is an ASCII STL: text (UTF-8 without NUL bytes) starting
+/// with `solid` after any whitespace. A binary STL may start with `solid`
+/// too, but its triangle count (bytes 80..84, little-endian) has a NUL high
+/// byte below 2^24 triangles, and its `f32` records hold NULs (every 0.0 and
+/// the attribute count) or bytes that are not UTF-8.
+fn is_ascii_stl(src: &[u8]) -> bool {
+    let start = src
+        .iter()
+        .position(|c| !c.is_ascii_whitespace())
+        .and_then(|i| src.get(i..i + 5));
+    start.is_some_and(|s| s.eq_ignore_ascii_case(b"solid"))
+        && !src.contains(&0)
+        && std::str::from_utf8(src).is_ok()
 }
 
 /// Welds points by exact equality.
@@ -250,6 +260,43 @@ mod tests {
         assert_eq!(parse_stl(&bytes, Path::new("x.stl")).unwrap(), tetra_surface());
     }
 
+    /// Bytes after the declared triangles (exporters' padding) used to be
+    /// refused; they are ignored, also behind a header starting with `solid`.
+    #[test]
+    fn binary_with_trailing_bytes_is_read_without_them() {
+        let mut bytes = Vec::new();
+        write_stl_to(&mut bytes, &tetra_surface()).unwrap();
+        for header in [&b"binary"[..], b"solid "] {
+            bytes[..6].copy_from_slice(header);
+            for extra in [&[0u8][..], b"\n", b"  \n", &[0xff; 50], &[0; 133]] {
+                let mut padded = bytes.clone();
+                padded.extend_from_slice(extra);
+                let m = parse_stl(&padded, Path::new("p.stl")).unwrap();
+                assert_eq!(m, tetra_surface(), "{:?} + {extra:?}", header);
+            }
+        }
+    }
+
+    /// A binary STL behind a `solid` header whose bytes are all UTF-8 (no
+    /// byte above 0x7f: coordinates 0, 2 and 3, zero normals), with a
+    /// trailing newline: its NUL bytes say it is not text.
+    #[test]
+    fn utf8_binary_behind_solid_is_binary() {
+        let m = SurfaceMesh {
+            points: vec![DVec3::ZERO, DVec3::X * 2.0, DVec3::Y * 2.0, DVec3::Z * 3.0],
+            ..tetra_surface()
+        };
+        let mut bytes = Vec::new();
+        write_stl_to(&mut bytes, &m).unwrap();
+        bytes[..12].copy_from_slice(b"solid tetra ");
+        for rec in bytes[84..].chunks_exact_mut(50) {
+            rec[..12].fill(0);
+        }
+        bytes.push(b'\n');
+        assert!(std::str::from_utf8(&bytes).is_ok());
+        assert_eq!(parse_stl(&bytes, Path::new("u.stl")).unwrap(), m);
+    }
+
     #[test]
     fn ascii_reads_and_welds() {
         let m = parse_stl(ASCII.as_bytes(), Path::new("a.stl")).unwrap();
@@ -317,9 +364,15 @@ mod tests {
                 && msg.contains("`solid`"),
             "{msg}"
         );
-        let mut longer = bytes.clone();
-        longer.extend_from_slice(&[0; 10]);
-        check_err(&longer, |e| matches!(e, Error::Count { .. }));
+        // Shorter than declared: the message names the file, the count and both sizes.
+        let msg = parse_stl(&bytes[..bytes.len() - 1], Path::new("cut.stl"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            msg,
+            "cut.stl: byte 283: file ends early, expected 4 triangles (284 bytes), as a binary STL \
+             header declares at byte 80, but the file has 283 bytes (an ASCII STL starts with `solid`)"
+        );
         let mut nan = bytes.clone();
         nan[84 + 50 + 16..84 + 50 + 20].copy_from_slice(&f32::NAN.to_le_bytes());
         check_err(&nan, |e| {

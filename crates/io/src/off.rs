@@ -1,14 +1,23 @@
-//! Geomview OFF surface reader and writer: `OFF` header, `nv nf ne`, vertices, then faces
-//! `k i1 .. ik` (0-based; polygons triangulated on their corners, see `polygon.rs`; trailing
-//! colour values ignored).
+//! Geomview OFF surface reader and writer: `OFF` header, `nv nf ne`, vertices `x y z`, then faces
+//! `k i1 .. ik` (0-based; polygons triangulated on their corners, see `polygon.rs`). The format
+//! is a stream of whitespace-separated tokens (`#` comments ignored), so line breaks may fall
+//! anywhere, the whole file on one line included; `ne` is read when it is on `nf`'s line. The one
+//! place lines matter is a face's optional colour, which in Geomview's definition runs from the
+//! face's last index to the end of its line (0 to 4 numbers): a face that begins its line takes the
+//! rest of that line as its colour (ignored) when it holds at most 4 tokens; a face written after
+//! other data on its line, or followed by more than 4 tokens on it, has no colour, and the next
+//! token starts the next face.
 
 use std::path::Path;
 
 use glam::DVec3;
 
 use crate::error::{Error, Location, Result};
-use crate::text::{check_index, lines, parse_f64, Token, F};
+use crate::text::{check_index, parse_f64, Lexer, Token, F};
 use crate::SurfaceMesh;
+
+/// The most tokens a face's colour can hold (RGBA).
+const MAX_COLOUR: usize = 4;
 
 /// Reads an OFF file (triangle refs are 0).
 pub fn read_off(path: &Path) -> Result<SurfaceMesh> {
@@ -17,110 +26,88 @@ pub fn read_off(path: &Path) -> Result<SurfaceMesh> {
 
 /// Parses OFF text; `path` only names the file in errors.
 pub fn parse_off(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
-    let mut it = lines(src, path);
+    let mut lx = Lexer::new(src, path);
     let pb = || path.to_path_buf();
-    let (line, mut head) = it.next().transpose()?.ok_or_else(|| Error::Empty {
+    let head = lx.next()?.ok_or_else(|| Error::Empty {
         path: pb(),
         expected: "OFF".into(),
     })?;
-    let first = head.first().map(|t| t.text).unwrap_or_default();
-    if !first.eq_ignore_ascii_case("OFF") {
+    if !head.text.eq_ignore_ascii_case("OFF") {
         return Err(Error::WrongFormat {
             path: pb(),
             format: "OFF",
-            why: format!("line {line} starts with `{first}`"),
+            why: format!("line {} starts with `{}`", head.line, head.text),
         });
     }
-    head.remove(0);
-    let (line, counts) = if head.is_empty() {
-        it.next()
-            .transpose()?
-            .ok_or_else(|| trunc(path, line, "the counts nv nf ne"))?
-    } else {
-        (line, head)
-    };
-    let count = |t: Option<&Token<'_>>| -> Result<usize> {
-        let t = t.ok_or_else(|| trunc(path, line, "the counts nv nf ne"))?;
-        t.text.parse().map_err(|_| syntax(path, *t, "a count"))
-    };
-    let (nv, nf) = (count(counts.first())?, count(counts.get(1))?);
+    let nv = lx.count("the counts nv nf ne after OFF")?;
+    let nf = lx.count("the face count nf after the vertex count")?;
+    if let Some(t) = lx.on_line()? {
+        t.text
+            .parse::<usize>()
+            .map_err(|_| lx.syntax(t, "the edge count ne"))?;
+    }
     let mut mesh = SurfaceMesh::default();
-    let mut last = line;
-    while mesh.points.len() < nv {
-        let (line, toks) = it
-            .next()
-            .transpose()?
-            .ok_or_else(|| trunc(path, last, "a vertex"))?;
-        last = line;
-        if toks.len() < 3 {
-            return Err(Error::Count {
-                path: pb(),
-                at: Location::Line(line),
-                what: "a vertex needs x y z".into(),
-            });
+    for i in 0..nv {
+        let mut c = [0.0; 3];
+        for (x, name) in c.iter_mut().zip(["x", "y", "z"]) {
+            let t = need(&mut lx, || {
+                format!("{name} of vertex {i} (of {nv}, numbered from 0)")
+            })?;
+            *x = parse_f64(t, path, name)?;
         }
-        let c = [
-            parse_f64(toks[0], path, "x")?,
-            parse_f64(toks[1], path, "y")?,
-            parse_f64(toks[2], path, "z")?,
-        ];
         mesh.points.push(DVec3::from_array(c));
     }
-    for _ in 0..nf {
-        let (line, toks) = it
-            .next()
-            .transpose()?
-            .ok_or_else(|| trunc(path, last, "a face"))?;
-        last = line;
-        let k = toks.first().map_or(Ok(0), |t| {
-            t.text
-                .parse::<usize>()
-                .map_err(|_| syntax(path, *t, "a face size"))
-        })?;
-        if k < 3 || toks.len() <= k {
+    let mut idx = Vec::new();
+    for f in 0..nf {
+        let before = lx.at();
+        let t = need(&mut lx, || format!("face {} of {nf}", f + 1))?;
+        let k = t.text.parse::<usize>().map_err(|_| lx.syntax(t, "a face size"))?;
+        let at = Location::Line(t.line);
+        if k < 3 {
             return Err(Error::Count {
                 path: pb(),
-                at: Location::Line(line),
-                what: format!("face of {k} vertices"),
+                at,
+                what: format!("face {} has {k} vertices, at least 3 needed", f + 1),
             });
         }
-        let mut idx = Vec::with_capacity(k);
-        for t in toks.iter().skip(1).take(k) {
-            let i = t
+        idx.clear();
+        for j in 0..k {
+            let v = need(&mut lx, || {
+                format!("vertex {} of the {k} of face {} (of {nf})", j + 1, f + 1)
+            })?;
+            let i = v
                 .text
                 .parse::<i64>()
-                .map_err(|_| syntax(path, *t, "a vertex index"))?;
-            idx.push(check_index(i, 0, nv, path, Location::Line(line))?);
+                .map_err(|_| lx.syntax(v, "a vertex index"))?;
+            idx.push(check_index(i, 0, nv, path, Location::Line(v.line))?);
         }
-        for t in crate::polygon::triangles(&mesh.points, &idx, path, "OFF", line, 0)? {
-            mesh.triangles.push(t);
+        if before != at && lx.rest_of_line()? <= MAX_COLOUR {
+            while lx.on_line()?.is_some() {}
+        }
+        for tri in crate::polygon::triangles(&mesh.points, &idx, path, "OFF", t.line, 0)? {
+            mesh.triangles.push(tri);
             mesh.tri_refs.push(0);
         }
     }
-    if let Some((line, _)) = it.next().transpose()? {
+    if let Some(t) = lx.next()? {
         return Err(Error::Count {
             path: pb(),
-            at: Location::Line(line),
-            what: format!("data after {nf} faces"),
+            at: Location::Line(t.line),
+            what: format!("data after {nf} faces, starting with `{}`", t.text),
         });
     }
     Ok(mesh)
 }
 
-fn trunc(path: &Path, line: usize, expected: &str) -> Error {
-    Error::Truncated {
-        path: path.to_path_buf(),
-        at: Location::Line(line),
-        expected: expected.into(),
-    }
-}
-
-fn syntax(path: &Path, t: Token<'_>, expected: &str) -> Error {
-    Error::Syntax {
-        path: path.to_path_buf(),
-        at: Location::Line(t.line),
-        expected: expected.into(),
-        found: t.text.into(),
+/// The next token; the end of the file is [`Error::Truncated`] naming `what` was expected.
+fn need<'a>(lx: &mut Lexer<'a>, what: impl FnOnce() -> String) -> Result<Token<'a>> {
+    match lx.next()? {
+        Some(t) => Ok(t),
+        None => Err(Error::Truncated {
+            path: lx.path.to_path_buf(),
+            at: lx.at(),
+            expected: what(),
+        }),
     }
 }
 
@@ -182,9 +169,111 @@ mod tests {
             matches!(e, Error::IndexOutOfRange { .. })
         });
         check_err("OFF\n1 0 0\n0 nan 0\n", |e| matches!(e, Error::NonFinite { .. }));
-        check_err("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1\n", |e| {
+        check_err("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n", |e| {
             matches!(e, Error::Count { .. })
         });
         check_err("OFF\n1 0 0\n0 0 0\n0 0 0\n", |e| matches!(e, Error::Count { .. }));
+        check_err("OFF 3 1 x\n", |e| matches!(e, Error::Syntax { .. }));
+    }
+
+    /// The tetrahedron of the one-line file `OFF 4 4 0 ...`.
+    fn tetrahedron() -> SurfaceMesh {
+        SurfaceMesh {
+            points: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z],
+            triangles: vec![[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]],
+            tri_refs: vec![0; 4],
+        }
+    }
+
+    fn check(src: &str, expected: &SurfaceMesh) {
+        let m = parse_off(src.as_bytes(), Path::new("t.off")).unwrap_or_else(|e| panic!("{src:?}: {e}"));
+        assert_eq!(&m, expected, "{src:?}");
+    }
+
+    /// OFF is whitespace-token based: a valid file on one line used to be
+    /// refused with "file ends early".
+    #[test]
+    fn one_line_file() {
+        check(
+            "OFF 4 4 0 0 0 0 1 0 0 0 1 0 0 0 1 3 0 1 2 3 0 1 3 3 0 2 3 3 1 2 3",
+            &tetrahedron(),
+        );
+        check(
+            "OFF 4 4 0 0 0 0 1 0 0 0 1 0 0 0 1 3 0 1 2 3 0 1 3 3 0 2 3 3 1 2 3\n",
+            &tetrahedron(),
+        );
+    }
+
+    #[test]
+    fn line_breaks_anywhere() {
+        let t = tetrahedron();
+        // Vertices several to a line, or split across lines; comments between tokens.
+        check(
+            "OFF\n4 4\n0 0 0 1 0 0\n0 1 0 0 0 # z\n1\n3 0 1 2\n3 0 1 3\n3 0 2 3\n3 1 2 3\n",
+            &t,
+        );
+        check(
+            "OFF\n4\n4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3\n0 1 2 3 0 1 3 3 0\n2 3 3 1 2 3\n",
+            &t,
+        );
+        // Faces all on one line, starting a line: more than 4 tokens after a
+        // face cannot be its colour.
+        check(
+            "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2 3 0 1 3 3 0 2 3 3 1 2 3\n",
+            &t,
+        );
+    }
+
+    /// A face on its own line takes the rest of the line (at most 4 numbers)
+    /// as its colour, in Geomview's definition.
+    #[test]
+    fn face_colours_run_to_the_end_of_the_line() {
+        let t = tetrahedron();
+        let v = "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n";
+        check(
+            &format!("{v}3 0 1 2 255 0 0\n3 0 1 3 1\n3 0 2 3 0.5 0.5 0.5 1\n3 1 2 3\n"),
+            &t,
+        );
+        // Without the end of the line after a face on its own line, its
+        // colour takes the next face: one face short.
+        let e = parse_off(
+            format!("{v}3 0 1 2 3 0 1 3\n3 0 2 3 3 1 2 3\n").as_bytes(),
+            Path::new("c.off"),
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "c.off: line 8: file ends early, expected face 3 of 4"
+        );
+    }
+
+    /// A truncated file names what is missing.
+    #[test]
+    fn truncated_files_say_what_is_missing() {
+        for (src, msg) in [
+            (
+                "OFF",
+                "line 1: file ends early, expected the counts nv nf ne after OFF",
+            ),
+            (
+                "OFF 4",
+                "line 1: file ends early, expected the face count nf after the vertex count",
+            ),
+            (
+                "OFF 4 4 0 0 0 0 1 0 0 0 1",
+                "line 1: file ends early, expected z of vertex 2 (of 4, numbered from 0)",
+            ),
+            (
+                "OFF 4 4 0 0 0 0 1 0 0 0 1 0 0 0 1 3 0 1 2 3 0 1 3 3 0 2 3",
+                "line 1: file ends early, expected face 4 of 4",
+            ),
+            (
+                "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n3 0 2 3\n3 1 2\n",
+                "line 10: file ends early, expected vertex 3 of the 3 of face 4 (of 4)",
+            ),
+        ] {
+            let e = parse_off(src.as_bytes(), Path::new("cut.off")).unwrap_err();
+            assert_eq!(e.to_string(), format!("cut.off: {msg}"), "{src:?}");
+        }
     }
 }

@@ -101,6 +101,19 @@ impl<'a> Lexer<'a> {
         }
     }
 
+    /// How many tokens are left on the line of the last token read (none consumed).
+    pub(crate) fn rest_of_line(&mut self) -> Result<usize> {
+        let (pos, line, last) = (self.pos, self.line, self.last_line);
+        let mut n = 0;
+        while self.on_line()?.is_some() {
+            n += 1;
+        }
+        self.pos = pos;
+        self.line = line;
+        self.last_line = last;
+        Ok(n)
+    }
+
     /// Location of the last token read.
     pub(crate) fn at(&self) -> Location {
         Location::Line(self.last_line)

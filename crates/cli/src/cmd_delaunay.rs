@@ -1,12 +1,15 @@
 //! `cvdt delaunay POINTS [-o OUT] [--stats-json FILE]`: the Delaunay
 //! tetrahedralization of a point set (TetGen .node or .xyz), with the
 //! arguments of DESIGN.md's command-line contract. Duplicates are merged
-//! and counted; coplanar or collinear input is bad input (exit 1).
+//! and counted, and OUT holds only the vertices of the tetrahedralization
+//! (the input points without their duplicates, in input order); coplanar or
+//! collinear input is bad input (exit 1).
 
 use std::path::PathBuf;
 use std::time::Instant;
 
 use cvdt_delaunay3d::Delaunay;
+use glam::DVec3;
 
 use clap::Args;
 
@@ -44,6 +47,9 @@ pub fn run(args: &DelaunayArgs) -> Result<(), CliError> {
         Delaunay::from_points(&set.points).map_err(|e| CliError::bad_input(&args.points, e))?;
     let seconds = t.elapsed().as_secs_f64();
     let tets: Vec<[u32; 4]> = mesh.finite_tets().map(|t| mesh.tet(t).map(|v| v.0)).collect();
+    // The kernel keeps a merged duplicate as an isolated vertex (no
+    // tetrahedron), which OUT used to list as a vertex.
+    let (points, tets) = used_vertices(mesh.points(), tets);
     let stats = serde_json::json!({
         "points": report.inserted,
         "duplicates": report.duplicates.len(),
@@ -60,8 +66,8 @@ pub fn run(args: &DelaunayArgs) -> Result<(), CliError> {
     };
     if let Some(out) = &args.output {
         let vm = cvdt_io::VolumeMesh {
-            point_refs: vec![0; mesh.num_points()],
-            points: mesh.points().to_vec(),
+            point_refs: vec![0; points.len()],
+            points,
             tet_refs: vec![1; tets.len()],
             tets: tets.clone(),
             ..Default::default()
@@ -79,4 +85,38 @@ pub fn run(args: &DelaunayArgs) -> Result<(), CliError> {
         tets.len(),
         seconds
     ))
+}
+
+/// The points some tetrahedron uses, in their order, and the tetrahedra
+/// renumbered into them.
+fn used_vertices(points: &[DVec3], mut tets: Vec<[u32; 4]>) -> (Vec<DVec3>, Vec<[u32; 4]>) {
+    let mut used = vec![false; points.len()];
+    for &v in tets.iter().flatten() {
+        used[v as usize] = true;
+    }
+    let mut new_id = vec![u32::MAX; points.len()];
+    let mut kept = Vec::new();
+    for (v, p) in points.iter().enumerate() {
+        if used[v] {
+            new_id[v] = kept.len() as u32;
+            kept.push(*p);
+        }
+    }
+    for v in tets.iter_mut().flatten() {
+        *v = new_id[*v as usize];
+    }
+    (kept, tets)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unused_points_are_dropped_and_tets_renumbered() {
+        let p: Vec<DVec3> = (0..6).map(|i| DVec3::splat(i as f64)).collect();
+        let (used, tets) = used_vertices(&p, vec![[5, 1, 3, 4], [1, 3, 4, 0]]);
+        assert_eq!(used, [p[0], p[1], p[3], p[4], p[5]]);
+        assert_eq!(tets, [[4, 1, 2, 3], [1, 2, 3, 0]]);
+    }
 }

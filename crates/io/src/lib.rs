@@ -38,6 +38,54 @@ pub struct SurfaceMesh {
     pub tri_refs: Vec<i32>,
 }
 
+/// Where the triangles of a surface read from a polygon format (OBJ, OFF) are in its file, so
+/// that messages name them as the file does: the face each triangle comes from (faces of more
+/// than 3 corners are split into triangles, see `polygon.rs`), the line of each face, and the
+/// number the format gives its first vertex.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct FaceMap {
+    /// The format, as messages name it ("OBJ", "OFF").
+    pub format: &'static str,
+    /// The number of the file's first vertex: 1 in OBJ, 0 in OFF.
+    pub vertex_base: u32,
+    /// The face of each triangle: 0-based, in file order.
+    pub tri_face: Vec<u32>,
+    /// The line each face starts on (1-based).
+    pub face_line: Vec<usize>,
+}
+
+impl FaceMap {
+    /// Triangle `t` as the file has it, e.g. `face 7 (line 15)`: its face counted from 1 in file
+    /// order, and that face's line (`triangle t` for a triangle the map does not know).
+    pub fn name(&self, t: usize) -> String {
+        let face = self.tri_face.get(t).map(|&f| f as usize);
+        match face.and_then(|f| Some((f, *self.face_line.get(f)?))) {
+            Some((f, line)) => format!("face {} (line {line})", f + 1),
+            None => format!("triangle {t}"),
+        }
+    }
+
+    /// Vertex `v` (0-based, in file order) as the file numbers it.
+    pub fn vertex(&self, v: u32) -> u64 {
+        u64::from(v) + u64::from(self.vertex_base)
+    }
+
+    /// How [`FaceMap::name`] and [`FaceMap::vertex`] count, for messages.
+    pub fn convention(&self) -> String {
+        format!(
+            "faces count from 1 in file order, vertices from {} as {} numbers them",
+            self.vertex_base, self.format
+        )
+    }
+
+    /// Records the `triangles` triangles of the next face, which starts on `line`.
+    pub(crate) fn push_face(&mut self, line: usize, triangles: usize) {
+        let f = self.face_line.len() as u32;
+        self.face_line.push(line);
+        self.tri_face.extend(std::iter::repeat_n(f, triangles));
+    }
+}
+
 /// A tetrahedral mesh: points with references, tets with region ids, and boundary triangles
 /// with surface ids (all indices 0-based). A surface mesh is a `VolumeMesh` without tets.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -249,6 +297,17 @@ pub fn read_surface(path: &Path) -> Result<SurfaceMesh> {
             path: path.to_path_buf(),
             supported: ".stl .mesh .msh .off .obj .poly .smesh",
         }),
+    }
+}
+
+/// [`read_surface`], and for OBJ and OFF where each triangle is in the file (`None` for the
+/// other formats, whose triangles are the file's own, in order).
+pub fn read_surface_with_faces(path: &Path) -> Result<(SurfaceMesh, Option<FaceMap>)> {
+    check_input_file(path)?;
+    match extension(path).as_str() {
+        "off" => off::read_off_with_faces(path).map(|(m, f)| (m, Some(f))),
+        "obj" => obj::read_obj_with_faces(path).map(|(m, f)| (m, Some(f))),
+        _ => read_surface(path).map(|m| (m, None)),
     }
 }
 

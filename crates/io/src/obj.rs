@@ -8,18 +8,33 @@ use glam::DVec3;
 
 use crate::error::{Error, Location, Result};
 use crate::text::{check_index, lines, parse_f64, F};
-use crate::SurfaceMesh;
+use crate::{FaceMap, SurfaceMesh};
 
 const IGNORED: &[&str] = &["vn", "vt", "vp", "s", "usemtl", "mtllib", "l", "p"];
 
 /// Reads an OBJ file.
 pub fn read_obj(path: &Path) -> Result<SurfaceMesh> {
-    parse_obj(&crate::atomic::read_all(path)?, path)
+    read_obj_with_faces(path).map(|(m, _)| m)
+}
+
+/// Reads an OBJ file, and where each triangle is in it.
+pub fn read_obj_with_faces(path: &Path) -> Result<(SurfaceMesh, FaceMap)> {
+    parse_obj_with_faces(&crate::atomic::read_all(path)?, path)
 }
 
 /// Parses OBJ text; `path` only names the file in errors.
 pub fn parse_obj(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
+    parse_obj_with_faces(src, path).map(|(m, _)| m)
+}
+
+/// Parses OBJ text, and where each triangle is in it (faces are the `f` lines).
+pub fn parse_obj_with_faces(src: &[u8], path: &Path) -> Result<(SurfaceMesh, FaceMap)> {
     let mut mesh = SurfaceMesh::default();
+    let mut faces = FaceMap {
+        format: "OBJ",
+        vertex_base: 1,
+        ..FaceMap::default()
+    };
     let mut group = 0;
     let mut any = false;
     for l in lines(src, path) {
@@ -66,7 +81,9 @@ pub fn parse_obj(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
                     let i = if i < 0 { n as i64 + 1 + i } else { i };
                     idx.push(check_index(i, 1, n, path, at)?);
                 }
-                for t in crate::polygon::triangles(&mesh.points, &idx, path, "OBJ", line, 1)? {
+                let tris = crate::polygon::triangles(&mesh.points, &idx, path, "OBJ", line, 1)?;
+                faces.push_face(line, tris.len());
+                for t in tris {
                     mesh.triangles.push(t);
                     mesh.tri_refs.push(group);
                 }
@@ -88,7 +105,7 @@ pub fn parse_obj(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
             expected: "v and f lines".into(),
         });
     }
-    Ok(mesh)
+    Ok((mesh, faces))
 }
 
 /// Writes an OBJ file atomically (refs are not stored).
@@ -135,6 +152,33 @@ mod tests {
         let m = parse_obj(src.as_bytes(), Path::new("a.obj")).unwrap();
         assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
         assert_eq!(m.tri_refs, vec![1, 2]);
+    }
+
+    #[test]
+    fn face_map_names_faces_and_lines() {
+        let src =
+            "# a quad and a triangle\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nf 1 2 3 4\n\nf -5 -4 -1\n";
+        let (m, faces) = parse_obj_with_faces(src.as_bytes(), Path::new("a.obj")).unwrap();
+        assert_eq!(m.triangles, [[0, 1, 2], [0, 2, 3], [0, 1, 4]]);
+        assert_eq!(
+            (&faces.tri_face[..], &faces.face_line[..]),
+            (&[0, 0, 1][..], &[7, 9][..])
+        );
+        let names: Vec<String> = (0..4).map(|t| faces.name(t)).collect();
+        assert_eq!(
+            names,
+            [
+                "face 1 (line 7)",
+                "face 1 (line 7)",
+                "face 2 (line 9)",
+                "triangle 3"
+            ]
+        );
+        assert_eq!(faces.vertex(0), 1);
+        assert_eq!(
+            faces.convention(),
+            "faces count from 1 in file order, vertices from 1 as OBJ numbers them"
+        );
     }
 
     #[test]

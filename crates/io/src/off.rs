@@ -14,18 +14,28 @@ use glam::DVec3;
 
 use crate::error::{Error, Location, Result};
 use crate::text::{check_index, parse_f64, Lexer, Token, F};
-use crate::SurfaceMesh;
+use crate::{FaceMap, SurfaceMesh};
 
 /// The most tokens a face's colour can hold (RGBA).
 const MAX_COLOUR: usize = 4;
 
 /// Reads an OFF file (triangle refs are 0).
 pub fn read_off(path: &Path) -> Result<SurfaceMesh> {
-    parse_off(&crate::atomic::read_all(path)?, path)
+    read_off_with_faces(path).map(|(m, _)| m)
+}
+
+/// Reads an OFF file, and where each triangle is in it.
+pub fn read_off_with_faces(path: &Path) -> Result<(SurfaceMesh, FaceMap)> {
+    parse_off_with_faces(&crate::atomic::read_all(path)?, path)
 }
 
 /// Parses OFF text; `path` only names the file in errors.
 pub fn parse_off(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
+    parse_off_with_faces(src, path).map(|(m, _)| m)
+}
+
+/// Parses OFF text, and where each triangle is in it.
+pub fn parse_off_with_faces(src: &[u8], path: &Path) -> Result<(SurfaceMesh, FaceMap)> {
     let mut lx = Lexer::new(src, path);
     let pb = || path.to_path_buf();
     let head = lx.next()?.ok_or_else(|| Error::Empty {
@@ -47,6 +57,11 @@ pub fn parse_off(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
             .map_err(|_| lx.syntax(t, "the edge count ne"))?;
     }
     let mut mesh = SurfaceMesh::default();
+    let mut faces = FaceMap {
+        format: "OFF",
+        vertex_base: 0,
+        ..FaceMap::default()
+    };
     for i in 0..nv {
         let mut c = [0.0; 3];
         for (x, name) in c.iter_mut().zip(["x", "y", "z"]) {
@@ -84,7 +99,9 @@ pub fn parse_off(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
         if before != at && lx.rest_of_line()? <= MAX_COLOUR {
             while lx.on_line()?.is_some() {}
         }
-        for tri in crate::polygon::triangles(&mesh.points, &idx, path, "OFF", t.line, 0)? {
+        let tris = crate::polygon::triangles(&mesh.points, &idx, path, "OFF", t.line, 0)?;
+        faces.push_face(t.line, tris.len());
+        for tri in tris {
             mesh.triangles.push(tri);
             mesh.tri_refs.push(0);
         }
@@ -96,7 +113,7 @@ pub fn parse_off(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
             what: format!("data after {nf} faces, starting with `{}`", t.text),
         });
     }
-    Ok(mesh)
+    Ok((mesh, faces))
 }
 
 /// The next token; the end of the file is [`Error::Truncated`] naming `what` was expected.
@@ -174,6 +191,20 @@ mod tests {
         });
         check_err("OFF\n1 0 0\n0 0 0\n0 0 0\n", |e| matches!(e, Error::Count { .. }));
         check_err("OFF 3 1 x\n", |e| matches!(e, Error::Syntax { .. }));
+    }
+
+    #[test]
+    fn face_map_names_faces_and_lines() {
+        let src = "OFF\n5 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n# faces\n4 0 1 2 3\n3 0 1\n4\n";
+        let (m, faces) = parse_off_with_faces(src.as_bytes(), Path::new("a.off")).unwrap();
+        assert_eq!(m.triangles, [[0, 1, 2], [0, 2, 3], [0, 1, 4]]);
+        let names: Vec<String> = (0..3).map(|t| faces.name(t)).collect();
+        assert_eq!(names, ["face 1 (line 9)", "face 1 (line 9)", "face 2 (line 10)"]);
+        assert_eq!(faces.vertex(0), 0);
+        assert_eq!(
+            faces.convention(),
+            "faces count from 1 in file order, vertices from 0 as OFF numbers them"
+        );
     }
 
     /// The tetrahedron of the one-line file `OFF 4 4 0 ...`.

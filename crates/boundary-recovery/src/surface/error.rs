@@ -1,6 +1,10 @@
 //! The typed defects surface validation reports, one variant per defect,
 //! each naming the first place it was found (triangle ids, vertex ids and
-//! coordinates). Ids are 0-based indices into the input arrays.
+//! coordinates). Ids are 0-based indices into the input arrays; the
+//! messages name them through [`Names`], by default ([`Ids`], the `Display`)
+//! as those ids, or as the surface's file numbers them (faces and lines of
+//! an OBJ or OFF file whose polygons were split into triangles, vertices
+//! from 1).
 
 use cvdt_predicates::CoordinateError;
 
@@ -19,10 +23,9 @@ pub struct TrianglePlace {
 }
 
 /// Why an input surface was rejected.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum SurfaceError {
     /// `tri_refs` does not have one entry per triangle.
-    #[error("{refs} surface references for {triangles} triangles")]
     RefCount {
         /// Number of triangles.
         triangles: usize,
@@ -30,13 +33,10 @@ pub enum SurfaceError {
         refs: usize,
     },
     /// No triangles at all.
-    #[error("the surface has no triangles")]
     Empty,
     /// A NaN, infinite or out-of-range coordinate.
-    #[error(transparent)]
-    Coordinate(#[from] CoordinateError),
+    Coordinate(CoordinateError),
     /// A triangle refers to a vertex that does not exist.
-    #[error("triangle {triangle} refers to vertex {vertex}, but there are only {num_points} vertices")]
     IndexOutOfRange {
         /// The triangle.
         triangle: usize,
@@ -46,7 +46,6 @@ pub enum SurfaceError {
         num_points: usize,
     },
     /// A triangle with a repeated vertex or three exactly collinear vertices.
-    #[error("triangle {triangle} {verts:?} has zero area (vertices {coords:?} are collinear)")]
     ZeroArea {
         /// The triangle.
         triangle: usize,
@@ -58,7 +57,6 @@ pub enum SurfaceError {
     /// Two vertices used by triangles have exactly the same coordinates
     /// (an unwelded seam, typical of STL exports), and the surface is open
     /// or non-manifold (reported instead of the open edge it causes).
-    #[error("vertices {first} and {second} are at the same point {coords:?} (used by triangles {first_triangle} and {second_triangle}): weld them")]
     DuplicateVertex {
         /// The smaller vertex id.
         first: u32,
@@ -72,7 +70,6 @@ pub enum SurfaceError {
         second_triangle: usize,
     },
     /// Two triangles with the same vertex set.
-    #[error("triangles {first} and {second} have the same vertices {verts:?}")]
     DuplicateTriangle {
         /// The earlier triangle.
         first: usize,
@@ -82,7 +79,6 @@ pub enum SurfaceError {
         verts: [u32; 3],
     },
     /// An edge with only one triangle: the surface is not closed.
-    #[error("edge {edge:?} (at {coords:?}) belongs only to triangle {triangle}: the surface is open")]
     OpenEdge {
         /// The edge's vertices.
         edge: [u32; 2],
@@ -92,7 +88,6 @@ pub enum SurfaceError {
         triangle: usize,
     },
     /// An edge with three or more triangles.
-    #[error("edge {edge:?} (at {coords:?}) is shared by {} triangles {triangles:?}: the surface is not manifold", triangles.len())]
     NonManifoldEdge {
         /// The edge's vertices.
         edge: [u32; 2],
@@ -102,7 +97,6 @@ pub enum SurfaceError {
         triangles: Vec<usize>,
     },
     /// Both triangles of an edge traverse it in the same direction.
-    #[error("triangles {first} and {second} both traverse edge {edge:?} (at {coords:?}) from {} to {}: inconsistent orientation (flip one of them)", edge[0], edge[1])]
     InconsistentOrientation {
         /// The directed edge both traverse.
         edge: [u32; 2],
@@ -114,7 +108,6 @@ pub enum SurfaceError {
         second: usize,
     },
     /// The triangles around a vertex form several fans (a bow tie).
-    #[error("vertex {vertex} at {coord:?} is non-manifold: its triangles form {fans} separate fans (triangle {triangle} is in the second)")]
     NonManifoldVertex {
         /// The vertex.
         vertex: u32,
@@ -126,7 +119,6 @@ pub enum SurfaceError {
         triangle: usize,
     },
     /// Two triangles of one shell meet away from their shared vertices.
-    #[error("triangles {first} {:?} at {:?} and {second} {:?} at {:?} of shell {shell} intersect", at[0].verts, at[0].coords, at[1].verts, at[1].coords)]
     SelfIntersection {
         /// The shell.
         shell: u32,
@@ -138,7 +130,6 @@ pub enum SurfaceError {
         at: Box<[TrianglePlace; 2]>,
     },
     /// Two different shells meet.
-    #[error("shells {first_shell} and {second_shell} intersect: triangle {first} {:?} at {:?} meets triangle {second} {:?} at {:?}", at[0].verts, at[0].coords, at[1].verts, at[1].coords)]
     ShellsIntersect {
         /// The first shell.
         first_shell: u32,
@@ -152,7 +143,6 @@ pub enum SurfaceError {
         at: Box<[TrianglePlace; 2]>,
     },
     /// An outermost shell encloses negative volume: its normals point inwards.
-    #[error("outermost shell {shell} (triangle {triangle} and {count} others) encloses negative volume {volume:e}: its triangles point inwards; reverse the orientation of all its triangles")]
     InvertedOuterShell {
         /// The shell.
         shell: u32,
@@ -164,7 +154,6 @@ pub enum SurfaceError {
         volume: f64,
     },
     /// A cavity (inward shell) directly inside another cavity.
-    #[error("shell {shell} (triangle {triangle}) is inward-oriented (a cavity) but lies inside shell {parent}, which is also a cavity: reverse the orientation of one of them")]
     CavityInCavity {
         /// The inner shell.
         shell: u32,
@@ -175,13 +164,353 @@ pub enum SurfaceError {
     },
     /// Exact point-in-shell classification found no usable query point (every
     /// vertex of the inner shell was degenerate with respect to the outer one).
-    #[error(
-        "could not decide whether shell {inner} lies inside shell {outer}: every vertex of it is degenerate"
-    )]
     UndecidedNesting {
         /// The shell being classified.
         inner: u32,
         /// The candidate enclosing shell.
         outer: u32,
     },
+}
+
+/// How messages name the input's triangles and vertices (given by their
+/// 0-based ids in the input arrays).
+pub trait Names {
+    /// Triangle `t`, e.g. `triangle 4` or `face 3 (line 9)`.
+    fn triangle(&self, t: usize) -> String;
+    /// The number of vertex `v` in messages.
+    fn vertex(&self, v: u32) -> u64;
+    /// Two triangles: `face 3 (line 9) and face 5 (line 11)`, or `two
+    /// triangles of face 3 (line 9)` when both are parts of one face.
+    fn pair(&self, a: usize, b: usize) -> String {
+        let (x, y) = (self.triangle(a), self.triangle(b));
+        if x == y {
+            format!("two triangles of {x}")
+        } else {
+            format!("{x} and {y}")
+        }
+    }
+    /// Several triangles, as a list in brackets.
+    fn list(&self, ts: &[usize]) -> String {
+        let names: Vec<String> = ts.iter().map(|&t| self.triangle(t)).collect();
+        format!("[{}]", names.join(", "))
+    }
+}
+
+/// Triangles and vertices named by their 0-based ids (the `Display` of
+/// [`SurfaceError`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Ids;
+
+impl Names for Ids {
+    fn triangle(&self, t: usize) -> String {
+        format!("triangle {t}")
+    }
+
+    fn vertex(&self, v: u32) -> u64 {
+        u64::from(v)
+    }
+
+    fn pair(&self, a: usize, b: usize) -> String {
+        format!("triangles {a} and {b}")
+    }
+
+    fn list(&self, ts: &[usize]) -> String {
+        format!("{ts:?}")
+    }
+}
+
+/// Vertex ids as named, for messages: `[1, 5, 2]`.
+fn verts<const N: usize>(n: &dyn Names, v: [u32; N]) -> String {
+    format!("{:?}", v.map(|v| n.vertex(v)))
+}
+
+/// A triangle named in a message with its vertices and coordinates.
+fn place(n: &dyn Names, t: usize, p: &TrianglePlace) -> String {
+    format!("{} {} at {:?}", n.triangle(t), verts(n, p.verts), p.coords)
+}
+
+impl SurfaceError {
+    /// The message, with triangles and vertices named by `n`.
+    pub fn describe(&self, n: &dyn Names) -> String {
+        use SurfaceError as E;
+        match self {
+            E::RefCount { triangles, refs } => format!("{refs} surface references for {triangles} triangles"),
+            E::Empty => "the surface has no triangles".into(),
+            E::Coordinate(CoordinateError::NotFinite { point, axis, value }) => format!(
+                "coordinate {axis} of point {} is not finite ({value})",
+                n.vertex(*point as u32)
+            ),
+            E::Coordinate(CoordinateError::OutOfRange { point, axis, value }) => format!(
+                "coordinate {axis} of point {} is {value:e}: magnitudes must be 0 or within [{:e}, {:e}]",
+                n.vertex(*point as u32),
+                cvdt_predicates::MIN_MAGNITUDE,
+                cvdt_predicates::MAX_MAGNITUDE
+            ),
+            E::IndexOutOfRange {
+                triangle,
+                vertex,
+                num_points,
+            } => format!(
+                "{} refers to vertex {}, but there are only {num_points} vertices",
+                n.triangle(*triangle),
+                n.vertex(*vertex)
+            ),
+            E::ZeroArea {
+                triangle,
+                verts: v,
+                coords,
+            } => format!(
+                "{} {} has zero area (vertices {coords:?} are collinear)",
+                n.triangle(*triangle),
+                verts(n, *v)
+            ),
+            E::DuplicateVertex {
+                first,
+                second,
+                coords,
+                first_triangle,
+                second_triangle,
+            } => format!(
+                "vertices {} and {} are at the same point {coords:?} (used by {}): weld them",
+                n.vertex(*first),
+                n.vertex(*second),
+                n.pair(*first_triangle, *second_triangle)
+            ),
+            E::DuplicateTriangle {
+                first,
+                second,
+                verts: v,
+            } => format!("{} have the same vertices {}", n.pair(*first, *second), verts(n, *v)),
+            E::OpenEdge {
+                edge,
+                coords,
+                triangle,
+            } => format!(
+                "edge {} (at {coords:?}) belongs only to {}: the surface is open",
+                verts(n, *edge),
+                n.triangle(*triangle)
+            ),
+            E::NonManifoldEdge {
+                edge,
+                coords,
+                triangles,
+            } => format!(
+                "edge {} (at {coords:?}) is shared by {} triangles {}: the surface is not manifold",
+                verts(n, *edge),
+                triangles.len(),
+                n.list(triangles)
+            ),
+            E::InconsistentOrientation {
+                edge,
+                coords,
+                first,
+                second,
+            } => format!(
+                "{} both traverse edge {} (at {coords:?}) from {} to {}: inconsistent orientation (flip one of them)",
+                n.pair(*first, *second),
+                verts(n, *edge),
+                n.vertex(edge[0]),
+                n.vertex(edge[1])
+            ),
+            E::NonManifoldVertex {
+                vertex,
+                coord,
+                fans,
+                triangle,
+            } => format!(
+                "vertex {} at {coord:?} is non-manifold: its triangles form {fans} separate fans ({} is in the second)",
+                n.vertex(*vertex),
+                n.triangle(*triangle)
+            ),
+            E::SelfIntersection {
+                shell,
+                first,
+                second,
+                at,
+            } => {
+                let face = n.triangle(*first);
+                if face == n.triangle(*second) {
+                    format!(
+                        "two triangles of {face} ({} at {:?} and {} at {:?}) of shell {shell} intersect",
+                        verts(n, at[0].verts),
+                        at[0].coords,
+                        verts(n, at[1].verts),
+                        at[1].coords
+                    )
+                } else {
+                    format!(
+                        "{} and {} of shell {shell} intersect",
+                        place(n, *first, &at[0]),
+                        place(n, *second, &at[1])
+                    )
+                }
+            }
+            E::ShellsIntersect {
+                first_shell,
+                second_shell,
+                first,
+                second,
+                at,
+            } => format!(
+                "shells {first_shell} and {second_shell} intersect: {} meets {}",
+                place(n, *first, &at[0]),
+                place(n, *second, &at[1])
+            ),
+            E::InvertedOuterShell {
+                shell,
+                triangle,
+                count,
+                volume,
+            } => format!(
+                "outermost shell {shell} ({} and {count} other triangles) encloses negative volume {volume:e}: its \
+                 triangles point inwards; reverse the orientation of all its triangles",
+                n.triangle(*triangle)
+            ),
+            E::CavityInCavity {
+                shell,
+                triangle,
+                parent,
+            } => format!(
+                "shell {shell} ({}) is inward-oriented (a cavity) but lies inside shell {parent}, which is also a \
+                 cavity: reverse the orientation of one of them",
+                n.triangle(*triangle)
+            ),
+            E::UndecidedNesting { inner, outer } => format!(
+                "could not decide whether shell {inner} lies inside shell {outer}: every vertex of it is degenerate"
+            ),
+        }
+    }
+}
+
+impl std::fmt::Display for SurfaceError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.describe(&Ids))
+    }
+}
+
+impl std::error::Error for SurfaceError {}
+
+impl From<CoordinateError> for SurfaceError {
+    fn from(e: CoordinateError) -> Self {
+        SurfaceError::Coordinate(e)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Quadrilateral faces split in two, vertices from 1.
+    struct Quads;
+
+    impl Names for Quads {
+        fn triangle(&self, t: usize) -> String {
+            format!("face {}", t / 2 + 1)
+        }
+
+        fn vertex(&self, v: u32) -> u64 {
+            u64::from(v) + 1
+        }
+    }
+
+    fn place(triangle: usize, verts: [u32; 3]) -> TrianglePlace {
+        TrianglePlace {
+            triangle,
+            verts,
+            coords: [[0.0; 3]; 3],
+        }
+    }
+
+    fn check(e: SurfaceError, ids: &str, quads: &str) {
+        assert_eq!(e.to_string(), ids);
+        assert_eq!(e.describe(&Ids), ids);
+        assert_eq!(e.describe(&Quads), quads);
+    }
+
+    #[test]
+    fn messages_name_triangles_and_vertices_through_names() {
+        check(
+            SurfaceError::OpenEdge {
+                edge: [0, 3],
+                coords: [[0.0; 3], [1.0; 3]],
+                triangle: 5,
+            },
+            "edge [0, 3] (at [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]) belongs only to triangle 5: the surface is open",
+            "edge [1, 4] (at [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]) belongs only to face 3: the surface is open",
+        );
+        check(
+            SurfaceError::NonManifoldEdge {
+                edge: [1, 2],
+                coords: [[0.0; 3]; 2],
+                triangles: vec![0, 1, 4],
+            },
+            "edge [1, 2] (at [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]) is shared by 3 triangles [0, 1, 4]: the surface \
+             is not manifold",
+            "edge [2, 3] (at [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]) is shared by 3 triangles [face 1, face 1, face 3]: \
+             the surface is not manifold",
+        );
+        check(
+            SurfaceError::DuplicateTriangle {
+                first: 2,
+                second: 7,
+                verts: [0, 1, 2],
+            },
+            "triangles 2 and 7 have the same vertices [0, 1, 2]",
+            "face 2 and face 4 have the same vertices [1, 2, 3]",
+        );
+        check(
+            SurfaceError::Coordinate(CoordinateError::NotFinite {
+                point: 4,
+                axis: 1,
+                value: f64::NAN,
+            }),
+            "coordinate 1 of point 4 is not finite (NaN)",
+            "coordinate 1 of point 5 is not finite (NaN)",
+        );
+    }
+
+    /// Two triangles of one face (a folded polygon) are named once, as parts of it.
+    #[test]
+    fn triangles_of_one_face_are_named_as_parts_of_it() {
+        let e = SurfaceError::SelfIntersection {
+            shell: 0,
+            first: 6,
+            second: 7,
+            at: Box::new([place(6, [0, 1, 2]), place(7, [0, 2, 3])]),
+        };
+        let c = "[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]";
+        check(
+            e,
+            &format!("triangle 6 [0, 1, 2] at {c} and triangle 7 [0, 2, 3] at {c} of shell 0 intersect"),
+            &format!("two triangles of face 4 ([1, 2, 3] at {c} and [1, 3, 4] at {c}) of shell 0 intersect"),
+        );
+        let e = SurfaceError::InconsistentOrientation {
+            edge: [0, 2],
+            coords: [[0.0; 3]; 2],
+            first: 6,
+            second: 7,
+        };
+        assert!(e
+            .describe(&Quads)
+            .starts_with("two triangles of face 4 both traverse edge [1, 3]"));
+    }
+
+    /// The `Display` is the `thiserror` text it replaced for the coordinate errors.
+    #[test]
+    fn coordinate_messages_are_the_predicates_crates() {
+        for e in [
+            CoordinateError::NotFinite {
+                point: 3,
+                axis: 2,
+                value: f64::INFINITY,
+            },
+            CoordinateError::OutOfRange {
+                point: 0,
+                axis: 0,
+                value: 1e300,
+            },
+        ] {
+            assert_eq!(SurfaceError::from(e).to_string(), e.to_string());
+        }
+    }
 }

@@ -26,7 +26,7 @@ mod intersect;
 mod nesting;
 mod topology;
 
-pub use error::{SurfaceError, TrianglePlace, Xyz};
+pub use error::{Ids, Names, SurfaceError, TrianglePlace, Xyz};
 pub use exact::collinear;
 pub use nesting::{ShellInfo, ShellKind};
 

@@ -40,6 +40,7 @@ fn mesh(name: &str, s: &TriSurface, h: f64, bar: Bar) {
         triangles: s.1.clone(),
         tri_refs: vec![1; s.1.len()],
         point_sizes: None,
+        faces: None,
     };
     let mut config = Config {
         sizing: Some(SizingSpec::Constant(h)),

@@ -297,13 +297,14 @@ fn load(args: &MeshArgs) -> Result<(Input, Config), CliError> {
     let (mut input, mut config) = if ext == "ron" {
         case::load(&args.input).map_err(|e| case_error(&args.input, e))?
     } else {
-        let s = cvdt_io::read_surface(&args.input)?;
+        let (s, faces) = cvdt_io::read_surface_with_faces(&args.input)?;
         (
             Input {
                 points: s.points,
                 triangles: s.triangles,
                 tri_refs: s.tri_refs,
                 point_sizes: None,
+                faces,
             },
             Config::default(),
         )
@@ -361,18 +362,23 @@ fn apply_overrides(args: &MeshArgs, config: &mut Config) {
 /// Map a pipeline failure to the CLI's error classes: a bad surface or
 /// sizing is bad input (exit 1), an invalid mesh is internal (exit 3). A
 /// surface defect names the surface file (for a `.ron` case, the file the
-/// case names, so its triangle numbers point into the right file).
-fn pipeline_error(source: &Source<'_>, e: PipelineError) -> CliError {
+/// case names, so its triangle numbers point into the right file), and for
+/// an OBJ or OFF file its faces, lines and vertices as the file numbers
+/// them (`faces`).
+fn pipeline_error(source: &Source<'_>, faces: Option<&cvdt_io::FaceMap>, e: PipelineError) -> CliError {
     match e {
         PipelineError::Invalid { .. } => CliError::Internal(e.to_string()),
-        PipelineError::Surface(_) | PipelineError::Recovery(_) => match &source.surface {
-            Some(surface) if surface != source.input => CliError::BadInput(format!(
-                "{} (the surface of {}): {e}",
-                surface.display(),
-                source.input.display()
-            )),
-            _ => CliError::bad_input(source.input, e),
-        },
+        PipelineError::Surface(_) | PipelineError::Recovery(_) => {
+            let e = e.describe(faces);
+            match &source.surface {
+                Some(surface) if surface != source.input => CliError::BadInput(format!(
+                    "{} (the surface of {}): {e}",
+                    surface.display(),
+                    source.input.display()
+                )),
+                _ => CliError::bad_input(source.input, e),
+            }
+        }
         other => CliError::bad_input(source.input, other),
     }
 }
@@ -416,13 +422,17 @@ fn mesh(source: &Source<'_>, input: &Input, config: &Config, args: &MeshArgs) ->
     };
     let outcome = pipeline::run(input, config, &mut progress).map_err(|e| {
         bar.finish_and_clear();
-        pipeline_error(source, e)
+        pipeline_error(source, input.faces.as_ref(), e)
     })?;
     bar.finish_and_clear();
-    if let Some(t) = outcome.initial.stats.extra().get("surface_refine_failed") {
+    if let Some(&t) = outcome.initial.stats.extra().get("surface_refine_failed") {
         if !args.quiet {
+            let t = match &input.faces {
+                Some(faces) => faces.name(t as usize),
+                None => format!("surface triangle {t}"),
+            };
             eprintln!(
-                "cvdt: warning: the flat patch of surface triangle {t} cannot be retriangulated in its plane \
+                "cvdt: warning: the flat patch of {t} cannot be retriangulated in its plane \
                  (nearly degenerate); the surface is meshed as it is, not refined to the size"
             );
         }
@@ -597,6 +607,7 @@ pub fn run_builtin() -> Result<(), CliError> {
         triangles: s.triangles,
         tri_refs: s.tri_refs,
         point_sizes: None,
+        faces: None,
     };
     let mut config = case.config;
     config.baseline = true;

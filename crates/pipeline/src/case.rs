@@ -115,7 +115,7 @@ pub fn load(path: &Path) -> Result<(Input, Config), CaseError> {
     })?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let surface_path = dir.join(&case.surface);
-    let s = cvdt_io::read_surface(&surface_path)?;
+    let (s, faces) = cvdt_io::read_surface_with_faces(&surface_path)?;
     let mut config = case.config;
     let mut point_sizes = None;
     if let Some(SizingSpec::PerVertex(sol)) = &config.sizing {
@@ -128,6 +128,7 @@ pub fn load(path: &Path) -> Result<(Input, Config), CaseError> {
             triangles: s.triangles,
             tri_refs: s.tri_refs,
             point_sizes,
+            faces,
         },
         config,
     ))

@@ -14,6 +14,7 @@
 
 pub mod case;
 mod conformity;
+mod messages;
 mod output;
 pub mod refine;
 
@@ -323,6 +324,9 @@ pub struct Input {
     pub tri_refs: Vec<i32>,
     /// Per-point sizes, overriding `Config::sizing` when present.
     pub point_sizes: Option<Vec<f64>>,
+    /// Where each triangle is in the surface file (OBJ and OFF, whose
+    /// polygons are split into triangles), for [`Error::describe`].
+    pub faces: Option<cvdt_io::FaceMap>,
 }
 
 /// Why a run failed.
@@ -624,6 +628,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
                 triangles: r.triangles,
                 tri_refs: r.tri_refs,
                 point_sizes: None,
+                faces: None,
             };
             let added = refined_input.points.len() - input.points.len();
             let rebuilt = validate_surface(
@@ -1025,6 +1030,7 @@ mod tests {
             points,
             triangles,
             point_sizes: None,
+            faces: None,
         }
     }
 

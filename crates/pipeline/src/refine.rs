@@ -405,6 +405,7 @@ mod tests {
             points,
             triangles,
             point_sizes: None,
+            faces: None,
         };
         let run = |offset: f64| {
             let config = crate::Config {

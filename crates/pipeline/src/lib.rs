@@ -1104,6 +1104,7 @@ mod tests {
             points,
             triangles,
             point_sizes: None,
+            faces: None,
         };
         let (outer, inner) = (
             cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::splat(2.0), 1),
@@ -1116,6 +1117,7 @@ mod tests {
             points,
             triangles,
             point_sizes: None,
+            faces: None,
         };
         let cases = [
             ("tilted box", &tilted, 0.2, vec![1.0]),

@@ -125,20 +125,55 @@ pub struct RefinedSurface {
     pub split_edges: usize,
     /// Planar patches retriangulated.
     pub patches: usize,
+    /// One input triangle of each patch kept as it is because it could not
+    /// be retriangulated in its plane (nearly degenerate), in patch order.
+    pub kept_degenerate: Vec<usize>,
 }
 
 /// Refine `surface` to the size `size(t, p)` (`H` at the point `p` of input
 /// triangle `t`), or `None` when no edge is longer than
 /// [`SurfaceRefineOptions::max_edge`] (the surface is kept as it is).
+///
+/// A patch that cannot be retriangulated in its plane (nearly degenerate:
+/// [`RefineSurfaceError::Degenerate`]) keeps its triangles, and its edges
+/// are not split; the others are refined
+/// ([`RefinedSurface::kept_degenerate`]). Each such patch costs one more
+/// pass.
 pub fn refine_surface(
     surface: &Surface,
     size: &dyn Fn(usize, DVec3) -> f64,
     opts: &SurfaceRefineOptions,
 ) -> Result<Option<RefinedSurface>, RefineSurfaceError> {
+    let (patch_of, np) = flat_patches(surface);
+    let mut kept = vec![None; np];
+    loop {
+        match refine_except(surface, size, opts, &patch_of, np, &kept) {
+            Err(RefineSurfaceError::Degenerate { triangle })
+                if kept[patch_of[triangle] as usize].is_none() =>
+            {
+                kept[patch_of[triangle] as usize] = Some(triangle);
+            }
+            Ok(Some(mut out)) => {
+                out.kept_degenerate = kept.into_iter().flatten().collect();
+                return Ok(Some(out));
+            }
+            other => return other,
+        }
+    }
+}
+
+/// [`refine_surface`] with the patches `kept` (`Some`) left as they are.
+fn refine_except(
+    surface: &Surface,
+    size: &dyn Fn(usize, DVec3) -> f64,
+    opts: &SurfaceRefineOptions,
+    patch_of: &[u32],
+    np: usize,
+    kept: &[Option<usize>],
+) -> Result<Option<RefinedSurface>, RefineSurfaceError> {
     let pts = surface.points();
     let tris = surface.triangles();
     let nbrs = surface.neighbours();
-    let (patch_of, np) = flat_patches(surface);
     let h_at = |t: usize, p: DVec3| -> Result<f64, RefineSurfaceError> {
         let h = size(t, p);
         if h.is_finite() && h > 0.0 {
@@ -158,7 +193,7 @@ pub fn refine_surface(
         std::collections::HashMap::new();
     let mut any = false;
     let mut refine_patch = vec![false; np];
-    let tilted = tilted_patches(surface, &patch_of, np);
+    let tilted = tilted_patches(surface, patch_of, np);
     for (t, tri) in tris.iter().enumerate() {
         for i in 0..3 {
             let n = nbrs[t][i] as usize;
@@ -169,7 +204,10 @@ pub fn refine_surface(
             let (a, b) = (pts[u as usize], pts[v as usize]);
             let pieces = metric_pieces(a, b, |p| h_at(t, p))?;
             let m = pieces.iter().sum::<f64>();
-            if m <= opts.max_edge {
+            if m <= opts.max_edge
+                || kept[patch_of[t] as usize].is_some()
+                || kept[patch_of[n] as usize].is_some()
+            {
                 continue;
             }
             any = true;
@@ -193,6 +231,7 @@ pub fn refine_surface(
         parents: Vec::new(),
         split_edges: splits.len(),
         patches: refine_patch.iter().filter(|&&r| r).count(),
+        kept_degenerate: Vec::new(),
     };
     // Split points become vertices in a fixed order (sorted edges).
     let mut edges: Vec<(u32, u32)> = splits.keys().copied().collect();
@@ -231,7 +270,7 @@ pub fn refine_surface(
         done[p] = true;
         retriangulate(
             surface,
-            &patch_of,
+            patch_of,
             &patch_tris[p],
             &chain_ids,
             &h_at,

@@ -249,6 +249,7 @@ fn folds_of_nearly_coplanar_faces_are_opened() {
             parents: Vec::new(),
             split_edges: 0,
             patches: 0,
+            kept_degenerate: Vec::new(),
         };
         let (n, volume, flattest) = mesh_refined(&out);
         opened += n;
@@ -537,4 +538,59 @@ fn a_fan_of_thin_triangles_is_refined_on_its_plane() {
         validate_surface(&out.points, &out.triangles, &out.tri_refs, &Default::default())
             .expect("the refined surface is valid");
     }
+}
+
+#[test]
+fn a_patch_that_cannot_be_retriangulated_is_kept_and_the_rest_refined() {
+    // A unit cube beside a triangular prism 1e-13 thick: the prism's faces
+    // are all within rounding of one plane, so they make one flat patch,
+    // which folds onto itself in 2D and cannot be retriangulated. It keeps
+    // its triangles; the cube is refined.
+    let cube = shapes::box_mesh(DVec3::ZERO, DVec3::ONE, 1);
+    let t = 1e-13;
+    let prism: TriSurface = (
+        vec![
+            DVec3::new(3.0, 0.0, 0.0),
+            DVec3::new(4.0, 0.0, 0.0),
+            DVec3::new(3.0, 1.0, 0.0),
+            DVec3::new(3.0, 0.0, t),
+            DVec3::new(4.0, 0.0, t),
+            DVec3::new(3.0, 1.0, t),
+        ],
+        vec![
+            [0, 2, 1],
+            [3, 4, 5],
+            [0, 1, 4],
+            [0, 4, 3],
+            [0, 3, 5],
+            [0, 5, 2],
+            [1, 2, 5],
+            [1, 5, 4],
+        ],
+    );
+    let n_cube = cube.1.len();
+    let both = shapes::merge(cube, prism.clone());
+    let refs = vec![1; both.1.len()];
+    let out = refine(&both, &refs, 0.2).unwrap().expect("refined");
+    assert_eq!(out.kept_degenerate.len(), 1, "{:?}", out.kept_degenerate);
+    assert!(out.kept_degenerate[0] >= n_cube, "{:?}", out.kept_degenerate);
+    // The prism's triangles are kept as they are; the cube is refined.
+    // The merge puts the cube's 8 points first.
+    let shift = (both.0.len() - prism.0.len()) as u32;
+    let mut kept: Vec<[u32; 3]> = prism.1.iter().map(|t| t.map(|v| v + shift)).collect();
+    let mut got: Vec<[u32; 3]> = out
+        .triangles
+        .iter()
+        .copied()
+        .filter(|t| t.iter().all(|&v| v >= shift && v < shift + 6))
+        .collect();
+    for t in kept.iter_mut().chain(got.iter_mut()) {
+        let k = (0..3).min_by_key(|&i| t[i]).unwrap();
+        t.rotate_left(k);
+    }
+    kept.sort_unstable();
+    got.sort_unstable();
+    assert_eq!(got, kept);
+    assert!(out.triangles.len() > both.1.len() + 100, "the cube is refined");
+    validate_surface(&out.points, &out.triangles, &out.tri_refs, &Default::default()).unwrap();
 }

@@ -431,10 +431,18 @@ fn mesh(source: &Source<'_>, input: &Input, config: &Config, args: &MeshArgs) ->
                 Some(faces) => faces.name(t as usize),
                 None => format!("surface triangle {t}"),
             };
-            eprintln!(
-                "cvdt: warning: the flat patch of {t} cannot be retriangulated in its plane \
-                 (nearly degenerate); the surface is meshed as it is, not refined to the size"
-            );
+            match outcome.initial.stats.extra().get("surface_refine_kept_patches") {
+                Some(&n) => eprintln!(
+                    "cvdt: warning: the flat patch of {t} cannot be retriangulated in its plane \
+                     (nearly degenerate) and keeps its triangles ({n} such patch{}); the rest of the \
+                     surface is refined to the size",
+                    if n == 1.0 { "" } else { "es" }
+                ),
+                None => eprintln!(
+                    "cvdt: warning: the flat patch of {t} cannot be retriangulated in its plane \
+                     (nearly degenerate); the surface is meshed as it is, not refined to the size"
+                ),
+            }
         }
     }
     if outcome

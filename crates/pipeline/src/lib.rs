@@ -568,6 +568,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
     // Surface refinement, once the size is known to be within
     // `max_elements` (on the input surface, which bounds the same volume).
     let mut refine_failed = None;
+    let mut refine_kept = 0;
     let refined = match config.surface_refine {
         Some(max_edge) => {
             // With a gradation the field meshed is the graded one, finer
@@ -593,9 +594,11 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
                 ..SurfaceRefineOptions::default()
             };
             match refine_surface(&surface, &size, &opts) {
-                // A patch that cannot be retriangulated (rounding on a
-                // nearly degenerate one): the surface is meshed as it is,
-                // and the stats say so (`surface_refine_failed`).
+                // `refine_surface` keeps a patch it cannot retriangulate
+                // (rounding on a nearly degenerate one) as it is and refines
+                // the rest; should it still fail so, the surface is meshed
+                // as it is, and the stats say so (`surface_refine_failed`
+                // without `surface_refine_kept_patches`).
                 Err(RefineSurfaceError::Degenerate { triangle }) => {
                     refine_failed = Some(triangle);
                     None
@@ -614,6 +617,12 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
     let (surface, built, refined_stats) = match refined {
         None => (surface, built, None),
         Some(r) => {
+            // Patches kept as they are (nearly degenerate): the rest is
+            // refined; the stats name the first and count them.
+            if let Some(&t) = r.kept_degenerate.first() {
+                refine_failed = Some(t);
+                refine_kept = r.kept_degenerate.len();
+            }
             let sizes = surface_sizes.map(|s| {
                 let mut s2 = s.clone();
                 s2.extend(r.parents.iter().map(|&(t, w)| {
@@ -680,6 +689,9 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
     stats.set_extra("steiner_points", steiner_points as f64);
     if let Some(t) = refine_failed {
         stats.set_extra("surface_refine_failed", t as f64);
+        if refine_kept > 0 {
+            stats.set_extra("surface_refine_kept_patches", refine_kept as f64);
+        }
     }
     if refine_rejected {
         stats.set_extra("surface_refine_rejected", 1.0);

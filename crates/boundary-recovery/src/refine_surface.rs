@@ -389,6 +389,17 @@ fn split_points(
 /// tetrahedron can form: no shift.
 const JITTER: f64 = 1e-6;
 
+/// The distance from `q` to the segment `ab`.
+fn segment_distance(q: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let d = b - a;
+    let t = ((q - a).dot(d) / d.length_squared()).clamp(0.0, 1.0);
+    if t.is_finite() {
+        q.distance(a + d * t)
+    } else {
+        q.distance(a)
+    }
+}
+
 /// A number in `[-1, 1]` that depends only on `key` (splitmix64).
 fn jitter(key: &[u64]) -> f64 {
     let mut h = 0x9e37_79b9_7f4a_7c15u64;
@@ -789,7 +800,17 @@ fn retriangulate(
                     continue;
                 }
                 let h = size2d(q)?;
-                if !grid.near(q, 0.5 * h) {
+                // Not next to the patch's boundary: a point there (the
+                // midpoint of a boundary edge, moved off it by rounding or
+                // by the shift of a tilted patch) would make a triangle
+                // 1e-8 high against that edge, and a flat tetrahedron.
+                let near_boundary = faces.iter().any(|&f| {
+                    cdt.face(f).adjacent_edges().iter().any(|e| {
+                        let [a, b] = e.positions().map(|p| DVec2::new(p.x, p.y));
+                        e.is_constraint_edge() && segment_distance(q, a, b) < 0.25 * h
+                    })
+                });
+                if !near_boundary && !grid.near(q, 0.5 * h) {
                     pick = Some((q, p));
                     break;
                 }

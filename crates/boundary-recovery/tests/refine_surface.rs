@@ -594,3 +594,43 @@ fn a_patch_that_cannot_be_retriangulated_is_kept_and_the_rest_refined() {
     assert!(out.triangles.len() > both.1.len() + 100, "the cube is refined");
     validate_surface(&out.points, &out.triangles, &out.tri_refs, &Default::default()).unwrap();
 }
+
+#[test]
+fn a_curved_surface_with_a_few_long_edges_gets_no_sliver_triangle() {
+    // The shell fixture at its own sizes: three edges are longer than
+    // 1.6 H, so the six curved triangles around them (each its own patch)
+    // are retriangulated. A refinement point at the midpoint of a patch's
+    // boundary edge, moved off it by rounding or the shift of a tilted
+    // patch, made triangles 1e-8 high there, on both sides of the edge.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures");
+    let mesh = cvdt_io::read_surface(&dir.join("shell.mesh")).unwrap();
+    let sizes = cvdt_io::sol::read_sol(&dir.join("shell.sol")).unwrap();
+    let s = validate_surface(&mesh.points, &mesh.triangles, &mesh.tri_refs, &Default::default()).unwrap();
+    let size = |t: usize, p: DVec3| {
+        let tri = mesh.triangles[t];
+        let w = cvdt_boundary_recovery::refine_surface::barycentric(tri.map(|v| mesh.points[v as usize]), p);
+        (0..3).map(|k| w[k] * sizes[tri[k] as usize]).sum::<f64>()
+    };
+    let out = refine_surface(&s, &size, &SurfaceRefineOptions::default())
+        .unwrap()
+        .expect("refined");
+    let smallest_angle = |points: &[DVec3], tris: &[[u32; 3]]| {
+        tris.iter()
+            .flat_map(|t| {
+                let p = t.map(|v| points[v as usize]);
+                (0..3).map(move |i| {
+                    (p[(i + 1) % 3] - p[i])
+                        .angle_between(p[(i + 2) % 3] - p[i])
+                        .to_degrees()
+                })
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let before = smallest_angle(&mesh.points, &mesh.triangles);
+    let after = smallest_angle(&out.points, &out.triangles);
+    assert!(!out.parents.is_empty());
+    assert!(
+        after >= 0.5 * before.min(30.0),
+        "smallest angle {before}° -> {after}°"
+    );
+}

@@ -137,8 +137,9 @@ pub struct RefinedSurface {
 /// A patch that cannot be retriangulated in its plane (nearly degenerate:
 /// [`RefineSurfaceError::Degenerate`]) keeps its triangles, and its edges
 /// are not split; the others are refined
-/// ([`RefinedSurface::kept_degenerate`]). Each such patch costs one more
-/// pass.
+/// ([`RefinedSurface::kept_degenerate`]). The patches found so in a pass
+/// cost one more pass (their edges' split points go from their
+/// neighbours).
 pub fn refine_surface(
     surface: &Surface,
     size: &dyn Fn(usize, DVec3) -> f64,
@@ -147,22 +148,30 @@ pub fn refine_surface(
     let (patch_of, np) = flat_patches(surface);
     let mut kept = vec![None; np];
     loop {
-        match refine_except(surface, size, opts, &patch_of, np, &kept) {
-            Err(RefineSurfaceError::Degenerate { triangle })
-                if kept[patch_of[triangle] as usize].is_none() =>
-            {
-                kept[patch_of[triangle] as usize] = Some(triangle);
+        let mut degenerate = Vec::new();
+        let out = refine_except(surface, size, opts, &patch_of, np, &kept, &mut degenerate)?;
+        // Patches found degenerate in this pass: kept from the next one (the
+        // split points of their edges must go from their neighbours too).
+        let mut new = false;
+        for t in degenerate {
+            let k = &mut kept[patch_of[t] as usize];
+            if k.is_none() {
+                *k = Some(t);
+                new = true;
             }
-            Ok(Some(mut out)) => {
+        }
+        if !new {
+            return Ok(out.map(|mut out| {
                 out.kept_degenerate = kept.into_iter().flatten().collect();
-                return Ok(Some(out));
-            }
-            other => return other,
+                out
+            }));
         }
     }
 }
 
-/// [`refine_surface`] with the patches `kept` (`Some`) left as they are.
+/// [`refine_surface`] with the patches `kept` (`Some`) left as they are; a
+/// patch found degenerate is skipped and one of its triangles pushed to
+/// `degenerate` (the result is then to be redone without it).
 fn refine_except(
     surface: &Surface,
     size: &dyn Fn(usize, DVec3) -> f64,
@@ -170,6 +179,7 @@ fn refine_except(
     patch_of: &[u32],
     np: usize,
     kept: &[Option<usize>],
+    degenerate: &mut Vec<usize>,
 ) -> Result<Option<RefinedSurface>, RefineSurfaceError> {
     let pts = surface.points();
     let tris = surface.triangles();
@@ -244,7 +254,10 @@ fn refine_except(
         let scale = pts[u as usize].abs().max(pts[v as usize].abs()).max_element();
         for &p in points {
             let t = *t;
-            let p = clean_point(p, scale).ok_or(RefineSurfaceError::Degenerate { triangle: t })?;
+            let Some(p) = clean_point(p, scale) else {
+                degenerate.push(t);
+                continue;
+            };
             ids.push(push_point(&mut out, p, t, tris, pts, opts)?);
         }
         ids.push(v);
@@ -268,7 +281,7 @@ fn refine_except(
             continue;
         }
         done[p] = true;
-        retriangulate(
+        match retriangulate(
             surface,
             patch_of,
             &patch_tris[p],
@@ -276,7 +289,10 @@ fn refine_except(
             &h_at,
             opts,
             &mut out,
-        )?;
+        ) {
+            Err(RefineSurfaceError::Degenerate { triangle }) => degenerate.push(triangle),
+            other => other?,
+        }
     }
     Ok(Some(out))
 }

@@ -574,6 +574,16 @@ fn a_patch_that_cannot_be_retriangulated_is_kept_and_the_rest_refined() {
     let out = refine(&both, &refs, 0.2).unwrap().expect("refined");
     assert_eq!(out.kept_degenerate.len(), 1, "{:?}", out.kept_degenerate);
     assert!(out.kept_degenerate[0] >= n_cube, "{:?}", out.kept_degenerate);
+    // Two such prisms: both kept (found in one pass).
+    let second = (
+        prism.0.iter().map(|&p| p + DVec3::new(0.0, 3.0, 0.0)).collect(),
+        prism.1.clone(),
+    );
+    let three = shapes::merge(both.clone(), second);
+    let out3 = refine(&three, &vec![1; three.1.len()], 0.2)
+        .unwrap()
+        .expect("refined");
+    assert_eq!(out3.kept_degenerate.len(), 2, "{:?}", out3.kept_degenerate);
     // The prism's triangles are kept as they are; the cube is refined.
     // The merge puts the cube's 8 points first.
     let shift = (both.0.len() - prism.0.len()) as u32;

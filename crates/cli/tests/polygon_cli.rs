@@ -2,7 +2,8 @@
 //! which are split into triangles before the surface is checked: a defect
 //! is named by the file, the face (counted from 1) and its line, and the
 //! vertices as the format numbers them (OBJ from 1, OFF from 0), never by
-//! the split triangles' ids; exit status 1 and nothing written.
+//! the split triangles' ids; exit status 1 and nothing written. Medit
+//! surfaces likewise: triangles and vertices from 1, with lines.
 
 use std::path::Path;
 
@@ -130,5 +131,38 @@ fn a_case_names_its_polygon_surface_in_its_terms() {
             case.display()
         )),
         "{err}"
+    );
+}
+
+/// A Medit `.mesh` surface with a reversed triangle: named by its number
+/// (from 1, as Medit counts) and line, with the vertices as Medit numbers
+/// them (from 1).
+#[test]
+fn a_reversed_medit_triangle_is_named_by_number_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("MeshVersionFormatted 2\nDimension 3\nVertices\n8\n");
+    for c in CORNERS {
+        text += &format!("{c} 0\n");
+    }
+    text += "Triangles\n12\n";
+    for q in quads(true) {
+        text += &format!("{} {} {} 1\n", q[0] + 1, q[1] + 1, q[2] + 1);
+        text += &format!("{} {} {} 1\n", q[0] + 1, q[2] + 1, q[3] + 1);
+    }
+    text += "End\n";
+    let p = dir.path().join("flip.mesh");
+    std::fs::write(&p, text).unwrap();
+    let err = mesh_error(dir.path(), &p);
+    // Triangle k (from 1) is on line 14 + k; 10 is the reversed fifth
+    // quadrilateral's second, against triangle 1 along the cube's edge.
+    let at = "(at [[0.0, 1.0, 0.0], [1.0, 1.0, 0.0]])";
+    assert_eq!(
+        err,
+        format!(
+            "cvdt: error: {}: invalid surface (triangles count from 1 in file order, vertices from 1 as Medit \
+             numbers them): triangle 1 (line 15) and triangle 10 (line 24) both traverse edge [4, 3] {at} from 4 \
+             to 3: inconsistent orientation (flip one of them)\n",
+            p.display()
+        )
     );
 }

@@ -38,14 +38,17 @@ pub struct SurfaceMesh {
     pub tri_refs: Vec<i32>,
 }
 
-/// Where the triangles of a surface read from a polygon format (OBJ, OFF) are in its file, so
-/// that messages name them as the file does: the face each triangle comes from (faces of more
-/// than 3 corners are split into triangles, see `polygon.rs`), the line of each face, and the
-/// number the format gives its first vertex.
+/// Where the triangles of a surface read from a polygon format (OBJ, OFF) or a Medit `.mesh`
+/// are in its file, so that messages name them as the file does: the face each triangle comes
+/// from (faces of more than 3 corners are split into triangles, see `polygon.rs`; in Medit each
+/// triangle is its own), the line of each face, and the number the format gives its first
+/// vertex.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct FaceMap {
-    /// The format, as messages name it ("OBJ", "OFF").
+    /// The format, as messages name it ("OBJ", "OFF", "Medit").
     pub format: &'static str,
+    /// What the format calls an entry, as messages name it ("face", "triangle").
+    pub element: &'static str,
     /// The number of the file's first vertex: 1 in OBJ, 0 in OFF.
     pub vertex_base: u32,
     /// The face of each triangle: 0-based, in file order.
@@ -60,7 +63,7 @@ impl FaceMap {
     pub fn name(&self, t: usize) -> String {
         let face = self.tri_face.get(t).map(|&f| f as usize);
         match face.and_then(|f| Some((f, *self.face_line.get(f)?))) {
-            Some((f, line)) => format!("face {} (line {line})", f + 1),
+            Some((f, line)) => format!("{} {} (line {line})", self.element, f + 1),
             None => format!("triangle {t}"),
         }
     }
@@ -73,8 +76,8 @@ impl FaceMap {
     /// How [`FaceMap::name`] and [`FaceMap::vertex`] count, for messages.
     pub fn convention(&self) -> String {
         format!(
-            "faces count from 1 in file order, vertices from {} as {} numbers them",
-            self.vertex_base, self.format
+            "{}s count from 1 in file order, vertices from {} as {} numbers them",
+            self.element, self.vertex_base, self.format
         )
     }
 
@@ -300,13 +303,14 @@ pub fn read_surface(path: &Path) -> Result<SurfaceMesh> {
     }
 }
 
-/// [`read_surface`], and for OBJ and OFF where each triangle is in the file (`None` for the
-/// other formats, whose triangles are the file's own, in order).
+/// [`read_surface`], and for OBJ, OFF and Medit where each triangle is in the file (`None` for
+/// the other formats, whose triangles are the file's own, in order).
 pub fn read_surface_with_faces(path: &Path) -> Result<(SurfaceMesh, Option<FaceMap>)> {
     check_input_file(path)?;
     match extension(path).as_str() {
         "off" => off::read_off_with_faces(path).map(|(m, f)| (m, Some(f))),
         "obj" => obj::read_obj_with_faces(path).map(|(m, f)| (m, Some(f))),
+        "mesh" => medit::read_surface_with_faces(path).map(|(m, f)| (m, Some(f))),
         _ => read_surface(path).map(|m| (m, None)),
     }
 }

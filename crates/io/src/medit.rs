@@ -54,6 +54,20 @@ pub fn read_mesh(path: &Path) -> Result<VolumeMesh> {
     parse_mesh(&crate::atomic::read_all(path)?, path)
 }
 
+/// The triangles of a `.mesh` file as a surface, with the line of each triangle (Medit counts
+/// triangles and vertices from 1).
+pub fn read_surface_with_faces(path: &Path) -> Result<(crate::SurfaceMesh, crate::FaceMap)> {
+    let (mesh, lines) = parse_mesh_lines(&crate::atomic::read_all(path)?, path)?;
+    let faces = crate::FaceMap {
+        format: "Medit",
+        element: "triangle",
+        vertex_base: 1,
+        tri_face: (0..lines.len() as u32).collect(),
+        face_line: lines,
+    };
+    Ok((mesh.surface(), faces))
+}
+
 /// Largest vertex index of an element section and its line, checked once Vertices is known.
 #[derive(Default)]
 struct MaxIndex {
@@ -63,7 +77,13 @@ struct MaxIndex {
 
 /// Parses Medit `.mesh` text; `path` only names the file in errors.
 pub fn parse_mesh(src: &[u8], path: &Path) -> Result<VolumeMesh> {
+    parse_mesh_lines(src, path).map(|(mesh, _)| mesh)
+}
+
+/// [`parse_mesh`], and the line of each triangle.
+fn parse_mesh_lines(src: &[u8], path: &Path) -> Result<(VolumeMesh, Vec<usize>)> {
     let mut lx = Lexer::new(src, path);
+    let mut tri_lines = Vec::new();
     let err_path = || path.to_path_buf();
     let first = match lx.peek()? {
         Some(t) => t,
@@ -149,6 +169,7 @@ pub fn parse_mesh(src: &[u8], path: &Path) -> Result<VolumeMesh> {
                 mesh.triangles.reserve(capacity(n, src.len()));
                 for i in 0..n {
                     entry_start(&mut lx, "Triangles", n, i)?;
+                    tri_lines.push(lx.peek()?.map_or(0, |t| t.line));
                     mesh.triangles.push([
                         index(&mut lx, &mut max_index)?,
                         index(&mut lx, &mut max_index)?,
@@ -206,7 +227,7 @@ pub fn parse_mesh(src: &[u8], path: &Path) -> Result<VolumeMesh> {
         }
         check_index(max_index.index, 1, n, path, Location::Line(max_index.line))?;
     }
-    Ok(mesh)
+    Ok((mesh, tri_lines))
 }
 
 /// A keyword where entry `i` of `n` should start means the count was wrong.

@@ -32,6 +32,7 @@ pub fn parse_obj_with_faces(src: &[u8], path: &Path) -> Result<(SurfaceMesh, Fac
     let mut mesh = SurfaceMesh::default();
     let mut faces = FaceMap {
         format: "OBJ",
+        element: "face",
         vertex_base: 1,
         ..FaceMap::default()
     };

@@ -59,6 +59,7 @@ pub fn parse_off_with_faces(src: &[u8], path: &Path) -> Result<(SurfaceMesh, Fac
     let mut mesh = SurfaceMesh::default();
     let mut faces = FaceMap {
         format: "OFF",
+        element: "face",
         vertex_base: 0,
         ..FaceMap::default()
     };

@@ -186,7 +186,7 @@ pub fn refine_interior(
         // (point, region it must fall in); u32::MAX: any domain region.
         let mut candidates: Vec<(DVec3, u32)> = Vec::new();
         if round == 0 && cfg.offset > 0.0 {
-            for (p, r) in offset_candidates(d.mesh(), cfg.offset) {
+            for (p, r) in offset_candidates(d.mesh(), cfg.offset, &h) {
                 if !grid.any_near(p, cfg.filter * h(p)) {
                     grid.insert(p);
                     candidates.push((p, r));
@@ -308,7 +308,17 @@ pub fn refine_interior(
 /// of a constrained face that is domain, the point at `offset` times the
 /// face's mean edge length from its centroid along its normal into that
 /// side, with the side's region. In mesh order (deterministic).
-fn offset_candidates(mesh: &cvdt_tetmesh::TetMesh, offset: f64) -> Vec<(DVec3, u32)> {
+///
+/// A face more than twice the size `h` at its centroid (a surface kept
+/// coarser than the size, `--keep-surface`) takes `offset · h` instead:
+/// its apex starts the interior there. (A single coarse tetrahedron kept
+/// as it is had no interior edge to divide, and its mesh stayed that one
+/// element at any size.)
+fn offset_candidates(
+    mesh: &cvdt_tetmesh::TetMesh,
+    offset: f64,
+    h: &dyn Fn(DVec3) -> f64,
+) -> Vec<(DVec3, u32)> {
     let mut out = Vec::new();
     for t in mesh.domain_tets() {
         for i in 0..4 {
@@ -324,7 +334,10 @@ fn offset_candidates(mesh: &cvdt_tetmesh::TetMesh, offset: f64) -> Vec<(DVec3, u
                 continue;
             }
             let mean = ((b - a).length() + (c - b).length() + (a - c).length()) / 3.0;
-            let p = (a + b + c) / 3.0 + n * (offset * mean / len);
+            let centroid = (a + b + c) / 3.0;
+            let size = h(centroid);
+            let height = if mean > 2.0 * size { size } else { mean };
+            let p = centroid + n * (offset * height / len);
             out.push((p, mesh.region(t)));
         }
     }
@@ -420,7 +433,7 @@ mod tests {
             let mesh = crate::run(&input, &config, &mut |_| {}).unwrap().initial.mesh;
             let vol: f64 = mesh.domain_tets().map(|t| mesh.volume(t)).sum();
             assert!((vol - 1.0).abs() < 1e-12, "volume {vol}");
-            let apexes = offset_candidates(&mesh, 0.8);
+            let apexes = offset_candidates(&mesh, 0.8, &|_| 0.2);
             assert!(apexes
                 .iter()
                 .all(|(p, r)| *r == 1 && p.cmpgt(DVec3::ZERO).all() && p.cmplt(DVec3::ONE).all()));
@@ -433,6 +446,35 @@ mod tests {
         let seeded = run(0.8);
         assert!(seeded > 10, "{seeded} apexes");
         assert_eq!(run(0.0), 0, "no apex without seeding");
+    }
+
+    /// A single coarse tetrahedron kept as it is (`surface_refine: None`):
+    /// no interior edge to divide, but the apexes of its faces at the size's
+    /// height start the interior, which then follows H (it stayed one
+    /// element at any size).
+    #[test]
+    fn a_coarse_tetrahedron_kept_as_it_is_gets_an_interior() {
+        let input = crate::Input {
+            points: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z],
+            triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+            tri_refs: vec![1; 4],
+            point_sizes: None,
+            faces: None,
+        };
+        let config = crate::Config {
+            sizing: Some(cvdt_sizing::SizingSpec::Constant(0.1)),
+            until: crate::Stage::Initial,
+            surface_refine: None,
+            ..crate::Config::default()
+        };
+        let mesh = crate::run(&input, &config, &mut |_| {}).unwrap().initial.mesh;
+        let interior = (0..mesh.num_points() as u32)
+            .filter(|&v| mesh.vert_kind(VertId(v)) == VertKind::Interior)
+            .count();
+        // A volume of 1/6 at spacing 0.1: some two hundred points.
+        assert!(interior > 100, "{interior} interior vertices");
+        let vol: f64 = mesh.domain_tets().map(|t| mesh.volume(t)).sum();
+        assert!((vol - 1.0 / 6.0).abs() < 1e-15, "volume {vol}");
     }
 
     #[test]

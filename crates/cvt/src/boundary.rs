@@ -96,6 +96,8 @@ pub(crate) struct BoundaryIndex {
     cell_tris: Vec<u32>,
     /// The first grid cell of each triangle's box, per axis.
     first_cell: Vec<[u8; 3]>,
+    /// The last grid cell of each triangle's box, per axis.
+    last_cell: Vec<[u8; 3]>,
     /// The bounding box of each triangle.
     boxes: Vec<(DVec3, DVec3)>,
     /// The umbrella of every vertex on the domain's outer boundary.
@@ -123,27 +125,32 @@ impl BoundaryIndex {
             }
         }
         let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        let mut areas = Vec::with_capacity(tris.len());
+        let mut extents = Vec::with_capacity(tris.len());
         for t in &tris {
             for p in t {
                 lo = lo.min(*p);
                 hi = hi.max(*p);
             }
-            areas.push(0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length());
+            let (tlo, thi) = (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2]));
+            extents.push((thi - tlo).max_element());
         }
         if tris.is_empty() {
             lo = DVec3::ZERO;
             hi = DVec3::ONE;
         }
         let ext = (hi - lo).max_element().max(f64::MIN_POSITIVE);
-        // Cells about twice the size of a typical triangle: the median's,
-        // not the mean's, which large triangles dominate where the sizes
-        // vary (paper3_inclusions: the cube's faces against the spheres'
-        // fine triangles; with the mean, a search near a sphere met 38
-        // triangles for every one in its box).
-        areas.sort_unstable_by(f64::total_cmp);
-        let typical = areas.get(areas.len() / 2).copied().unwrap_or(0.0);
-        let cell = (2.0 * typical.sqrt()).max(ext / 128.0);
+        // Cells a little larger than a typical triangle's box: the median
+        // box's, not the mean's, which large triangles dominate where the
+        // sizes vary (paper3_inclusions: the cube's faces against the
+        // spheres' fine triangles; with the mean, a search near a sphere met
+        // 38 triangles for every one in its box); and boxes, not areas
+        // (twice the square root of the median area before): a fan of long
+        // thin triangles had cells so small that each triangle filled
+        // thousands of them, and its Lloyd took 4 s an iteration in the
+        // clearance searches (0.1 s now).
+        extents.sort_unstable_by(f64::total_cmp);
+        let typical = extents.get(extents.len() / 2).copied().unwrap_or(0.0);
+        let cell = (1.3 * typical).max(ext / 128.0);
         let inv_cell = 1.0 / cell;
         let dims = [0, 1, 2].map(|a| (((hi[a] - lo[a]) * inv_cell) as usize + 1).min(129));
         let cell_of = |p: DVec3| -> [usize; 3] {
@@ -152,10 +159,12 @@ impl BoundaryIndex {
         let ncell = dims[0] * dims[1] * dims[2];
         let mut pairs: Vec<(u32, u32)> = Vec::new();
         let mut first_cell = Vec::with_capacity(tris.len());
+        let mut last_cell = Vec::with_capacity(tris.len());
         for (k, t) in tris.iter().enumerate() {
             let a = cell_of(t[0].min(t[1]).min(t[2]));
             first_cell.push(a.map(|i| i as u8));
             let b = cell_of(t[0].max(t[1]).max(t[2]));
+            last_cell.push(b.map(|i| i as u8));
             for x in a[0]..=b[0] {
                 for y in a[1]..=b[1] {
                     for z in a[2]..=b[2] {
@@ -199,6 +208,7 @@ impl BoundaryIndex {
             cell_start,
             cell_tris,
             first_cell,
+            last_cell,
             boxes: tris_boxes,
             umbrellas: Umbrellas::default(),
         };
@@ -287,26 +297,126 @@ impl BoundaryIndex {
     }
 
     /// [`BoundaryIndex::clearance`] leaving out the faces through `skip`.
+    ///
+    /// Where `reach` spans few grid cells, a search of the box `z ± reach`;
+    /// where it spans many (large tetrahedra next to a surface kept coarse:
+    /// their Lloyd cells reach far), the grid in rings of cells around
+    /// `z`'s, nearest first, stopping once a ring is farther than the
+    /// nearest face found, so that the cost follows the distance to the
+    /// boundary, not `reach` (a fan of long thin triangles: 4 s per Lloyd
+    /// iteration in the box searches). Both are the exact minimum over the
+    /// same triangles, whatever the order of the visit.
     fn clearance_from(&self, z: DVec3, sel: RegionSel, reach: f64, skip: Option<VertId>) -> f64 {
         if reach.is_nan() || reach <= 0.0 {
             return 0.0;
         }
+        if reach * self.inv_cell > 3.0 {
+            if let Some(c) = self.cell_containing((z - self.lo) * self.inv_cell) {
+                return self.clearance_in_rings(z, sel, reach, skip, c);
+            }
+        }
         let mut best = reach;
         self.for_near(z - DVec3::splat(reach), z + DVec3::splat(reach), sel, |k| {
-            if skip.is_some_and(|v| self.verts[k].contains(&v)) {
-                return;
-            }
-            // Skip a triangle whose ball is farther than the best so far,
-            // with a margin far above the rounding of either distance, so
-            // that the minimum is the one the full search finds.
-            let (c, r) = self.balls[k];
-            if (c - z).length() - r > best * (1.0 + 1e-9) {
-                return;
-            }
-            let (q, _) = closest_point_on_triangle(z, self.tris[k]);
-            best = best.min((q - z).length());
+            self.closer(z, sel, skip, k, &mut best);
         });
         best
+    }
+
+    /// The ring search of [`BoundaryIndex::clearance_from`] from `z`'s cell
+    /// `c`.
+    fn clearance_in_rings(
+        &self,
+        z: DVec3,
+        sel: RegionSel,
+        reach: f64,
+        skip: Option<VertId>,
+        c: [usize; 3],
+    ) -> f64 {
+        let cell = 1.0 / self.inv_cell;
+        let mut best = reach;
+        let kmax = (0..3)
+            .map(|a| c[a].max(self.dims[a] - 1 - c[a]))
+            .max()
+            .unwrap_or(0);
+        for k in 0..=kmax {
+            // A cell of ring `k` is at least `k - 1` cells from `z` along
+            // one axis; half a cell more covers the rounding of the cells of
+            // `z` and of the triangles however far from the origin.
+            if (k as f64 - 1.5) * cell >= best {
+                break;
+            }
+            self.for_ring(c, k, |cell, at| {
+                let range = self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize;
+                for &t in &self.cell_tris[range] {
+                    // A triangle is visited once: in the cell of its box
+                    // nearest to `c`, which is in the first ring it meets.
+                    let (lo, hi) = (self.first_cell[t as usize], self.last_cell[t as usize]);
+                    if (0..3).all(|a| c[a].clamp(lo[a] as usize, hi[a] as usize) == at[a]) {
+                        self.closer(z, sel, skip, t as usize, &mut best);
+                    }
+                }
+            });
+        }
+        best
+    }
+
+    /// Lower `best` to the distance from `z` to triangle `k` when that is
+    /// smaller, `k` separates `sel` from the rest, and no vertex of `k` is
+    /// `skip`.
+    fn closer(&self, z: DVec3, sel: RegionSel, skip: Option<VertId>, k: usize, best: &mut f64) {
+        let (r0, r1) = self.sides[k];
+        if sel.holds(r0) == sel.holds(r1) || skip.is_some_and(|v| self.verts[k].contains(&v)) {
+            return;
+        }
+        // Skip a triangle whose ball is farther than the best so far, with
+        // a margin far above the rounding of either distance, so that the
+        // minimum is the one the full search finds.
+        let (c, r) = self.balls[k];
+        if (c - z).length() - r > *best * (1.0 + 1e-9) {
+            return;
+        }
+        let (q, _) = closest_point_on_triangle(z, self.tris[k]);
+        *best = best.min((q - z).length());
+    }
+
+    /// The grid cell of a point at `rel` (grid coordinates), when the
+    /// point lies in the grid.
+    fn cell_containing(&self, rel: DVec3) -> Option<[usize; 3]> {
+        let mut c = [0; 3];
+        for a in 0..3 {
+            // Written so that a NaN fails.
+            if !(rel[a] >= 0.0 && rel[a] < self.dims[a] as f64) {
+                return None;
+            }
+            c[a] = (rel[a] as usize).min(self.dims[a] - 1);
+        }
+        Some(c)
+    }
+
+    /// Call `f` with the index and the coordinates of every grid cell at
+    /// Chebyshev distance exactly `k` from cell `c`.
+    fn for_ring(&self, c: [usize; 3], k: usize, mut f: impl FnMut(usize, [usize; 3])) {
+        let range = |a: usize| c[a].saturating_sub(k)..=(c[a] + k).min(self.dims[a] - 1);
+        let on_ring = |i: usize, a: usize| i + k == c[a] || i == c[a] + k;
+        for zc in range(2) {
+            let z_ring = on_ring(zc, 2);
+            for y in range(1) {
+                let base = (zc * self.dims[1] + y) * self.dims[0];
+                if z_ring || on_ring(y, 1) {
+                    for x in range(0) {
+                        f(base + x, [x, y, zc]);
+                    }
+                } else {
+                    // Only the two ends of the row are on the ring.
+                    if c[0] >= k {
+                        f(base + c[0] - k, [c[0] - k, y, zc]);
+                    }
+                    if k > 0 && c[0] + k < self.dims[0] {
+                        f(base + c[0] + k, [c[0] + k, y, zc]);
+                    }
+                }
+            }
+        }
     }
 
     /// The thickness of the region at `z` across its nearest boundary face:

@@ -225,7 +225,17 @@ fn refine_except(
             refine_patch[patch_of[n] as usize] = true;
             if patch_of[t] != patch_of[n] {
                 let k = (m.round() as usize).max(2);
-                let jitter = (tilted[patch_of[t] as usize] || tilted[patch_of[n] as usize]).then_some((u, v));
+                // Shifted on tilted patches, by less next to a sliver: two
+                // chains of split points on nearly parallel edges 1e-9 apart
+                // (an input vertex just off an edge), shifted apart by 1e-7,
+                // made 59 Steiner points and four times the bad elements.
+                let jitter = (tilted[patch_of[t] as usize] || tilted[patch_of[n] as usize]).then(|| {
+                    let shape = |x: usize| {
+                        let c = tris[x].map(|w| pts[w as usize]);
+                        (c[1] - c[0]).cross(c[2] - c[0]).length() / (b - a).length_squared()
+                    };
+                    ((u, v), (shape(t).min(shape(n)) / 0.1).min(1.0))
+                });
                 splits.insert((u, v), (split_points(a, b, &pieces, k, jitter), t));
             }
         }
@@ -361,21 +371,23 @@ fn metric_pieces(
 
 /// `k - 1` points splitting `ab` into pieces of equal metric length
 /// (`pieces`: the metric length of each eighth). Coordinates `a` and `b`
-/// share are copied exactly. With `jitter` (the edge's vertex ids), on an
-/// edge of a tilted patch, each point moves along the edge by up to
-/// `JITTER` of its piece ([`jitter`]).
+/// share are copied exactly. With `jitter_key` (the edge's vertex ids and a
+/// scale in [0, 1]), on an edge of a tilted patch, each point moves along
+/// the edge by up to `scale · JITTER` of its piece ([`jitter`]).
 fn split_points(
     a: DVec3,
     b: DVec3,
     pieces: &[f64; 8],
     k: usize,
-    jitter_key: Option<(u32, u32)>,
+    jitter_key: Option<((u32, u32), f64)>,
 ) -> Vec<DVec3> {
     let total: f64 = pieces.iter().sum();
     let mut out = Vec::with_capacity(k - 1);
     let (mut acc, mut piece) = (0.0, 0);
     for j in 1..k {
-        let shift = jitter_key.map_or(0.0, |(u, v)| JITTER * jitter(&[u as u64, v as u64, j as u64]));
+        let shift = jitter_key.map_or(0.0, |((u, v), scale)| {
+            scale * JITTER * jitter(&[u as u64, v as u64, j as u64])
+        });
         let target = total * (j as f64 + shift) / k as f64;
         while piece < 7 && acc + pieces[piece] < target {
             acc += pieces[piece];

@@ -644,3 +644,52 @@ fn a_curved_surface_with_a_few_long_edges_gets_no_sliver_triangle() {
         "smallest angle {before}° -> {after}°"
     );
 }
+
+#[test]
+fn a_vertex_just_off_an_edge_needs_no_steiner_point() {
+    // A rotated unit cube whose face has a vertex 1e-9 from an edge (a
+    // sliver triangle, as exporters make; a reviewer's generated input).
+    // The split points of the long edge beside it were shifted along it by
+    // up to 1e-7 (the shift against cocircular points on tilted patches),
+    // and recovery needed 59 Steiner points there, with four times the bad
+    // elements in the end; next to a sliver they are now shifted by less.
+    let points: Vec<DVec3> = [
+        [0.8498518099010419, -0.12821973329784786, -0.10635601158821337],
+        [0.12685542673032318, -0.7037140850736394, -0.48856339115619196],
+        [-0.3492974359116175, -0.6894618208780181, 0.3906836300859522],
+        [0.3736989472591012, -0.11396746910222655, 0.7728910096539308],
+        [0.3492974359116175, 0.6894618208780181, -0.3906836300859522],
+        [-0.3736989472591012, 0.11396746910222655, -0.7728910096539308],
+        [-0.8498518099010419, 0.12821973329784786, 0.10635601158821337],
+        [-0.12685542673032318, 0.7037140850736394, 0.48856339115619196],
+        [0.4883536178395297, -0.4159669091714914, -0.2974597004929556],
+    ]
+    .map(DVec3::from_array)
+    .to_vec();
+    let tris: Vec<[u32; 3]> = [
+        [1, 9, 2],
+        [1, 3, 9],
+        [9, 3, 2],
+        [1, 4, 3],
+        [5, 6, 7],
+        [5, 7, 8],
+        [1, 2, 6],
+        [1, 6, 5],
+        [3, 4, 8],
+        [3, 8, 7],
+        [2, 3, 7],
+        [2, 7, 6],
+        [4, 1, 5],
+        [4, 5, 8],
+    ]
+    .map(|t| t.map(|v| v - 1))
+    .to_vec();
+    let cube: TriSurface = (points, tris);
+    let refs = vec![1; cube.1.len()];
+    assert!((volume_of(&cube) - 1.0).abs() < 1e-9, "a closed outward cube");
+    let out = refine(&cube, &refs, 0.1).unwrap().expect("refined");
+    let s = validate_surface(&out.points, &out.triangles, &out.tri_refs, &Default::default()).unwrap();
+    let rec = recover(&s, &RecoveryOptions::default()).unwrap();
+    let steiner = rec.steiner_edge + rec.steiner_face;
+    assert!(steiner <= 5, "{steiner} Steiner points");
+}

@@ -325,7 +325,8 @@ pub struct Input {
     /// Per-point sizes, overriding `Config::sizing` when present.
     pub point_sizes: Option<Vec<f64>>,
     /// Where each triangle is in the surface file (OBJ and OFF, whose
-    /// polygons are split into triangles), for [`Error::describe`].
+    /// polygons are split into triangles, and Medit), for
+    /// [`Error::describe`].
     pub faces: Option<cvdt_io::FaceMap>,
 }
 
@@ -888,7 +889,7 @@ struct Built {
 }
 
 /// Recover `surface` (of `input`), classify its regions, move the folds of
-/// refined patches out of the domain (`tri_patch`: the planar patch of the
+/// refined patches out of the domain (`tri_patch`: the flat patch of the
 /// input each triangle of a refined surface lies in), and build the
 /// sizing field: `closed` when given in closed form, else the per-vertex
 /// `surface_sizes` interpolated over the boundary tetrahedralization; then

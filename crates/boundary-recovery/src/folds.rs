@@ -75,8 +75,9 @@ pub fn count_folds(mesh: &TetMesh, face_patch: &HashMap<[VertId; 3], u32>) -> us
 /// faces of one planar patch, with the exterior across both, to the
 /// exterior, and make its two other faces the constrained ones
 /// (`rec.subfaces` follows). `tri_patch[t]`: the flat patch of surface
-/// triangle `t` ([`crate::RefinedSurface::tri_patch`]). Repeated until none is left (a flat tetrahedron may sit on
-/// another). Returns the number of tetrahedra moved.
+/// triangle `t` ([`crate::RefinedSurface::tri_patch`]). Repeated until
+/// none is left (a flat tetrahedron may sit on another). Returns the
+/// number of tetrahedra moved.
 pub fn open_folds(rec: &mut Recovered, tri_patch: &[u32]) -> usize {
     let mut face_tri = face_triangles(rec);
     let mut moved = 0;
@@ -84,14 +85,8 @@ pub fn open_folds(rec: &mut Recovered, tri_patch: &[u32]) -> usize {
         let mut changed = false;
         let n = rec.delaunay.mesh().num_tet_slots() as u32;
         for t in (0..n).map(TetId) {
-            let Some((tri, faces, across)) = fold(rec, &face_tri, tri_patch, t) else {
-                continue;
-            };
-            // Between two regions the fold would stay a flat element of
-            // the other one: it is left to the interior points (module
-            // docs).
-            if across == EXTERIOR {
-                open(rec, &mut face_tri, t, tri, faces, across);
+            if let Some((tri, faces)) = fold(rec, &face_tri, tri_patch, t) {
+                open(rec, &mut face_tri, t, tri, faces);
                 moved += 1;
                 changed = true;
             }
@@ -102,16 +97,17 @@ pub fn open_folds(rec: &mut Recovered, tri_patch: &[u32]) -> usize {
     }
 }
 
-/// The surface triangle, the two local faces of `t` and the region across
-/// them when `t` is a fold: a live tetrahedron of the domain with exactly
-/// two constrained faces, both tiling triangles of one patch, one region
-/// across both.
+/// The surface triangle and the two local faces of `t` when `t` is a fold
+/// to open: a live tetrahedron of the domain with exactly two constrained
+/// faces, both tiling triangles of one patch, the exterior across both
+/// (between two regions the fold would stay a flat element of the other
+/// one: it is left to the interior points, module docs).
 fn fold(
     rec: &Recovered,
     face_tri: &HashMap<[VertId; 3], u32>,
     tri_patch: &[u32],
     t: TetId,
-) -> Option<(u32, [usize; 2], u32)> {
+) -> Option<(u32, [usize; 2])> {
     let mesh = rec.delaunay.mesh();
     if !mesh.is_live(t) || mesh.is_hull(t) || mesh.region(t) == EXTERIOR {
         return None;
@@ -120,8 +116,10 @@ fn fold(
     let [i, j] = faces[..] else {
         return None;
     };
-    let across = mesh.region(mesh.adj(t, i).tet());
-    if mesh.region(mesh.adj(t, j).tet()) != across {
+    if [i, j]
+        .iter()
+        .any(|&k| mesh.region(mesh.adj(t, k).tet()) != EXTERIOR)
+    {
         return None;
     }
     let mut patch = None;
@@ -133,19 +131,17 @@ fn fold(
         }
         patch = Some((tri, p));
     }
-    patch.map(|(tri, _)| (tri, [i, j], across))
+    patch.map(|(tri, _)| (tri, [i, j]))
 }
 
 /// Move fold `t` (constrained faces `faces`, tiling triangles of the patch
-/// of surface triangle `tri`) to region `across`, the one on their other
-/// side.
+/// of surface triangle `tri`) to the exterior.
 fn open(
     rec: &mut Recovered,
     face_tri: &mut HashMap<[VertId; 3], u32>,
     t: TetId,
     tri: u32,
     faces: [usize; 2],
-    across: u32,
 ) {
     let mesh = rec.delaunay.mesh_mut();
     // The patch's orientation, from one of the old faces (stored oriented
@@ -167,7 +163,7 @@ fn open(
         (b - a).cross(c - a)
     };
     let n = normal(mesh, old[0]);
-    mesh.set_region(t, across);
+    mesh.set_region(t, EXTERIOR);
     for k in 0..4 {
         let on = !faces.contains(&k);
         mesh.set_constrained(t, k, on);

@@ -35,6 +35,7 @@ use crate::{Error, Restriction};
 use cvdt_boundary_recovery::surface::{Surface, SurfaceOptions};
 use cvdt_boundary_recovery::RecoveryOptions;
 use cvdt_delaunay3d::{locate, sort::brio_order, Delaunay, Inserted, Location};
+use cvdt_predicates::{orient3d, Sign};
 use cvdt_sizing::SizingField;
 use cvdt_tetmesh::{TetId, TetMesh, VertId, VertKind, EXTERIOR};
 use glam::DVec3;
@@ -181,6 +182,15 @@ pub struct LloydConfig {
     /// pays only where the free vertices dominate. `MAX_LBFGS_MEMORY`
     /// bounds it.
     pub lbfgs_memory: usize,
+    /// Update the mesh by relocation when no generator is dropped and the
+    /// boundary does not move: move the vertices in place and restore the
+    /// constrained Delaunay property by flips
+    /// ([`cvdt_flips::restore_delaunay`]), falling back to the rebuild by
+    /// reinsertion when a tetrahedron would invert or a face cannot be
+    /// flipped ([`IterationRecord::relocated`]). Both give a constrained
+    /// Delaunay mesh of the same points (the same one in general position);
+    /// relocation keeps the vertex ids. Default true.
+    pub relocate: bool,
 }
 
 impl Default for LloydConfig {
@@ -201,6 +211,7 @@ impl Default for LloydConfig {
             accept_non_delaunay: false,
             over_relaxation: 1.6,
             lbfgs_memory: 0,
+            relocate: true,
         }
     }
 }
@@ -270,8 +281,14 @@ pub struct IterationRecord {
     /// Of those, the ones moved by surface relaxation
     /// ([`LloydConfig::surface_relax`]).
     pub surface_relaxed: usize,
-    /// Stars the rebuild accepted although not locally Delaunay
-    /// ([`LloydConfig::accept_non_delaunay`]); 0: the rebuilt mesh is
+    /// The mesh was updated by relocation ([`LloydConfig::relocate`]), not
+    /// rebuilt.
+    pub relocated: bool,
+    /// Flips the relocation made to restore the Delaunay property.
+    pub repair_flips: usize,
+    /// Stars the rebuild accepted although not locally Delaunay, or faces
+    /// the relocation could not flip next to the surface
+    /// ([`LloydConfig::accept_non_delaunay`]); 0: the new mesh is
     /// constrained Delaunay.
     pub non_delaunay_stars: usize,
     /// Projection/merge moves refused (no room in the vertex's star, a
@@ -498,8 +515,11 @@ pub fn lloyd<'a>(
         };
         let (mut sum_moved2, mut sum_h, mut n_moved) = (0.0, 0.0, 0usize);
         let mut new_points = Vec::new();
+        // The vertex each new point comes from, for relocation.
+        let mut new_verts = Vec::new();
         let mut projections = Vec::new();
-        for r in results.iter().flatten() {
+        for (v, r) in results.iter().enumerate() {
+            let Some(r) = r else { continue };
             rec.energy += r.moments.energy;
             rec.clip_overflows += r.overflow as usize;
             if matches!(r.fate, Fate::Fixed | Fate::Relax(_)) {
@@ -514,7 +534,10 @@ pub fn lloyd<'a>(
             }
             match r.fate {
                 Fate::Fixed | Fate::Relax(_) => {}
-                Fate::Move(p) => new_points.push(p),
+                Fate::Move(p) => {
+                    new_points.push(p);
+                    new_verts.push(VertId(v as u32));
+                }
                 Fate::Stay => rec.empty_cells += 1,
                 Fate::Drop(DROP_OUTSIDE) => rec.dropped.outside += 1,
                 Fate::Drop(_) => rec.dropped.near_fixed += 1,
@@ -528,6 +551,7 @@ pub fn lloyd<'a>(
         for (v, r) in results.iter().enumerate() {
             if let Some(VertexResult { fate: Fate::Stay, .. }) = r {
                 new_points.push(mesh.point(VertId(v as u32)));
+                new_verts.push(VertId(v as u32));
             }
         }
         // Surface relaxation moves (the cell centre projected into the
@@ -651,12 +675,30 @@ pub fn lloyd<'a>(
         boundary_moved += rec.boundary_moved;
         let t2 = Instant::now();
         rec.boundary_seconds = (t2 - t1).as_secs_f64();
-        let (mut next, mut rejected, mut non_delaunay, mut origin) =
-            rebuild(&bmesh, &new_points, cfg.seed, cfg.accept_non_delaunay, full)?;
+        // Relocation: when the generators are the same (none dropped) and
+        // the boundary did not move, move them in place and restore the
+        // constrained Delaunay property by flips; rebuild when a
+        // tetrahedron inverts or a face cannot be flipped.
+        let relocated = (cfg.relocate && rec.dropped.total() == 0 && rec.boundary_moved == 0)
+            .then(|| relocate(&mesh, &new_verts, &new_points, cfg.accept_non_delaunay))
+            .flatten();
+        let (mut next, mut rejected, mut non_delaunay, mut origin) = match relocated {
+            Some((m, stuck, flips)) => {
+                rec.relocated = true;
+                rec.repair_flips = flips;
+                let mut origin = vec![u32::MAX; m.num_points()];
+                for (k, v) in new_verts.iter().enumerate() {
+                    origin[v.idx()] = k as u32;
+                }
+                (m, 0, stuck, origin)
+            }
+            None => rebuild(&bmesh, &new_points, cfg.seed, cfg.accept_non_delaunay, full)?,
+        };
         if rec.lbfgs_step && rejected > 0 {
             // The trial lost generators, so its energy cannot judge it:
             // take Lloyd's step instead, and forget the memory.
             rec.lbfgs_step = false;
+            rec.relocated = false;
             qn.reset();
             (next, rejected, non_delaunay, origin) =
                 rebuild(&bmesh, &lloyd_points, cfg.seed, cfg.accept_non_delaunay, full)?;
@@ -1044,6 +1086,59 @@ fn keeps(
         }
         _ => false,
     }
+}
+
+/// `mesh` with every vertex `verts[k]` moved to `points[k]` and the
+/// constrained Delaunay property restored by flips
+/// ([`cvdt_flips::restore_delaunay`]), with the number of non-Delaunay
+/// faces left and the flips made; `None` when a tetrahedron around a moved
+/// vertex is no longer positively oriented (exact `orient3d`), a moved
+/// vertex is on the hull, or a non-Delaunay face cannot be flipped.
+///
+/// With `accept_non_delaunay`, a face that cannot be flipped is kept when
+/// both its tetrahedra have a constrained face: the configurations where
+/// the rebuild's constrained insertion accepts a non-Delaunay star (a
+/// cavity cut short by the surface next to a surface edge; on paper3 every
+/// face left is of this kind). The vertex ids are kept.
+///
+/// Cost: one orientation test per tetrahedron around a moved vertex, one
+/// in-sphere test per face of those and of the new ones, a constant per
+/// flip; against reinserting every free vertex, much cheaper once the
+/// moves are small.
+fn relocate(
+    mesh: &TetMesh,
+    verts: &[VertId],
+    points: &[DVec3],
+    accept_non_delaunay: bool,
+) -> Option<(TetMesh, usize, usize)> {
+    let mut m = mesh.clone();
+    let mut moved = vec![false; m.num_points()];
+    for (&v, &p) in verts.iter().zip(points) {
+        if m.point(v) != p {
+            m.set_point(v, p);
+            moved[v.idx()] = true;
+        }
+    }
+    let mut seeds = Vec::new();
+    for t in m.live_tets() {
+        let tv = m.tet(t);
+        if !tv.iter().any(|w| !w.is_infinite() && moved[w.idx()]) {
+            continue;
+        }
+        if m.is_hull(t) || orient3d(m.p(tv[0]), m.p(tv[1]), m.p(tv[2]), m.p(tv[3])) != Sign::Positive {
+            return None;
+        }
+        seeds.push(t);
+    }
+    let repair = cvdt_flips::restore_delaunay(&mut m, seeds);
+    let touches_surface = |t: TetId| m.constraint_bits(t) != 0;
+    let acceptable = repair.stuck.iter().all(|f| {
+        accept_non_delaunay && touches_surface(f.tet()) && touches_surface(m.adj(f.tet(), f.local()).tet())
+    });
+    acceptable.then(|| {
+        let (stuck, flips) = (repair.stuck.len(), repair.flips23 + repair.flips32);
+        (m, stuck, flips)
+    })
 }
 
 /// Step 3: the stored boundary tetrahedralization plus `points` inserted in

@@ -566,3 +566,45 @@ fn lbfgs_undoes_a_step_that_raises_the_energy() {
         );
     }
 }
+
+/// Relocation (vertices moved in place, Delaunay restored by flips) and the
+/// rebuild by reinsertion give the same iterates: the constrained Delaunay
+/// mesh of points in general position is unique, so only the summation
+/// order of the cells (tetrahedron ids differ) separates them, by rounding.
+#[test]
+fn relocation_gives_the_iterates_of_the_rebuild() {
+    let (boundary, initial) = cube_case(4, 250, 3);
+    let sizing = SizingField::Constant(0.14);
+    let with = |relocate: bool| LloydConfig {
+        relocate,
+        ..cfg(Restriction::Clip, 15)
+    };
+    let on = run(&boundary, &initial, &sizing, &with(true));
+    let off = run(&boundary, &initial, &sizing, &with(false));
+    let relocated = on.records.iter().filter(|r| r.relocated).count();
+    assert!(relocated >= 10, "only {relocated} of 15 iterations relocated");
+    assert!(on.records.iter().map(|r| r.repair_flips).sum::<usize>() > 0);
+    assert!(off.records.iter().all(|r| !r.relocated));
+    for (a, b) in on.records.iter().zip(&off.records) {
+        assert!(
+            (a.energy - b.energy).abs() <= 1e-9 * b.energy,
+            "iteration {}: F {} vs {}",
+            a.iteration,
+            a.energy,
+            b.energy
+        );
+    }
+    check_final(&boundary, &initial, &on);
+    // Same final points, matched by position (the ids differ).
+    assert_eq!(on.mesh.num_points(), off.mesh.num_points());
+    for p in off.mesh.points() {
+        let nearest = on
+            .mesh
+            .points()
+            .iter()
+            .map(|q| (*q - *p).length())
+            .fold(f64::INFINITY, f64::min);
+        assert!(nearest < 1e-9, "{p} has no counterpart ({nearest})");
+    }
+    assert_eq!(on.mesh.finite_tets().count(), off.mesh.finite_tets().count());
+}

@@ -19,11 +19,13 @@
 //! below the smaller of its old value and [`FlipConfig::q_floor`].
 
 pub mod angles;
+pub mod delaunay;
 pub mod flip;
 pub mod schedule;
 pub mod smooth;
 
 pub use angles::{improve_angles, AngleConfig, AngleReport};
+pub use delaunay::{restore_delaunay, DelaunayRepair};
 pub use flip::{
     apply, flip23, flip32, flip44, plan_edge_flip, plan_flip23, plan_flip32, plan_flip44,
     plan_flip44_diagonal, FlipError, FlipKind, FlipPlan, NewTets, TET_EDGES,

@@ -781,6 +781,12 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             let ms = 1e3 / out.iterations as f64;
             stats.set_extra("lloyd_ms_per_iteration", (cells + boundary_s + rebuild) * ms);
         }
+        // Iterations whose mesh was updated by relocation and flips rather
+        // than rebuilt, and the flips they took.
+        let relocated = out.records.iter().filter(|r| r.relocated).count();
+        stats.set_extra("lloyd_relocated", relocated as f64);
+        let flips: usize = out.records.iter().map(|r| r.repair_flips).sum();
+        stats.set_extra("lloyd_repair_flips", flips as f64);
         stats.set_extra("lloyd_boundary_moved", out.boundary_moved as f64);
         let projected: usize = out.records.iter().map(|r| r.projected).sum();
         stats.set_extra("lloyd_projected", projected as f64);

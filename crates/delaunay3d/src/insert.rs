@@ -156,7 +156,7 @@ const IN: u8 = 1;
 const OUT: u8 = 2;
 
 impl Delaunay {
-    fn grow_marks(&mut self) {
+    pub(crate) fn grow_marks(&mut self) {
         let n = self.mesh.num_tet_slots();
         if self.mark.len() < n {
             self.mark.resize(n.max(self.mark.len() * 2), 0);

@@ -15,9 +15,11 @@
 //! unconstrained face).
 
 mod insert;
+mod remove;
 pub mod sort;
 
 pub use insert::{locate, Location};
+pub use remove::{remove_vertex, RemoveError};
 
 use cvdt_predicates::filter::orient3d;
 use cvdt_predicates::{validate_points, CoordinateError, Sign};
@@ -272,6 +274,33 @@ impl Delaunay {
             self.mesh.pop_point();
         }
         r
+    }
+
+    /// Remove vertex `v` ([`remove_vertex`]): its star is replaced by the
+    /// Delaunay tetrahedralization of its link; `v` stays in the point
+    /// array in no tetrahedron, ready for [`Delaunay::reinsert`].
+    pub fn remove(&mut self, v: VertId) -> Result<Vec<TetId>, RemoveError> {
+        let made = remove_vertex(&mut self.mesh, v)?;
+        self.grow_marks();
+        if let Some(&t) = made.first() {
+            self.last = t;
+        }
+        Ok(made)
+    }
+
+    /// Insert vertex `v` again, at its current point (set it with
+    /// `mesh_mut().set_point` first), after [`Delaunay::remove`]: the same
+    /// constrained insertion as [`Delaunay::insert`], keeping the id. On an
+    /// error or a duplicate, `v` stays in no tetrahedron.
+    pub fn reinsert(&mut self, v: VertId, hint: TetId) -> Result<Inserted, Error> {
+        assert_eq!(
+            self.mesh.vert_tet(v),
+            TetId::NONE,
+            "vertex {} is in the mesh",
+            v.0
+        );
+        validate_points(&[self.mesh.point(v).to_array()])?;
+        self.insert_vertex(v, hint)
     }
 
     /// [`Delaunay::insert`], except that a point whose cavity a constrained

@@ -248,6 +248,12 @@ impl TetMesh {
         self.vert_tet[v.idx()] = t;
     }
 
+    /// Record that `v` is in no tetrahedron (a removed vertex).
+    #[inline]
+    pub fn clear_vert_tet(&mut self, v: VertId) {
+        self.vert_tet[v.idx()] = TetId::NONE;
+    }
+
     // ---- tetrahedra -------------------------------------------------------
 
     /// Number of tetrahedron slots, live and deleted.

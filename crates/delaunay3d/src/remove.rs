@@ -112,7 +112,7 @@ pub fn remove_vertex(mesh: &mut TetMesh, v: VertId) -> Result<Vec<TetId>, Remove
     for t in small.live_tets() {
         for i in 0..4 {
             let f = small.face_verts(t, i).map(|w| w.0);
-            if f.iter().any(|&w| w == u32::MAX) {
+            if f.contains(&u32::MAX) {
                 continue;
             }
             // Only the side facing vertex i: face i with t on its positive side.

@@ -286,6 +286,9 @@ pub struct IterationRecord {
     pub relocated: bool,
     /// Flips the relocation made to restore the Delaunay property.
     pub repair_flips: usize,
+    /// Vertices the relocation removed and inserted again (their move
+    /// would have inverted a tetrahedron).
+    pub reinserted: usize,
     /// Stars the rebuild accepted although not locally Delaunay, or faces
     /// the relocation could not flip next to the surface
     /// ([`LloydConfig::accept_non_delaunay`]); 0: the new mesh is
@@ -683,9 +686,10 @@ pub fn lloyd<'a>(
             .then(|| relocate(&mesh, &new_verts, &new_points, cfg.accept_non_delaunay))
             .flatten();
         let (mut next, mut rejected, mut non_delaunay, mut origin) = match relocated {
-            Some((m, stuck, flips)) => {
+            Some((m, stuck, flips, reinserted)) => {
                 rec.relocated = true;
                 rec.repair_flips = flips;
+                rec.reinserted = reinserted;
                 let mut origin = vec![u32::MAX; m.num_points()];
                 for (k, v) in new_verts.iter().enumerate() {
                     origin[v.idx()] = k as u32;
@@ -1089,56 +1093,108 @@ fn keeps(
 }
 
 /// `mesh` with every vertex `verts[k]` moved to `points[k]` and the
-/// constrained Delaunay property restored by flips
-/// ([`cvdt_flips::restore_delaunay`]), with the number of non-Delaunay
-/// faces left and the flips made; `None` when a tetrahedron around a moved
-/// vertex is no longer positively oriented (exact `orient3d`), a moved
-/// vertex is on the hull, or a non-Delaunay face cannot be flipped.
+/// constrained Delaunay property restored: the vertices moved in place and
+/// the faces flipped ([`cvdt_flips::restore_delaunay`]); a vertex whose
+/// move would invert a tetrahedron is removed first
+/// ([`cvdt_delaunay3d::remove_vertex`]) and inserted again at its target
+/// afterwards, keeping its id. Returns the mesh, the non-Delaunay faces or
+/// stars left, the flips made and the vertices reinserted; `None` (the
+/// caller rebuilds) when a removal or a reinsertion is refused, a vertex
+/// would still invert a tetrahedron after the removals, or a non-Delaunay
+/// face cannot be flipped.
 ///
 /// With `accept_non_delaunay`, a face that cannot be flipped is kept when
 /// both its tetrahedra have a constrained face: the configurations where
 /// the rebuild's constrained insertion accepts a non-Delaunay star (a
 /// cavity cut short by the surface next to a surface edge; on paper3 every
-/// face left is of this kind). The vertex ids are kept.
+/// face left is of this kind), and reinsertion may accept such stars too.
 ///
 /// Cost: one orientation test per tetrahedron around a moved vertex, one
 /// in-sphere test per face of those and of the new ones, a constant per
-/// flip; against reinserting every free vertex, much cheaper once the
-/// moves are small.
+/// flip, and a small kernel run per removed vertex; against reinserting
+/// every free vertex, much cheaper once the moves are small.
 fn relocate(
     mesh: &TetMesh,
     verts: &[VertId],
     points: &[DVec3],
     accept_non_delaunay: bool,
-) -> Option<(TetMesh, usize, usize)> {
+) -> Option<(TetMesh, usize, usize, usize)> {
     let mut m = mesh.clone();
-    let mut moved = vec![false; m.num_points()];
+    let mut target: Vec<Option<DVec3>> = vec![None; m.num_points()];
     for (&v, &p) in verts.iter().zip(points) {
         if m.point(v) != p {
+            target[v.idx()] = Some(p);
             m.set_point(v, p);
-            moved[v.idx()] = true;
+        }
+    }
+    let moves = |w: VertId, target: &[Option<DVec3>]| !w.is_infinite() && target[w.idx()].is_some();
+    let positive = |m: &TetMesh, t: TetId| {
+        let tv = m.tet(t);
+        orient3d(m.p(tv[0]), m.p(tv[1]), m.p(tv[2]), m.p(tv[3])) == Sign::Positive
+    };
+    // The vertices of the tetrahedra the moves invert wait: removed now,
+    // inserted at their targets at the end.
+    let mut late: Vec<VertId> = Vec::new();
+    for t in m.live_tets() {
+        if !m.tet(t).iter().any(|&w| moves(w, &target)) {
+            continue;
+        }
+        if m.is_hull(t) {
+            return None;
+        }
+        if !positive(&m, t) {
+            late.extend(m.tet(t).into_iter().filter(|&w| moves(w, &target)));
+        }
+    }
+    late.sort_unstable();
+    late.dedup();
+    let mut late_targets = Vec::with_capacity(late.len());
+    if !late.is_empty() {
+        for (&v, _) in verts.iter().zip(points) {
+            m.set_point(v, mesh.point(v));
+        }
+        for &v in &late {
+            late_targets.push(target[v.idx()].take().expect("a moved vertex"));
+            cvdt_delaunay3d::remove_vertex(&mut m, v).ok()?;
+        }
+        for (v, p) in target.iter().enumerate() {
+            if let Some(p) = p {
+                m.set_point(VertId(v as u32), *p);
+            }
         }
     }
     let mut seeds = Vec::new();
     for t in m.live_tets() {
-        let tv = m.tet(t);
-        if !tv.iter().any(|w| !w.is_infinite() && moved[w.idx()]) {
-            continue;
+        if m.tet(t).iter().any(|&w| moves(w, &target)) {
+            if !positive(&m, t) {
+                return None;
+            }
+            seeds.push(t);
         }
-        if m.is_hull(t) || orient3d(m.p(tv[0]), m.p(tv[1]), m.p(tv[2]), m.p(tv[3])) != Sign::Positive {
-            return None;
-        }
-        seeds.push(t);
     }
     let repair = cvdt_flips::restore_delaunay(&mut m, seeds);
     let touches_surface = |t: TetId| m.constraint_bits(t) != 0;
     let acceptable = repair.stuck.iter().all(|f| {
         accept_non_delaunay && touches_surface(f.tet()) && touches_surface(m.adj(f.tet(), f.local()).tet())
     });
-    acceptable.then(|| {
-        let (stuck, flips) = (repair.stuck.len(), repair.flips23 + repair.flips32);
-        (m, stuck, flips)
-    })
+    if !acceptable {
+        return None;
+    }
+    let (mut left, flips) = (repair.stuck.len(), repair.flips23 + repair.flips32);
+    if !late.is_empty() {
+        let mut d = Delaunay::from_mesh(m);
+        d.set_accept_non_delaunay(accept_non_delaunay);
+        for (&v, &p) in late.iter().zip(&late_targets) {
+            d.mesh_mut().set_point(v, p);
+            match d.reinsert(v, TetId::NONE) {
+                Ok(Inserted::New(_)) => {}
+                _ => return None,
+            }
+        }
+        left += d.non_delaunay_stars();
+        m = d.into_mesh();
+    }
+    Some((m, left, flips, late.len()))
 }
 
 /// Step 3: the stored boundary tetrahedralization plus `points` inserted in

@@ -567,8 +567,9 @@ fn lbfgs_undoes_a_step_that_raises_the_energy() {
     }
 }
 
-/// Relocation (vertices moved in place, Delaunay restored by flips) and the
-/// rebuild by reinsertion give the same iterates: the constrained Delaunay
+/// Relocation (vertices moved in place, Delaunay restored by flips, the
+/// vertices whose move inverts a tetrahedron removed and inserted again)
+/// and the rebuild by reinsertion give the same iterates: the constrained Delaunay
 /// mesh of points in general position is unique, so only the summation
 /// order of the cells (tetrahedron ids differ) separates them, by rounding.
 #[test]
@@ -582,8 +583,11 @@ fn relocation_gives_the_iterates_of_the_rebuild() {
     let on = run(&boundary, &initial, &sizing, &with(true));
     let off = run(&boundary, &initial, &sizing, &with(false));
     let relocated = on.records.iter().filter(|r| r.relocated).count();
-    assert!(relocated >= 10, "only {relocated} of 15 iterations relocated");
+    assert!(relocated >= 12, "only {relocated} of 15 iterations relocated");
     assert!(on.records.iter().map(|r| r.repair_flips).sum::<usize>() > 0);
+    // The first, long moves invert tetrahedra: those vertices were removed
+    // and inserted again.
+    assert!(on.records.iter().map(|r| r.reinserted).sum::<usize>() > 0);
     assert!(off.records.iter().all(|r| !r.relocated));
     for (a, b) in on.records.iter().zip(&off.records) {
         assert!(

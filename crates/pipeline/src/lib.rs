@@ -782,11 +782,14 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             stats.set_extra("lloyd_ms_per_iteration", (cells + boundary_s + rebuild) * ms);
         }
         // Iterations whose mesh was updated by relocation and flips rather
-        // than rebuilt, and the flips they took.
+        // than rebuilt, the flips they took and the vertices they removed
+        // and inserted again.
         let relocated = out.records.iter().filter(|r| r.relocated).count();
         stats.set_extra("lloyd_relocated", relocated as f64);
         let flips: usize = out.records.iter().map(|r| r.repair_flips).sum();
         stats.set_extra("lloyd_repair_flips", flips as f64);
+        let reinserted: usize = out.records.iter().map(|r| r.reinserted).sum();
+        stats.set_extra("lloyd_reinserted", reinserted as f64);
         stats.set_extra("lloyd_boundary_moved", out.boundary_moved as f64);
         let projected: usize = out.records.iter().map(|r| r.projected).sum();
         stats.set_extra("lloyd_projected", projected as f64);

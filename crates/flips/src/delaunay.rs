@@ -79,6 +79,13 @@ pub fn restore_delaunay(mesh: &mut TetMesh, seeds: impl IntoIterator<Item = TetI
                 continue;
             }
             for i in 0..4 {
+                // A face whose other tetrahedron is still queued is tested
+                // when that one is popped (or, if a flip removes it first,
+                // by the new tetrahedra that replace it): once per face.
+                let n = mesh.adj(t, i).tet();
+                if n != TetId::NONE && n.idx() < queued.len() && queued[n.idx()] {
+                    continue;
+                }
                 if !non_delaunay(mesh, t, i) {
                     continue;
                 }

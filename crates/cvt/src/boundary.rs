@@ -100,6 +100,10 @@ pub(crate) struct BoundaryIndex {
     last_cell: Vec<[u8; 3]>,
     /// The bounding box of each triangle.
     boxes: Vec<(DVec3, DVec3)>,
+    /// Per grid cell, the Chebyshev distance in cells to the nearest cell
+    /// holding a triangle (capped at 255), so that a clearance search skips
+    /// the empty rings around its point, or the whole search.
+    empty_rings: Vec<u8>,
     /// The umbrella of every vertex on the domain's outer boundary.
     umbrellas: Umbrellas,
 }
@@ -182,6 +186,7 @@ impl BoundaryIndex {
             cell_start[c + 1] += cell_start[c];
         }
         let cell_tris = pairs.into_iter().map(|(_, k)| k).collect();
+        let empty_rings = empty_rings(&cell_start, dims);
         let (plane, plane_rep) = plane_ids(&tris);
         let tris_boxes = tris
             .iter()
@@ -210,6 +215,7 @@ impl BoundaryIndex {
             first_cell,
             last_cell,
             boxes: tris_boxes,
+            empty_rings,
             umbrellas: Umbrellas::default(),
         };
         index.umbrellas = Umbrellas::new(&index.tris, &index.verts, &index.sides, |v, z, reach| {
@@ -310,9 +316,15 @@ impl BoundaryIndex {
         if reach.is_nan() || reach <= 0.0 {
             return 0.0;
         }
-        if reach * self.inv_cell > 3.0 {
-            if let Some(c) = self.cell_containing((z - self.lo) * self.inv_cell) {
-                return self.clearance_in_rings(z, sel, reach, skip, c);
+        if let Some(c) = self.cell_containing((z - self.lo) * self.inv_cell) {
+            // Rings nearer than `empty` hold no triangle, so no ring search
+            // (nor box search) finds a face nearer than `empty - 1.5` cells.
+            let empty = self.empty_rings[(c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]] as usize;
+            if (empty as f64 - 1.5) / self.inv_cell >= reach {
+                return reach;
+            }
+            if reach * self.inv_cell > 3.0 {
+                return self.clearance_in_rings(z, sel, reach, skip, c, empty);
             }
         }
         let mut best = reach;
@@ -323,7 +335,7 @@ impl BoundaryIndex {
     }
 
     /// The ring search of [`BoundaryIndex::clearance_from`] from `z`'s cell
-    /// `c`.
+    /// `c`, from ring `first` (the rings inside it are empty).
     fn clearance_in_rings(
         &self,
         z: DVec3,
@@ -331,6 +343,7 @@ impl BoundaryIndex {
         reach: f64,
         skip: Option<VertId>,
         c: [usize; 3],
+        first: usize,
     ) -> f64 {
         let cell = 1.0 / self.inv_cell;
         let mut best = reach;
@@ -338,7 +351,7 @@ impl BoundaryIndex {
             .map(|a| c[a].max(self.dims[a] - 1 - c[a]))
             .max()
             .unwrap_or(0);
-        for k in 0..=kmax {
+        for k in first..=kmax {
             // A cell of ring `k` is at least `k - 1` cells from `z` along
             // one axis; half a cell more covers the rounding of the cells of
             // `z` and of the triangles however far from the origin.
@@ -585,6 +598,42 @@ impl BoundaryIndex {
     }
 }
 
+/// Per cell of a grid of `dims` cells with the CSR bucket starts
+/// `cell_start`, the Chebyshev distance in cells to the nearest non-empty
+/// cell, capped at 255 (all 255 for an empty grid): a breadth-first search
+/// over the 26 neighbours from every non-empty cell at once, each step one
+/// ring further.
+fn empty_rings(cell_start: &[u32], dims: [usize; 3]) -> Vec<u8> {
+    let n = dims[0] * dims[1] * dims[2];
+    let mut dist = vec![u8::MAX; n];
+    let mut front: Vec<usize> = (0..n).filter(|&c| cell_start[c + 1] > cell_start[c]).collect();
+    for &c in &front {
+        dist[c] = 0;
+    }
+    let mut next = Vec::new();
+    let mut d = 0u8;
+    while !front.is_empty() && d < u8::MAX - 1 {
+        d += 1;
+        next.clear();
+        for &c in &front {
+            let (x, y, z) = (c % dims[0], (c / dims[0]) % dims[1], c / (dims[0] * dims[1]));
+            for zc in z.saturating_sub(1)..=(z + 1).min(dims[2] - 1) {
+                for yc in y.saturating_sub(1)..=(y + 1).min(dims[1] - 1) {
+                    for xc in x.saturating_sub(1)..=(x + 1).min(dims[0] - 1) {
+                        let m = (zc * dims[1] + yc) * dims[0] + xc;
+                        if dist[m] == u8::MAX {
+                            dist[m] = d;
+                            next.push(m);
+                        }
+                    }
+                }
+            }
+        }
+        std::mem::swap(&mut front, &mut next);
+    }
+    dist
+}
+
 /// How a tetrahedron meets a region's boundary ([`BoundaryIndex::crossing`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Crossing {
@@ -759,6 +808,40 @@ mod tests {
                 .fold(reach, f64::min);
             assert_eq!(index.clearance(z, sel, reach), brute, "at {z} with reach {reach}");
         }
+    }
+
+    /// Inside a cube whose surface triangles are small, points far from
+    /// the faces have empty rings around them: the clearance skips them,
+    /// or the whole search, and still equals the brute-force minimum.
+    #[test]
+    fn clearance_past_empty_rings_is_the_distance_to_the_nearest_face() {
+        let sel = RegionSel::One(1);
+        let (points, _) = box_mesh(DVec3::ZERO, DVec3::ONE, 16);
+        let (mut mesh, _) = Delaunay::from_points(&points).unwrap();
+        let tets: Vec<_> = mesh.live_tets().collect();
+        for &t in &tets {
+            mesh.set_region(t, if mesh.is_hull(t) { EXTERIOR } else { 1 });
+        }
+        let index = BoundaryIndex::new(&mesh);
+        let (mut skipped, mut rings) = (0, 0);
+        for (i, z) in cvdt_test_support::random_points(1000, 9, DVec3::splat(0.02), DVec3::splat(0.98))
+            .into_iter()
+            .enumerate()
+        {
+            let reach = [0.05, 0.15, 0.3, 0.6][i % 4];
+            let c = index.cell_containing((z - index.lo) * index.inv_cell).unwrap();
+            let empty = index.empty_rings[(c[2] * index.dims[1] + c[1]) * index.dims[0] + c[0]] as f64;
+            if (empty - 1.5) / index.inv_cell >= reach {
+                skipped += 1;
+            } else if empty > 1.0 {
+                rings += 1;
+            }
+            let brute = (0..index.tris.len())
+                .map(|k| (closest_point_on_triangle(z, index.tris[k]).0 - z).length())
+                .fold(reach, f64::min);
+            assert_eq!(index.clearance(z, sel, reach), brute, "at {z} with reach {reach}");
+        }
+        assert!(skipped > 50 && rings > 50, "{skipped} {rings}");
     }
 
     #[test]

@@ -26,9 +26,13 @@
 //! Both rules decide, cheapest test first, whether `S` lies in `R`:
 //! 1. both circumcentres lie in the closed tetrahedron `S` was built from
 //!    (then `S` is inside it);
-//! 2. every vertex of `S` is closer to the vertex than the vertex's
-//!    clearance, the distance to the nearest face of `R`'s boundary (grid
-//!    search of the boundary faces, [`crate::boundary::BoundaryIndex`]);
+//! 2. every vertex of `S` is closer to the vertex than a lower bound of the
+//!    vertex's clearance, the distance to the nearest face of `R`'s
+//!    boundary: the distance to the nearest plane of the star's link faces
+//!    when the whole star is in `R`, and where a sub-tetrahedron reaches
+//!    past that, a grid search of the boundary faces
+//!    ([`crate::boundary::BoundaryIndex`]) out to the farthest such one
+//!    ([`star_clearance`]);
 //! 3. `S` meets no boundary face (separating-axis tests): a connected set
 //!    holding a point of `R` and no boundary point lies in `R`.
 //!
@@ -362,6 +366,104 @@ pub(crate) struct CellScratch {
     /// Sub-tetrahedra clipped against the mesh ([`integrate_clipped`]) so
     /// far, for tests.
     pub(crate) floods: usize,
+    /// Clearance decisions so far, for tests.
+    pub(crate) stats: CellStats,
+    /// The star of the cell's vertex seen from it.
+    seen: Vec<Seen>,
+}
+
+/// A finite tetrahedron `t` of the star of the cell's vertex `z` (local
+/// vertex `i`): its edge midpoints (at the other local vertices `j`), face
+/// circumcentres and circumcentre relative to `z`, their squared lengths,
+/// and the density at the midpoints. Computed once per tetrahedron, used by
+/// its six sub-tetrahedra and by the clearance bound.
+#[derive(Clone, Copy, Debug, Default)]
+struct Seen {
+    t: TetId,
+    i: usize,
+    /// [`TetDual::inside`].
+    inside: u8,
+    ym: [DVec3; 4],
+    yf: [DVec3; 4],
+    yc: DVec3,
+    m2: [f64; 4],
+    f2: [f64; 4],
+    c2: f64,
+    rm: [f64; 4],
+}
+
+/// A clearance of `v` (at `z`) good enough for every sub-tetrahedron of its
+/// cell that test 1 of [`cell_moments`] does not settle: no boundary face
+/// of the regions `sel` lies within the returned distance of `z`.
+///
+/// Two bounds, the cheap one first. When every tetrahedron of the star is
+/// in `sel`, the star is a neighbourhood of `z` inside the region, so the
+/// ball reaching the nearest plane of the link faces (the faces opposite
+/// `z`) holds no boundary point: for well-shaped stars that ball already
+/// holds every dual point of the cell. Only when a sub-tetrahedron reaches
+/// past it is the boundary index searched, and then only as far as the
+/// farthest such sub-tetrahedron (at most twice the longest edge at `z`:
+/// slivers have far circumcentres, and their sub-tetrahedra take the slow
+/// path instead of a wide search). Searching nearer than the farthest dual
+/// point (as before) changes which of two computations of the same
+/// integral a sub-tetrahedron takes, not the integral.
+fn star_clearance(
+    mesh: &TetMesh,
+    index: &BoundaryIndex,
+    v: VertId,
+    sel: RegionSel,
+    seen: &[Seen],
+    has_hull: bool,
+    stats: &mut CellStats,
+) -> f64 {
+    let z = mesh.point(v);
+    let (mut star_in, mut link2, mut need2, mut edge2) = (!has_hull, f64::INFINITY, 0.0f64, 0.0f64);
+    for sn in seen {
+        let (t, i) = (sn.t, sn.i);
+        star_in &= sel.holds(mesh.region(t));
+        let [a, b, c] = FACE_VERTS[i].map(|k| mesh.point(mesh.tet(t)[k]));
+        let n = (b - a).cross(c - a);
+        let h = n.dot(z - a);
+        link2 = link2.min(h * h / n.length_squared());
+        let inside = sn.inside;
+        for j in (0..4).filter(|&j| j != i) {
+            edge2 = edge2.max(4.0 * sn.m2[j]);
+            for l in (0..4).filter(|&l| l != i && l != j) {
+                // Test 1 settles sub-tetrahedra inside `t`.
+                if inside & (1 << 4) == 0 || inside & (1 << l) == 0 {
+                    // `max` drops a NaN (a flat tetrahedron, skipped).
+                    need2 = need2.max(sn.m2[j].max(sn.f2[l]).max(sn.c2));
+                }
+            }
+        }
+    }
+    // A NaN (a flat link face) leaves the bound at zero.
+    let lower = if star_in && link2 > 0.0 {
+        link2.sqrt() * (1.0 - 1e-9)
+    } else {
+        0.0
+    };
+    if need2 < lower * lower {
+        stats.star_bound += 1;
+        return lower;
+    }
+    // Just beyond the farthest sub-tetrahedron, so that it passes when no
+    // face is nearer.
+    let reach = (need2.sqrt() * (1.0 + 1e-6)).min(2.0 * edge2.sqrt());
+    if reach.is_nan() || reach <= lower {
+        return lower;
+    }
+    stats.searches += 1;
+    lower.max(index.clearance(z, sel, reach) * (1.0 - 1e-9))
+}
+
+/// How [`cell_moments`] took its decisions, for tests.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct CellStats {
+    /// Cells whose clearance came from the star alone.
+    pub(crate) star_bound: usize,
+    /// Cells whose clearance needed a search of the boundary index.
+    pub(crate) searches: usize,
 }
 
 /// The moments of `v`'s restricted Voronoi cell about `v`, and whether a
@@ -400,6 +502,41 @@ pub(crate) fn cell_moments(
             .enumerate()
             .any(|(i, &w)| w != v && inside != sel.holds(mesh.region(mesh.adj(t, i).tet())))
     });
+    // The star's finite tetrahedra seen from `z`, with their dual points
+    // relative to `z`: shared by the clearance and the sub-tetrahedra.
+    let mut seen = std::mem::take(&mut scratch.seen);
+    seen.clear();
+    let mut has_hull = false;
+    for &t in &scratch.tets {
+        if mesh.is_hull(t) {
+            has_hull = true;
+            continue;
+        }
+        let verts = mesh.tet(t);
+        let Some(i) = mesh.local_index(t, v) else {
+            continue;
+        };
+        let d = &duals.tets[t.idx()];
+        let mut sn = Seen {
+            t,
+            i,
+            inside: d.inside,
+            yc: d.cc - z,
+            ..Seen::default()
+        };
+        sn.c2 = sn.yc.length_squared();
+        for l in 0..4 {
+            sn.yf[l] = d.fcc[l] - z;
+            sn.f2[l] = sn.yf[l].length_squared();
+        }
+        for j in (0..4).filter(|&j| j != i) {
+            let m = 0.5 * (z + mesh.point(verts[j]));
+            sn.ym[j] = m - z;
+            sn.m2[j] = sn.ym[j].length_squared();
+            sn.rm[j] = mid_rho(&mut scratch.mids, verts[j], m, &mut f);
+        }
+        seen.push(sn);
+    }
     // On the domain's outer boundary: its umbrella (`crate::umbrella`).
     let umbrella = match (restrict, sel) {
         (Restriction::Clip, RegionSel::Domain) => index.umbrella(v),
@@ -418,45 +555,17 @@ pub(crate) fn cell_moments(
         }
         u.far
     } else {
-        // Search radius: the farthest dual point, but at most twice the
-        // longest edge at `z` (slivers have far circumcentres; their
-        // sub-tetrahedra take the slow path instead of a wide search).
-        let (mut reach, mut edge): (f64, f64) = (0.0, 0.0);
-        for &t in &scratch.tets {
-            if !mesh.is_hull(t) {
-                let d = &duals.tets[t.idx()];
-                reach = reach.max((d.cc - z).length());
-                for c in d.fcc {
-                    reach = reach.max((c - z).length());
-                }
-                for w in mesh.tet(t) {
-                    edge = edge.max((mesh.point(w) - z).length());
-                }
-            }
-        }
-        let reach = if reach.is_finite() {
-            reach.min(2.0 * edge)
-        } else {
-            2.0 * edge
-        };
-        index.clearance(z, sel, reach) * (1.0 - 1e-9)
+        star_clearance(mesh, index, v, sel, &seen, has_hull, &mut scratch.stats)
     };
     // A NaN (far sliver circumcentres) compares false, as the distance did.
     let clear2 = clear * clear;
-    for &t in &scratch.tets {
-        if mesh.is_hull(t) {
-            continue;
-        }
+    let rz = rho.vert[v.idx()];
+    for sn in &seen {
+        let (t, i) = (sn.t, sn.i);
         let verts = mesh.tet(t);
-        let Some(i) = mesh.local_index(t, v) else {
-            continue;
-        };
         let d = &duals.tets[t.idx()];
         let dr = &rho.tets[t.idx()];
-        // Squared distances from z of the tetrahedron's dual points, for
-        // the clearance test of each sub-tetrahedron.
-        let cc2 = (d.cc - z).length_squared();
-        let fcc2 = d.fcc.map(|c| (c - z).length_squared());
+        let t_in_r = sel.holds(mesh.region(t));
         // With an umbrella: the boundary faces not through `z` near the
         // sub-tetrahedra of `t`, gathered for the first one reaching past
         // `clear` (`None`: not yet; `Some(false)`: too far for the grid).
@@ -465,28 +574,29 @@ pub(crate) fn cell_moments(
             if j == i {
                 continue;
             }
-            let m = 0.5 * (z + mesh.point(verts[j]));
-            let m2 = (m - z).length_squared();
-            let rm = mid_rho(&mut scratch.mids, verts[j], m, &mut f);
             for k in 0..4 {
                 if k == i || k == j {
                     continue;
                 }
                 let l = 6 - i - j - k;
-                let s = [z, m, d.fcc[l], d.cc];
-                let r = [rho.vert[v.idx()], rm, dr.fcc[l], dr.cc];
-                let vol6 = (s[1] - s[0]).cross(s[2] - s[0]).dot(s[3] - s[0]);
+                let y = [sn.ym[j], sn.yf[l], sn.yc];
+                let vol6 = y[0].cross(y[1]).dot(y[2]);
                 if vol6 == 0.0 || !vol6.is_finite() {
                     continue;
                 }
                 let sign = parity([i, j, k, l]) * vol6.signum();
-                let near2 = m2.max(fcc2[l]).max(cc2);
+                let r = [rz, sn.rm[j], dr.fcc[l], dr.cc];
+                // The whole sub-tetrahedron, from the vectors at hand.
+                let whole = |acc: &mut Moments| {
+                    f.add_at_z(y, [sn.m2[j], sn.f2[l], sn.c2], r, sign * (vol6 / 6.0).abs(), acc)
+                };
                 let in_t = d.inside & (1 << 4) != 0 && d.inside & (1 << l) != 0;
-                let t_in_r = sel.holds(mesh.region(t));
                 if in_t && t_in_r {
-                    f.add_linear(s, r, sign, &mut acc);
+                    whole(&mut acc);
                     continue;
                 }
+                let s = [z, 0.5 * (z + mesh.point(verts[j])), d.fcc[l], d.cc];
+                let near2 = sn.m2[j].max(sn.f2[l]).max(sn.c2);
                 if in_t && restrict != Restriction::Unrestricted {
                     // `s` lies in a tetrahedron outside the region.
                     continue;
@@ -502,7 +612,7 @@ pub(crate) fn cell_moments(
                             &mut acc,
                             &mut scratch.cone,
                         ),
-                        None => f.add_linear(s, r, sign, &mut acc),
+                        None => whole(&mut acc),
                     }
                     continue;
                 }
@@ -537,7 +647,7 @@ pub(crate) fn cell_moments(
                 };
                 match crossing {
                     Crossing::None => {
-                        f.add_linear(s, r, sign, &mut acc);
+                        whole(&mut acc);
                         continue;
                     }
                     Crossing::Plane(p, _) => {
@@ -621,6 +731,7 @@ pub(crate) fn cell_moments(
             }
         }
     }
+    scratch.seen = seen;
     (acc, overflow)
 }
 

@@ -102,6 +102,27 @@ impl Integrand<'_> {
         acc.volume += w;
     }
 
+    /// [`Integrand::add_linear`] for a tetrahedron with a vertex at the
+    /// generator `z`, the others at `z + y[k]` (`yy[k] = |y[k]|^2`), with
+    /// the densities `r` (at `z` first) and the signed volume `w` (the
+    /// sign times `|vol|`). The Figure 2 sub-tetrahedra all start at `z`, and
+    /// the cell loop has their edge vectors and squared lengths at hand:
+    /// measured from `z` the moment terms of the vertex at `z` vanish, and
+    /// `∫ rho x = ∫ rho (x - z) + z ∫ rho`.
+    #[inline]
+    pub fn add_at_z(&self, y: [DVec3; 3], yy: [f64; 3], r: [f64; 4], w: f64, acc: &mut Moments) {
+        let rs = r[0] + r[1] + r[2] + r[3];
+        let ys = y[0] + y[1] + y[2];
+        let ry = r[1] * y[0] + r[2] * y[1] + r[3] * y[2];
+        let mass = w * rs * 0.25;
+        acc.mass += mass;
+        acc.first += (w / 20.0) * (rs * ys + ry) + mass * self.z;
+        let yys = yy[0] + yy[1] + yy[2];
+        let ryy = r[1] * yy[0] + r[2] * yy[1] + r[3] * yy[2];
+        acc.energy += (w / 120.0) * (rs * ys.length_squared() + 2.0 * ry.dot(ys) + rs * yys + 2.0 * ryy);
+        acc.volume += w;
+    }
+
     /// Add `sign` times the integrals over the tetrahedron `p` by Keast's
     /// 4-point rule with `H` evaluated at the quadrature points (the
     /// reference for [`Integrand::add_linear`]).
@@ -181,6 +202,35 @@ mod tests {
             "{}",
             m.energy
         );
+    }
+
+    /// The sub-tetrahedron form equals the general one, on random
+    /// tetrahedra with a vertex at a random generator and random densities.
+    #[test]
+    fn add_at_z_agrees_with_add_linear() {
+        let sizing = SizingField::Constant(1.0);
+        let pts = cvdt_test_support::random_points(400, 11, DVec3::splat(-1.0), DVec3::ONE);
+        let dens = cvdt_test_support::random_points(400, 12, DVec3::splat(0.5), DVec3::splat(2.0));
+        for (c, d) in pts.chunks_exact(4).zip(dens.chunks_exact(2)) {
+            let f = Integrand {
+                sizing: &sizing,
+                exponent: 5.0,
+                z: c[0],
+                hint: TetId::NONE,
+            };
+            let r = [d[0].x, d[0].y, d[0].z, d[1].x];
+            let sign = if d[1].y > 1.25 { 1.0 } else { -1.0 };
+            let (mut a, mut b) = (Moments::default(), Moments::default());
+            f.add_linear([c[0], c[1], c[2], c[3]], r, sign, &mut a);
+            let y = [c[1] - c[0], c[2] - c[0], c[3] - c[0]];
+            let vol = (y[0].cross(y[1]).dot(y[2]) / 6.0).abs();
+            f.add_at_z(y, y.map(|q| q.length_squared()), r, sign * vol, &mut b);
+            let scale = a.mass.abs().max(1e-3);
+            assert!((a.mass - b.mass).abs() <= 1e-13 * scale);
+            assert!((a.first - b.first).length() <= 1e-13 * scale);
+            assert!((a.energy - b.energy).abs() <= 1e-13 * scale);
+            assert_eq!(a.volume, b.volume);
+        }
     }
 
     /// With a constant density both rules are exact: they agree on random

@@ -437,18 +437,24 @@ mod tests {
 
     /// The recovered boundary mesh of `surface` plus `interior` random
     /// points inside the domain, and the number of boundary vertices.
-    fn mesh_of((points, tris): TriSurface, interior: usize) -> (TetMesh, usize) {
+    fn mesh_of(surface: TriSurface, interior: usize) -> (TetMesh, usize) {
+        let (lo, hi) = surface.0.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(a, b), &p| (a.min(p), b.max(p)),
+        );
+        mesh_with(surface, random_points(interior, 3, lo, hi))
+    }
+
+    /// The recovered boundary mesh of `surface` plus the points of
+    /// `interior` inside the domain, and the number of boundary vertices.
+    fn mesh_with((points, tris): TriSurface, interior: Vec<DVec3>) -> (TetMesh, usize) {
         let refs = vec![1; tris.len()];
         let surface = validate_surface(&points, &tris, &refs, &SurfaceOptions::default()).unwrap();
         let mut rec = recover(&surface, &RecoveryOptions::default()).unwrap();
         classify_regions(&mut rec, &surface);
         let nb = rec.delaunay.mesh().num_points();
         let mut d = rec.delaunay;
-        let (lo, hi) = points.iter().fold(
-            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-            |(a, b), &p| (a.min(p), b.max(p)),
-        );
-        for p in random_points(interior, 3, lo, hi) {
+        for p in interior {
             if matches!(locate(d.mesh(), p, TetId::NONE), Location::Inside(t) if d.mesh().region(t) != EXTERIOR)
             {
                 // A point the constrained insertion refuses is left out.
@@ -532,6 +538,91 @@ mod tests {
             );
         }
         (shapes, left_out)
+    }
+
+    /// Every interior vertex's cell restricted to its region equals the
+    /// brute-force clipped cell, to 1e-9, in a spherical shell: cells whose
+    /// clearance comes from the star alone ([`crate::cell`]) and cells that
+    /// search the boundary index are both checked (cells left to the flood
+    /// fill, or with far dual points, as in `check`, are left out).
+    #[test]
+    fn interior_cells_equal_the_clipped_cells() {
+        let shell = merge(
+            icosphere(DVec3::ZERO, 1.0, 2, true),
+            reversed(icosphere(DVec3::ZERO, 0.6, 2, true)),
+        );
+        // Random points (slivers: stars too thin for the bound) and a
+        // body-centred cubic lattice (well-shaped stars), jittered.
+        let h = 0.08;
+        let jitter = random_points(2000, 8, DVec3::splat(-1e-3 * h), DVec3::splat(1e-3 * h));
+        let mut points: Vec<DVec3> = (-13..=13)
+            .flat_map(|i| (-13..=13).flat_map(move |j| (-13..=13).map(move |k| [i, j, k])))
+            .flat_map(|[i, j, k]| {
+                let c = DVec3::new(i as f64, j as f64, k as f64) * h;
+                [c, c + DVec3::splat(0.5 * h)]
+            })
+            .filter(|p| (0.7..0.9).contains(&p.length()) && p.x > 0.5)
+            .zip(jitter.iter().cycle())
+            .map(|(p, d)| p + *d)
+            .collect();
+        points.extend(random_points(60, 3, DVec3::splat(-1.0), DVec3::ONE));
+        let (mesh, nb) = mesh_with(shell, points);
+        let duals = tet_duals(&mesh);
+        let index = BoundaryIndex::new(&mesh);
+        let sizing = SizingField::Analytic(cvdt_sizing::Field::Linear {
+            at: [0.0; 3],
+            value: 0.3,
+            gradient: [0.05, 0.02, -0.03],
+        });
+        let mut scratch = CellScratch::default();
+        let (mut star, mut checked) = (Vec::new(), 0);
+        let mut by_path = [0; 2];
+        // Every fourth vertex: the brute force is slow.
+        for v in (nb as u32..mesh.num_points() as u32).step_by(4).map(VertId) {
+            mesh.tets_around_vertex(v, &mut star);
+            let Some(&t) = star.iter().find(|&&t| !mesh.is_hull(t)) else {
+                continue;
+            };
+            let sel = RegionSel::One(mesh.region(t));
+            let z = mesh.point(v);
+            let far = star.iter().filter(|&&t| !mesh.is_hull(t)).any(|&t| {
+                let p = mesh.tet(t).map(|w| mesh.point(w));
+                (tet_circumcentre(p[0], p[1], p[2], p[3]) - z).length() > 100.0
+            });
+            let (floods, before) = (scratch.floods, scratch.stats);
+            let (fast, overflow) = cell_moments(
+                &mesh,
+                &duals,
+                &index,
+                v,
+                sel,
+                Restriction::Clip,
+                &sizing,
+                5.0,
+                &mut scratch,
+            );
+            assert!(!overflow);
+            if far || scratch.floods > floods {
+                continue;
+            }
+            let slow = brute_force_cell_moments(&mesh, &duals, v, sel, &sizing, 5.0);
+            let (m, e) = (slow.mass.abs().max(1e-3), slow.energy.abs().max(1e-6));
+            let close = |a: f64, b: f64, unit: f64| (a - b).abs() <= 1e-9 * unit;
+            assert!(
+                close(fast.volume, slow.volume, slow.volume.abs().max(1e-3))
+                    && close(fast.mass, slow.mass, m)
+                    && close(fast.energy, slow.energy, e)
+                    && (fast.first - slow.first).length() <= 1e-9 * m * (1.0 + z.length()),
+                "vertex {v:?}: {fast:?} vs {slow:?}"
+            );
+            by_path[0] += scratch.stats.star_bound - before.star_bound;
+            by_path[1] += scratch.stats.searches - before.searches;
+            checked += 1;
+        }
+        assert!(
+            checked > 100 && by_path[0] > 20 && by_path[1] > 20,
+            "{checked} {by_path:?}"
+        );
     }
 
     /// A torus: convex outside, saddles inside, exterior tetrahedra in its

@@ -494,31 +494,53 @@ impl BoundaryIndex {
             return Crossing::Complex;
         }
         let mut out = Crossing::None;
-        self.for_near(lo, hi, sel, |k| {
-            if out == Crossing::Complex {
-                return;
-            }
-            if matches!(out, Crossing::Plane(_, id) if id == self.plane[k]) {
-                // Same plane as a face already met: cannot change the answer.
-                return;
-            }
-            let t = &self.tris[k];
-            let tlo = t[0].min(t[1]).min(t[2]);
-            let thi = t[0].max(t[1]).max(t[2]);
-            if tlo.cmpgt(hi).any() || thi.cmplt(lo).any() || !tet_meets_triangle(s, t) {
-                return;
-            }
-            // A plane is reported by its first triangle, whatever the order
-            // of the search (so the grid's cell size cannot change results).
-            out = match out {
-                Crossing::None => {
-                    let id = self.plane[k];
-                    Crossing::Plane(self.tris[self.plane_rep[id as usize] as usize], id)
-                }
-                _ => Crossing::Complex,
-            };
-        });
+        self.for_near(lo, hi, sel, |k| self.cross(s, lo, hi, k, &mut out));
         out
+    }
+
+    /// [`BoundaryIndex::crossing`] among the faces `faces`, gathered by
+    /// [`BoundaryIndex::faces_in_box`] (without `skip`) for a box holding
+    /// `s`: the same faces meet `s`, so the answer is the same, but the
+    /// grid is searched once for the six sub-tetrahedra of a cell in one
+    /// tetrahedron instead of once for each.
+    pub(crate) fn crossing_among(&self, s: &[DVec3; 4], faces: &[u32]) -> Crossing {
+        let lo = s[0].min(s[1]).min(s[2]).min(s[3]);
+        let hi = s[0].max(s[1]).max(s[2]).max(s[3]);
+        if !(lo.is_finite() && hi.is_finite()) || (hi - lo).max_element() * self.inv_cell > 16.0 {
+            return Crossing::Complex;
+        }
+        let mut out = Crossing::None;
+        for &k in faces {
+            self.cross(s, lo, hi, k as usize, &mut out);
+        }
+        out
+    }
+
+    /// One face `k` in [`BoundaryIndex::crossing`] of `s` (box `lo..hi`):
+    /// `out` updated when the face meets `s`.
+    #[inline]
+    fn cross(&self, s: &[DVec3; 4], lo: DVec3, hi: DVec3, k: usize, out: &mut Crossing) {
+        if *out == Crossing::Complex {
+            return;
+        }
+        if matches!(*out, Crossing::Plane(_, id) if id == self.plane[k]) {
+            // Same plane as a face already met: cannot change the answer.
+            return;
+        }
+        let t = &self.tris[k];
+        let (tlo, thi) = self.boxes[k];
+        if tlo.cmpgt(hi).any() || thi.cmplt(lo).any() || !tet_meets_triangle(s, t) {
+            return;
+        }
+        // A plane is reported by its first triangle, whatever the order
+        // of the search (so the grid's cell size cannot change results).
+        *out = match *out {
+            Crossing::None => {
+                let id = self.plane[k];
+                Crossing::Plane(self.tris[self.plane_rep[id as usize] as usize], id)
+            }
+            _ => Crossing::Complex,
+        };
     }
 
     /// Whether a face separating a region `sel` holds from one it does not,
@@ -565,7 +587,7 @@ impl BoundaryIndex {
         &self,
         pts: &[DVec3],
         sel: RegionSel,
-        skip: VertId,
+        skip: Option<VertId>,
         out: &mut Vec<u32>,
     ) -> bool {
         out.clear();
@@ -576,7 +598,8 @@ impl BoundaryIndex {
         }
         self.for_near(lo, hi, sel, |k| {
             let (tlo, thi) = self.boxes[k];
-            if tlo.cmple(hi).all() && thi.cmpge(lo).all() && !self.verts[k].contains(&skip) {
+            if tlo.cmple(hi).all() && thi.cmpge(lo).all() && !skip.is_some_and(|v| self.verts[k].contains(&v))
+            {
                 out.push(k as u32);
             }
         });
@@ -842,6 +865,36 @@ mod tests {
             assert_eq!(index.clearance(z, sel, reach), brute, "at {z} with reach {reach}");
         }
         assert!(skipped > 50 && rings > 50, "{skipped} {rings}");
+    }
+
+    /// Crossing among the faces gathered for a box holding a tetrahedron is
+    /// crossing by the grid: random small tetrahedra around a flat box's
+    /// faces, edges and corners, gathered for a box twice their size.
+    #[test]
+    fn crossing_among_gathered_faces_is_crossing() {
+        let sel = RegionSel::One(1);
+        let index = box_index(DVec3::new(1.0, 0.7, 0.1));
+        let pts = cvdt_test_support::random_points(4000, 5, DVec3::splat(-0.1), DVec3::new(1.1, 0.8, 0.2));
+        let mut faces = Vec::new();
+        let mut kinds = [0; 3];
+        for c in pts.chunks_exact(5) {
+            let s = [
+                c[0],
+                c[0] + 0.1 * (c[1] - c[0]),
+                c[0] + 0.1 * (c[2] - c[0]),
+                c[0] + 0.1 * (c[3] - c[0]),
+            ];
+            let around = [c[0] - 0.2 * (c[4] - c[0]), s[0], s[1], s[2], s[3]];
+            assert!(index.faces_in_box(&around, sel, None, &mut faces));
+            let (a, b) = (index.crossing_among(&s, &faces), index.crossing(&s, sel));
+            assert_eq!(a, b, "{s:?}");
+            kinds[match b {
+                Crossing::None => 0,
+                Crossing::Plane(..) => 1,
+                Crossing::Complex => 2,
+            }] += 1;
+        }
+        assert!(kinds.iter().all(|&k| k > 10), "{kinds:?}");
     }
 
     #[test]

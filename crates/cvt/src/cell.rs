@@ -360,6 +360,9 @@ pub(crate) struct CellScratch {
     cones: Vec<[DVec3; 3]>,
     /// Boundary faces near one tetrahedron's dual points.
     faces: Vec<u32>,
+    /// Boundary faces near one tetrahedron's dual points, through `z` or
+    /// not, for [`BoundaryIndex::crossing_among`].
+    cross: Vec<u32>,
     /// The density at the midpoint of each edge of the cell's vertex
     /// computed so far, by the other end.
     mids: Vec<(VertId, f64)>,
@@ -570,6 +573,8 @@ pub(crate) fn cell_moments(
         // sub-tetrahedra of `t`, gathered for the first one reaching past
         // `clear` (`None`: not yet; `Some(false)`: too far for the grid).
         let mut near_faces: Option<bool> = None;
+        // Likewise every boundary face near them, for the crossing tests.
+        let mut cross_faces: Option<bool> = None;
         for j in 0..4 {
             if j == i {
                 continue;
@@ -625,7 +630,7 @@ pub(crate) fn cell_moments(
                             pts[4 + q] = d.fcc[w];
                         }
                         pts[7] = d.cc;
-                        index.faces_in_box(&pts, sel, v, &mut scratch.faces)
+                        index.faces_in_box(&pts, sel, Some(v), &mut scratch.faces)
                     });
                     if gathered && !index.faces_meet_interior(&s, &scratch.faces) {
                         integrate_in_cone(
@@ -643,7 +648,22 @@ pub(crate) fn cell_moments(
                 let crossing = if restrict == Restriction::Unrestricted {
                     Crossing::None
                 } else {
-                    index.crossing(&s, sel)
+                    // The faces near all sub-tetrahedra of `t`, gathered for
+                    // the first one that needs them.
+                    let gathered = *cross_faces.get_or_insert_with(|| {
+                        let mut pts = [z; 8];
+                        for (q, w) in (0..4).filter(|&q| q != i).enumerate() {
+                            pts[1 + q] = 0.5 * (z + mesh.point(verts[w]));
+                            pts[4 + q] = d.fcc[w];
+                        }
+                        pts[7] = d.cc;
+                        index.faces_in_box(&pts, sel, None, &mut scratch.cross)
+                    });
+                    if gathered {
+                        index.crossing_among(&s, &scratch.cross)
+                    } else {
+                        index.crossing(&s, sel)
+                    }
                 };
                 match crossing {
                     Crossing::None => {

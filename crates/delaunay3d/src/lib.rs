@@ -13,6 +13,12 @@
 //! in the mesh, so recovered surface triangles survive interior insertion
 //! (the mesh is then constrained Delaunay: locally Delaunay across every
 //! unconstrained face).
+//!
+//! Vertex removal ([`remove_vertex`], [`Delaunay::remove`]): the star of a
+//! vertex replaced by the Delaunay tetrahedralization of its link, under the
+//! same perturbation; with [`Delaunay::reinsert`] a vertex moves keeping its
+//! id (Lloyd's relocation moves the few vertices whose move would invert a
+//! tetrahedron this way).
 
 mod insert;
 mod remove;

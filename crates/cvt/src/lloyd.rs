@@ -1257,3 +1257,263 @@ fn rebuild(
     origin.truncate(mesh.num_points());
     Ok((mesh, rejected, non_delaunay, origin))
 }
+
+#[cfg(test)]
+mod relocate_tests {
+    //! [`relocate`] on constrained Delaunay meshes that are not Delaunay
+    //! (random constrained faces, two regions, a lattice for cospherical
+    //! ties), with large random moves (some invert tetrahedra, so vertices
+    //! are removed and inserted again): when it returns a mesh without
+    //! non-Delaunay faces, that mesh is valid, constrained Delaunay, keeps
+    //! the constrained faces and region volumes, has every vertex at its
+    //! target, and equals an independent construction (every moved vertex
+    //! removed, then inserted again at its target in id order).
+    use super::relocate;
+    use cvdt_delaunay3d::{remove_vertex, Delaunay, Inserted};
+    use cvdt_test_support::{random_points, SplitMix64};
+    use cvdt_tetmesh::{CheckOptions, TetId, TetMesh, VertId, VertKind};
+    use glam::DVec3;
+
+    fn constrained_faces(mesh: &TetMesh) -> Vec<[VertId; 3]> {
+        let mut out = Vec::new();
+        for t in mesh.live_tets() {
+            for i in 0..4 {
+                if mesh.is_constrained(t, i) {
+                    let mut f = mesh.face_verts(t, i);
+                    f.sort_unstable();
+                    out.push(f);
+                }
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    fn region_volumes(mesh: &TetMesh) -> [f64; 3] {
+        let mut v = [0.0; 3];
+        for t in mesh.finite_tets() {
+            v[(mesh.region(t) as usize).min(2)] += mesh.volume(t);
+        }
+        v
+    }
+
+    fn sorted_tets(mesh: &TetMesh) -> Vec<([VertId; 4], u32)> {
+        let mut v: Vec<([VertId; 4], u32)> = mesh
+            .live_tets()
+            .map(|t| {
+                let mut s = mesh.tet(t);
+                s.sort_unstable();
+                (s, mesh.region(t))
+            })
+            .collect();
+        v.sort_unstable();
+        v
+    }
+
+    fn cdt_mesh(seed: u64, rate: f64) -> TetMesh {
+        cdt_mesh_of(seed, rate, true)
+    }
+
+    fn cdt_mesh_of(seed: u64, rate: f64, lattice: bool) -> TetMesh {
+        let mut pts = Vec::new();
+        for i in (0..5).filter(|_| lattice) {
+            for j in 0..5 {
+                for k in 0..5 {
+                    pts.push(DVec3::new(i as f64, j as f64, k as f64) / 4.0);
+                }
+            }
+        }
+        pts.extend(random_points(60, seed, DVec3::splat(0.01), DVec3::splat(0.99)));
+        let (mut mesh, _) = Delaunay::from_points(&pts).unwrap();
+        let finite: Vec<TetId> = mesh.finite_tets().collect();
+        for &t in &finite {
+            let c = mesh.tet(t).iter().map(|&w| mesh.point(w)).sum::<DVec3>() / 4.0;
+            mesh.set_region(t, if c.x < 0.5 { 1 } else { 2 });
+        }
+        let mut rng = SplitMix64::new(seed ^ 0xABCD);
+        for &t in &finite {
+            for i in 0..4 {
+                let n = mesh.adj(t, i).tet();
+                if mesh.is_hull(n) {
+                    // The domain boundary is constrained, as in Lloyd.
+                    mesh.set_constrained(t, i, true);
+                    continue;
+                }
+                if mesh.region(n) != mesh.region(t) || rng.range(0.0, 1.0) < rate {
+                    mesh.set_constrained(t, i, true);
+                }
+            }
+        }
+        let mut d = Delaunay::from_mesh(mesh);
+        for p in random_points(300, seed + 1000, DVec3::splat(0.01), DVec3::splat(0.99)) {
+            let _ = d.insert(p, VertKind::Interior, TetId::NONE);
+        }
+        assert_eq!(d.non_delaunay_stars(), 0);
+        let mesh = d.into_mesh();
+        mesh.check(CheckOptions::delaunay()).unwrap();
+        mesh
+    }
+
+    /// Vertices in no constrained face (so in no hull tetrahedron either).
+    fn free_vertices(mesh: &TetMesh) -> Vec<VertId> {
+        let mut on = vec![false; mesh.num_points()];
+        for t in mesh.live_tets() {
+            for i in 0..4 {
+                // Lloyd's free vertices are inside a region.
+                if mesh.is_constrained(t, i) || mesh.is_hull(t) || mesh.region(t) == cvdt_tetmesh::EXTERIOR {
+                    for w in mesh.face_verts(t, i) {
+                        if !w.is_infinite() {
+                            on[w.idx()] = true;
+                        }
+                    }
+                }
+            }
+        }
+        (0..mesh.num_points() as u32)
+            .map(VertId)
+            .filter(|v| !on[v.idx()] && mesh.vert_tet(*v) != TetId::NONE)
+            .collect()
+    }
+
+    /// Every moved vertex removed, then inserted at its target in id order.
+    fn reference(mesh: &TetMesh, verts: &[VertId], points: &[DVec3]) -> Option<TetMesh> {
+        let mut m = mesh.clone();
+        for &v in verts {
+            remove_vertex(&mut m, v).ok()?;
+        }
+        let mut d = Delaunay::from_mesh(m);
+        let mut order: Vec<(VertId, DVec3)> = verts.iter().copied().zip(points.iter().copied()).collect();
+        order.sort_by_key(|x| x.0);
+        for (v, p) in order {
+            d.mesh_mut().set_point(v, p);
+            match d.reinsert(v, TetId::NONE) {
+                Ok(Inserted::New(_)) => {}
+                _ => return None,
+            }
+        }
+        (d.non_delaunay_stars() == 0).then(|| d.into_mesh())
+    }
+
+    fn run(seed: u64, rate: f64, step: f64, fraction: f64) -> [usize; 4] {
+        let mesh = cdt_mesh(seed, rate);
+        let faces = constrained_faces(&mesh);
+        let vols = region_volumes(&mesh);
+        let mut rng = SplitMix64::new(seed);
+        let (mut verts, mut points) = (Vec::new(), Vec::new());
+        for v in free_vertices(&mesh) {
+            verts.push(v);
+            if rng.range(0.0, 1.0) < fraction {
+                let d = DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)) * step;
+                points.push((mesh.point(v) + d).clamp(DVec3::splat(0.01), DVec3::splat(0.99)));
+            } else {
+                points.push(mesh.point(v));
+            }
+        }
+        let mut out = [0usize; 4];
+        let Some((m, left, _flips, reinserted)) = relocate(&mesh, &verts, &points, false) else {
+            out[1] = 1;
+            return out;
+        };
+        out[0] = 1;
+        out[2] = reinserted;
+        assert_eq!(left, 0, "seed {seed}: non-Delaunay faces without accept_non_delaunay");
+        m.check(CheckOptions::delaunay())
+            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        for (&v, &p) in verts.iter().zip(&points) {
+            assert_eq!(m.point(v), p);
+            let t = m.vert_tet(v);
+            assert!(t != TetId::NONE && m.is_live(t) && m.tet(t).contains(&v), "seed {seed}: vert_tet of {}", v.0);
+        }
+        assert_eq!(constrained_faces(&m), faces, "seed {seed}");
+        let now = region_volumes(&m);
+        for r in 0..3 {
+            assert!((now[r] - vols[r]).abs() <= 1e-9, "seed {seed}: {now:?} vs {vols:?}");
+        }
+        if let Some(r) = reference(&mesh, &verts, &points) {
+            out[3] = 1;
+            assert_eq!(sorted_tets(&m), sorted_tets(&r), "seed {seed}: differs from the reference");
+        }
+        out
+    }
+
+    /// Unconstrained faces between finite tetrahedra that are not locally
+    /// Delaunay.
+    fn non_delaunay_faces(m: &TetMesh) -> usize {
+        let mut k = 0;
+        for t in m.finite_tets() {
+            for i in 0..4 {
+                let n = m.adj(t, i);
+                let exterior = m.region(t) == cvdt_tetmesh::EXTERIOR || m.region(n.tet()) == cvdt_tetmesh::EXTERIOR;
+                if m.is_constrained(t, i) || m.is_hull(n.tet()) || exterior {
+                    continue;
+                }
+                if m.conflict(t, m.tet(n.tet())[n.local()]) == cvdt_predicates::Sign::Positive {
+                    k += 1;
+                }
+            }
+        }
+        k / 2
+    }
+
+    /// With `accept_non_delaunay`, the mesh is valid, keeps its constrained
+    /// faces, and is reported non-Delaunay whenever it is.
+    #[test]
+    fn accepted_non_delaunay_relocations_are_valid_and_reported() {
+        let (mut some, mut reported, mut unreported) = (0, 0, 0);
+        for seed in 1..=80u64 {
+            for (rate, step, fraction) in [(0.05, 0.01, 1.0), (0.1, 0.02, 0.5), (0.2, 0.04, 0.3), (0.1, 0.005, 1.0)] {
+                let mesh = cdt_mesh_of(seed, rate, seed % 2 == 0);
+                let faces = constrained_faces(&mesh);
+                let mut rng = SplitMix64::new(seed);
+                let (mut verts, mut points) = (Vec::new(), Vec::new());
+                for v in free_vertices(&mesh) {
+                    verts.push(v);
+                    let d = DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)) * step;
+                    let moved = rng.range(0.0, 1.0) < fraction;
+                    points.push(if moved {
+                        (mesh.point(v) + d).clamp(DVec3::splat(0.01), DVec3::splat(0.99))
+                    } else {
+                        mesh.point(v)
+                    });
+                }
+                let Some((m, left, _, _)) = relocate(&mesh, &verts, &points, true) else {
+                    continue;
+                };
+                some += 1;
+                m.check(CheckOptions::closed())
+                    .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+                assert_eq!(constrained_faces(&m), faces, "seed {seed}");
+                for (&v, &p) in verts.iter().zip(&points) {
+                    assert_eq!(m.point(v), p);
+                }
+                let bad = non_delaunay_faces(&m);
+                if left > 0 {
+                    reported += 1;
+                }
+                if bad > 0 && left == 0 {
+                    unreported += 1;
+                    eprintln!("seed {seed} ({rate}, {step}, {fraction}): {bad} non-Delaunay faces, none reported");
+                }
+            }
+        }
+        eprintln!("relocated {some}, reported {reported}, unreported {unreported}");
+        assert!(some > 10);
+        assert_eq!(unreported, 0);
+    }
+
+    #[test]
+    fn relocation_of_a_constrained_mesh_is_its_constrained_delaunay_mesh() {
+        let mut total = [0usize; 4];
+        for seed in 1..=60u64 {
+            for (rate, step, fraction) in [(0.0, 0.01, 1.0), (0.01, 0.02, 0.5), (0.02, 0.04, 0.2), (0.0, 0.005, 1.0), (0.01, 0.08, 0.05)] {
+                let c = run(seed, rate, step, fraction);
+                for k in 0..4 {
+                    total[k] += c[k];
+                }
+            }
+        }
+        eprintln!("relocated / refused / reinserted / compared: {total:?}");
+        assert!(total[0] > 20 && total[2] > 0);
+    }
+}

@@ -612,3 +612,138 @@ fn relocation_gives_the_iterates_of_the_rebuild() {
     }
     assert_eq!(on.mesh.finite_tets().count(), off.mesh.finite_tets().count());
 }
+
+/// Review of the relocation: with L-BFGS (trial steps, undone steps, the
+/// generator numbering carried by `origin`) relocation and rebuild still
+/// give the same iterates, and the relocated run is bit-identical for one
+/// and two threads.
+#[test]
+fn relocation_gives_the_iterates_of_the_rebuild_with_lbfgs() {
+    for (n, interior, seed, h, memory, iters) in [(3, 200, 11, 0.15, 5, 60), (4, 400, 7, 0.12, 8, 72)] {
+        let (boundary, initial) = cube_case(n, interior, seed);
+        let sizing = SizingField::Constant(h);
+        let with = |relocate: bool| LloydConfig {
+            relocate,
+            lbfgs_memory: memory,
+            tol: 0.0,
+            max_iters: iters,
+            ..LloydConfig::default()
+        };
+        let on = run(&boundary, &initial, &sizing, &with(true));
+        let off = run(&boundary, &initial, &sizing, &with(false));
+        let relocated = on.records.iter().filter(|r| r.relocated).count();
+        let steps = on.records.iter().filter(|r| r.lbfgs_step).count();
+        let undone = on.records.iter().filter(|r| r.lbfgs_rejected).count();
+        eprintln!(
+            "relocated {relocated} of {iters}, reinserted {}, L-BFGS steps {steps}, undone {undone}",
+            on.records.iter().map(|r| r.reinserted).sum::<usize>()
+        );
+        assert!(relocated > iters / 2 && steps > 0);
+        for (a, b) in on.records.iter().zip(&off.records) {
+            assert_eq!(
+                (a.lbfgs_step, a.lbfgs_rejected),
+                (b.lbfgs_step, b.lbfgs_rejected),
+                "iteration {}",
+                a.iteration
+            );
+            assert!(
+                (a.energy - b.energy).abs() <= 1e-9 * b.energy,
+                "iteration {}: F {} vs {}",
+                a.iteration,
+                a.energy,
+                b.energy
+            );
+        }
+        check_final(&boundary, &initial, &on);
+        let again = on_threads(2, || run(&boundary, &initial, &sizing, &with(true)));
+        assert_eq!(point_bits(&on), point_bits(&again));
+    }
+}
+
+/// Review of the relocation: two regions (interface constrained), with and
+/// without relocation, the same iterates; volumes and interface kept.
+#[test]
+fn relocation_with_two_regions_gives_the_iterates_of_the_rebuild() {
+    let mut points = Vec::new();
+    for i in 0..3 {
+        for j in 0..3 {
+            for k in 0..3 {
+                points.push(DVec3::new(i as f64, j as f64, k as f64) * 0.5);
+            }
+        }
+    }
+    let (mut boundary, _) = Delaunay::from_points(&points).unwrap();
+    let tets: Vec<TetId> = boundary.live_tets().collect();
+    let centroid_x = |m: &TetMesh, t: TetId| m.tet(t).iter().map(|&v| m.point(v).x).sum::<f64>() / 4.0;
+    for &t in &tets {
+        let r = if boundary.is_hull(t) {
+            EXTERIOR
+        } else if centroid_x(&boundary, t) < 0.5 {
+            1
+        } else {
+            2
+        };
+        boundary.set_region(t, r);
+    }
+    for &t in &tets {
+        for i in 0..4 {
+            let n = boundary.adj(t, i).tet();
+            if boundary.region(t) != boundary.region(n) {
+                boundary.set_constrained(t, i, true);
+            }
+        }
+    }
+    for v in 0..boundary.num_points() {
+        boundary.set_vert_kind(VertId(v as u32), VertKind::Fixed);
+    }
+    let mut d = Delaunay::from_mesh(boundary.clone());
+    for p in random_points(300, 29, DVec3::splat(0.02), DVec3::splat(0.98)) {
+        if (p.x - 0.5).abs() > 0.01 {
+            assert!(matches!(
+                d.insert(p, VertKind::Interior, TetId::NONE),
+                Ok(Inserted::New(_))
+            ));
+        }
+    }
+    let initial = d.into_mesh();
+    let sizing = SizingField::Constant(0.13);
+    // F here is negative: the Fixed vertices on the interface x = 0.5 get
+    // negative cell masses (pre-existing, cell.rs); only equality matters.
+    for memory in [0, 5] {
+        let with = |relocate: bool| LloydConfig {
+            relocate,
+            lbfgs_memory: memory,
+            ..cfg(Restriction::Clip, 30)
+        };
+        let on = run(&boundary, &initial, &sizing, &with(true));
+        let off = run(&boundary, &initial, &sizing, &with(false));
+        let relocated = on.records.iter().filter(|r| r.relocated).count();
+        eprintln!(
+            "memory {memory}: relocated {relocated}, reinserted {}",
+            on.records.iter().map(|r| r.reinserted).sum::<usize>()
+        );
+        assert!(relocated > 10);
+        for (a, b) in on.records.iter().zip(&off.records) {
+            assert!(
+                (a.energy - b.energy).abs() <= 1e-9 * b.energy.abs(),
+                "memory {memory}, iteration {}: F {} vs {}",
+                a.iteration,
+                a.energy,
+                b.energy
+            );
+        }
+        on.mesh.check(CheckOptions::delaunay()).unwrap();
+        for r in [1, 2] {
+            let vol: f64 = on
+                .mesh
+                .domain_tets()
+                .filter(|&t| on.mesh.region(t) == r)
+                .map(|t| on.mesh.volume(t))
+                .sum();
+            assert!((vol - 0.5).abs() < 1e-12, "region {r}: {vol}");
+        }
+        for t in on.mesh.domain_tets() {
+            assert_eq!(on.mesh.region(t) == 1, centroid_x(&on.mesh, t) < 0.5);
+        }
+    }
+}

@@ -185,9 +185,12 @@ pub struct LloydConfig {
     /// Update the mesh by relocation when no generator is dropped and the
     /// boundary does not move: move the vertices in place and restore the
     /// constrained Delaunay property by flips
-    /// ([`cvdt_flips::restore_delaunay`]), falling back to the rebuild by
-    /// reinsertion when a tetrahedron would invert or a face cannot be
-    /// flipped ([`IterationRecord::relocated`]). Both give a constrained
+    /// ([`cvdt_flips::restore_delaunay`]); a vertex whose move would
+    /// invert a tetrahedron is removed first and inserted again at its
+    /// target ([`IterationRecord::reinserted`]). Falls back to the rebuild
+    /// by reinsertion when a removal or reinsertion is refused, a
+    /// tetrahedron still inverts, or a face cannot be flipped
+    /// ([`IterationRecord::relocated`]). Both give a constrained
     /// Delaunay mesh of the same points (the same one in general position);
     /// relocation keeps the vertex ids. Default true.
     pub relocate: bool,

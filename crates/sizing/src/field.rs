@@ -105,7 +105,20 @@ impl Primitive {
                 n.dot(p - v(*point)).max(0.0)
             }
             Primitive::Sphere { centre, radius } => ((p - v(*centre)).length() - radius).abs(),
-            Primitive::Union(parts) => parts.iter().map(|q| q.distance(p)).fold(f64::INFINITY, f64::min),
+            Primitive::Union(parts) => {
+                // Spheres (the inclusions of the paper's examples) inline:
+                // the same operations in the same order as the recursive
+                // call, without its dispatch.
+                let mut best = f64::INFINITY;
+                for q in parts {
+                    let d = match q {
+                        Primitive::Sphere { centre, radius } => ((p - v(*centre)).length() - radius).abs(),
+                        _ => q.distance(p),
+                    };
+                    best = best.min(d);
+                }
+                best
+            }
         }
     }
 
@@ -452,6 +465,38 @@ mod tests {
         }
         fn point(&mut self, lo: f64, hi: f64) -> DVec3 {
             DVec3::new(self.f(), self.f(), self.f()) * (hi - lo) + DVec3::splat(lo)
+        }
+    }
+
+    /// A union's distance, with its spheres inlined, is bit for bit the
+    /// minimum of its parts' own distances.
+    #[test]
+    fn union_distance_is_the_minimum_of_the_parts() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let mut parts: Vec<Primitive> = (0..9)
+            .map(|k| Primitive::Sphere {
+                centre: rng.point(0.0, 1.0).to_array(),
+                radius: 0.02 * k as f64,
+            })
+            .collect();
+        parts.insert(4, Primitive::Point([0.3, 0.6, 0.1]));
+        parts.push(Primitive::Segment {
+            a: [0.1, 0.1, 0.9],
+            b: [0.9, 0.2, 0.8],
+        });
+        let union = Primitive::Union(parts.clone());
+        for _ in 0..2000 {
+            let p = rng.point(-0.5, 1.5);
+            let parts_min = parts.iter().map(|q| q.distance(p)).fold(f64::INFINITY, f64::min);
+            assert_eq!(union.distance(p).to_bits(), parts_min.to_bits(), "{p}");
+        }
+        // On a centre and on a sphere: zero, as the parts give.
+        let Primitive::Sphere { centre, radius } = parts[0] else {
+            unreachable!()
+        };
+        for p in [v(centre), v(centre) + DVec3::new(radius, 0.0, 0.0)] {
+            let parts_min = parts.iter().map(|q| q.distance(p)).fold(f64::INFINITY, f64::min);
+            assert_eq!(union.distance(p).to_bits(), parts_min.to_bits());
         }
     }
 

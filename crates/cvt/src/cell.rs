@@ -313,7 +313,9 @@ fn rho_tet(s: [DVec3; 4], r: [f64; 4]) -> RhoTet {
     std::array::from_fn(|k| s[k].extend(r[k]))
 }
 
-/// Parity of the permutation `(i, j, k, l)` of `0..4`: +1 even, -1 odd.
+/// Parity of the permutation `(i, j, k, l)` of `0..4`: +1 even, -1 odd
+/// (the reference of [`SUBS`]).
+#[cfg(test)]
 fn parity(p: [usize; 4]) -> f64 {
     let mut inv = 0;
     for a in 0..4 {
@@ -328,6 +330,47 @@ fn parity(p: [usize; 4]) -> f64 {
     } else {
         -1.0
     }
+}
+
+/// The six sub-tetrahedra of a tetrahedron seen from its local vertex
+/// `i`: for `j` then `k` increasing over the other local vertices, `(j, l,
+/// parity([i, j, k, l]))` with `l` the fourth (the order of the summation).
+const SUBS: [[(usize, usize, f64); 6]; 4] = sub_tets();
+
+const fn sub_tets() -> [[(usize, usize, f64); 6]; 4] {
+    let mut out = [[(0, 0, 0.0); 6]; 4];
+    let mut i = 0;
+    while i < 4 {
+        let mut n = 0;
+        let mut j = 0;
+        while j < 4 {
+            let mut k = 0;
+            while k < 4 {
+                if j != i && k != i && k != j {
+                    let l = 6 - i - j - k;
+                    let p = [i, j, k, l];
+                    let mut inv = 0;
+                    let mut a = 0;
+                    while a < 4 {
+                        let mut b = a + 1;
+                        while b < 4 {
+                            if p[a] > p[b] {
+                                inv += 1;
+                            }
+                            b += 1;
+                        }
+                        a += 1;
+                    }
+                    out[i][n] = (j, l, if inv % 2 == 0 { 1.0 } else { -1.0 });
+                    n += 1;
+                }
+                k += 1;
+            }
+            j += 1;
+        }
+        i += 1;
+    }
+    out
 }
 
 /// Which tetrahedra a cell is restricted to.
@@ -498,13 +541,16 @@ pub(crate) fn cell_moments(
     scratch.tets.clear();
     scratch.tets.extend_from_slice(duals.star(v));
     // Is `z` on a face separating the selected regions from the others?
-    let z_on_boundary = scratch.tets.iter().any(|&t| {
-        let inside = sel.holds(mesh.region(t));
-        mesh.tet(t)
-            .iter()
-            .enumerate()
-            .any(|(i, &w)| w != v && inside != sel.holds(mesh.region(mesh.adj(t, i).tet())))
-    });
+    // (Asked only by the rare plane crossings through `z`.)
+    let z_on_boundary = |tets: &[TetId]| {
+        tets.iter().any(|&t| {
+            let inside = sel.holds(mesh.region(t));
+            mesh.tet(t)
+                .iter()
+                .enumerate()
+                .any(|(i, &w)| w != v && inside != sel.holds(mesh.region(mesh.adj(t, i).tet())))
+        })
+    };
     // The star's finite tetrahedra seen from `z`, with their dual points
     // relative to `z`: shared by the clearance and the sub-tetrahedra.
     let mut seen = std::mem::take(&mut scratch.seen);
@@ -575,177 +621,169 @@ pub(crate) fn cell_moments(
         let mut near_faces: Option<bool> = None;
         // Likewise every boundary face near them, for the crossing tests.
         let mut cross_faces: Option<bool> = None;
-        for j in 0..4 {
-            if j == i {
+        for &(j, l, par) in &SUBS[i] {
+            let y = [sn.ym[j], sn.yf[l], sn.yc];
+            let vol6 = y[0].cross(y[1]).dot(y[2]);
+            if vol6 == 0.0 || !vol6.is_finite() {
                 continue;
             }
-            for k in 0..4 {
-                if k == i || k == j {
+            let sign = par * vol6.signum();
+            let r = [rz, sn.rm[j], dr.fcc[l], dr.cc];
+            // The whole sub-tetrahedron, from the vectors at hand.
+            let whole = |acc: &mut Moments| {
+                f.add_at_z(y, [sn.m2[j], sn.f2[l], sn.c2], r, sign * (vol6 / 6.0).abs(), acc)
+            };
+            let in_t = d.inside & (1 << 4) != 0 && d.inside & (1 << l) != 0;
+            if in_t && t_in_r {
+                whole(&mut acc);
+                continue;
+            }
+            if in_t && restrict != Restriction::Unrestricted {
+                // `s` lies in a tetrahedron outside the region.
+                continue;
+            }
+            let near2 = sn.m2[j].max(sn.f2[l]).max(sn.c2);
+            if near2 < clear2 && umbrella.is_none() {
+                whole(&mut acc);
+                continue;
+            }
+            let s = [z, 0.5 * (z + mesh.point(verts[j])), d.fcc[l], d.cc];
+            if let Some(u) = &umbrella {
+                if near2 < clear2 {
+                    integrate_in_cone(
+                        u,
+                        &scratch.cones,
+                        rho_tet(s, r),
+                        sign,
+                        &f,
+                        &mut acc,
+                        &mut scratch.cone,
+                    );
                     continue;
                 }
-                let l = 6 - i - j - k;
-                let y = [sn.ym[j], sn.yf[l], sn.yc];
-                let vol6 = y[0].cross(y[1]).dot(y[2]);
-                if vol6 == 0.0 || !vol6.is_finite() {
+                // Only faces not through `z` can stop `s ∩ R = s ∩ C`.
+                let gathered = *near_faces.get_or_insert_with(|| {
+                    let mut pts = [z; 8];
+                    for (q, w) in (0..4).filter(|&q| q != i).enumerate() {
+                        pts[1 + q] = 0.5 * (z + mesh.point(verts[w]));
+                        pts[4 + q] = d.fcc[w];
+                    }
+                    pts[7] = d.cc;
+                    index.faces_in_box(&pts, sel, Some(v), &mut scratch.faces)
+                });
+                if gathered && !index.faces_meet_interior(&s, &scratch.faces) {
+                    integrate_in_cone(
+                        u,
+                        &scratch.cones,
+                        rho_tet(s, r),
+                        sign,
+                        &f,
+                        &mut acc,
+                        &mut scratch.cone,
+                    );
                     continue;
                 }
-                let sign = parity([i, j, k, l]) * vol6.signum();
-                let r = [rz, sn.rm[j], dr.fcc[l], dr.cc];
-                // The whole sub-tetrahedron, from the vectors at hand.
-                let whole = |acc: &mut Moments| {
-                    f.add_at_z(y, [sn.m2[j], sn.f2[l], sn.c2], r, sign * (vol6 / 6.0).abs(), acc)
-                };
-                let in_t = d.inside & (1 << 4) != 0 && d.inside & (1 << l) != 0;
-                if in_t && t_in_r {
+            }
+            let crossing = if restrict == Restriction::Unrestricted {
+                Crossing::None
+            } else {
+                // The faces near all sub-tetrahedra of `t`, gathered for
+                // the first one that needs them.
+                let gathered = *cross_faces.get_or_insert_with(|| {
+                    let mut pts = [z; 8];
+                    for (q, w) in (0..4).filter(|&q| q != i).enumerate() {
+                        pts[1 + q] = 0.5 * (z + mesh.point(verts[w]));
+                        pts[4 + q] = d.fcc[w];
+                    }
+                    pts[7] = d.cc;
+                    index.faces_in_box(&pts, sel, None, &mut scratch.cross)
+                });
+                if gathered {
+                    index.crossing_among(&s, &scratch.cross)
+                } else {
+                    index.crossing(&s, sel)
+                }
+            };
+            match crossing {
+                Crossing::None => {
                     whole(&mut acc);
                     continue;
                 }
-                let s = [z, 0.5 * (z + mesh.point(verts[j])), d.fcc[l], d.cc];
-                let near2 = sn.m2[j].max(sn.f2[l]).max(sn.c2);
-                if in_t && restrict != Restriction::Unrestricted {
-                    // `s` lies in a tetrahedron outside the region.
-                    continue;
-                }
-                if near2 < clear2 {
-                    match &umbrella {
-                        Some(u) => integrate_in_cone(
-                            u,
-                            &scratch.cones,
-                            rho_tet(s, r),
-                            sign,
-                            &f,
-                            &mut acc,
-                            &mut scratch.cone,
-                        ),
-                        None => whole(&mut acc),
+                Crossing::Plane(p, _) => {
+                    let [a, b, c] = p.map(|q| q.to_array());
+                    let mut zs = orient3d(&a, &b, &c, &z.to_array());
+                    if zs == Sign::Zero && sel.holds(mesh.region(t)) && z_on_boundary(&scratch.tets) {
+                        // Every boundary face at `z` meets `s`, so lies in
+                        // the plane: near `z` the region is one side of
+                        // it, the side of the region tetrahedron `t`.
+                        zs = verts
+                            .iter()
+                            .map(|&w| orient3d(&a, &b, &c, mesh.p(w)))
+                            .find(|&o| o != Sign::Zero)
+                            .unwrap_or(Sign::Zero);
                     }
-                    continue;
-                }
-                if let Some(u) = &umbrella {
-                    // Only faces not through `z` can stop `s ∩ R = s ∩ C`.
-                    let gathered = *near_faces.get_or_insert_with(|| {
-                        let mut pts = [z; 8];
-                        for (q, w) in (0..4).filter(|&q| q != i).enumerate() {
-                            pts[1 + q] = 0.5 * (z + mesh.point(verts[w]));
-                            pts[4 + q] = d.fcc[w];
-                        }
-                        pts[7] = d.cc;
-                        index.faces_in_box(&pts, sel, Some(v), &mut scratch.faces)
-                    });
-                    if gathered && !index.faces_meet_interior(&s, &scratch.faces) {
-                        integrate_in_cone(
-                            u,
-                            &scratch.cones,
-                            rho_tet(s, r),
-                            sign,
-                            &f,
-                            &mut acc,
-                            &mut scratch.cone,
-                        );
-                        continue;
-                    }
-                }
-                let crossing = if restrict == Restriction::Unrestricted {
-                    Crossing::None
-                } else {
-                    // The faces near all sub-tetrahedra of `t`, gathered for
-                    // the first one that needs them.
-                    let gathered = *cross_faces.get_or_insert_with(|| {
-                        let mut pts = [z; 8];
-                        for (q, w) in (0..4).filter(|&q| q != i).enumerate() {
-                            pts[1 + q] = 0.5 * (z + mesh.point(verts[w]));
-                            pts[4 + q] = d.fcc[w];
-                        }
-                        pts[7] = d.cc;
-                        index.faces_in_box(&pts, sel, None, &mut scratch.cross)
-                    });
-                    if gathered {
-                        index.crossing_among(&s, &scratch.cross)
-                    } else {
-                        index.crossing(&s, sel)
-                    }
-                };
-                match crossing {
-                    Crossing::None => {
-                        whole(&mut acc);
-                        continue;
-                    }
-                    Crossing::Plane(p, _) => {
-                        let [a, b, c] = p.map(|q| q.to_array());
-                        let mut zs = orient3d(&a, &b, &c, &z.to_array());
-                        if zs == Sign::Zero && z_on_boundary && sel.holds(mesh.region(t)) {
-                            // Every boundary face at `z` meets `s`, so lies in
-                            // the plane: near `z` the region is one side of
-                            // it, the side of the region tetrahedron `t`.
-                            zs = verts
-                                .iter()
-                                .map(|&w| orient3d(&a, &b, &c, mesh.p(w)))
-                                .find(|&o| o != Sign::Zero)
-                                .unwrap_or(Sign::Zero);
-                        }
-                        if zs != Sign::Zero {
-                            // Keep the side of `z` (the region side).
-                            let side = |q: DVec3| orient3d(&a, &b, &c, &q.to_array()) != zs.flip();
-                            if restrict == Restriction::PaperRule {
-                                if side(d.cc) && side(d.fcc[l]) {
-                                    f.add_linear(s, r, sign, &mut acc);
-                                }
-                            } else {
-                                let n = (p[1] - p[0]).cross(p[2] - p[0]);
-                                let n = if zs == Sign::Positive { n } else { -n };
-                                scratch.soup.clear();
-                                clip_soup(&[rho_tet(s, r)], n, -n.dot(p[0]), &mut scratch.soup);
-                                for piece in &scratch.soup {
-                                    let (q, w) = split(piece);
-                                    f.add_linear(q, w, sign, &mut acc);
-                                }
+                    if zs != Sign::Zero {
+                        // Keep the side of `z` (the region side).
+                        let side = |q: DVec3| orient3d(&a, &b, &c, &q.to_array()) != zs.flip();
+                        if restrict == Restriction::PaperRule {
+                            if side(d.cc) && side(d.fcc[l]) {
+                                f.add_linear(s, r, sign, &mut acc);
                             }
-                            continue;
+                        } else {
+                            let n = (p[1] - p[0]).cross(p[2] - p[0]);
+                            let n = if zs == Sign::Positive { n } else { -n };
+                            scratch.soup.clear();
+                            clip_soup(&[rho_tet(s, r)], n, -n.dot(p[0]), &mut scratch.soup);
+                            for piece in &scratch.soup {
+                                let (q, w) = split(piece);
+                                f.add_linear(q, w, sign, &mut acc);
+                            }
                         }
+                        continue;
                     }
-                    Crossing::Complex => {}
                 }
-                match restrict {
-                    Restriction::Unrestricted => f.add_linear(s, r, sign, &mut acc),
-                    Restriction::PaperRule => {
-                        let r_cc = if d.inside & (1 << 4) != 0 {
-                            mesh.region(t)
-                        } else {
-                            located_region(mesh, d.cc, t)
-                        };
-                        let r_fcc = if d.inside & (1 << l) != 0 {
-                            mesh.region(t)
-                        } else {
-                            located_region(mesh, d.fcc[l], t)
-                        };
-                        if sel.holds(r_cc) && sel.holds(r_fcc) {
-                            f.add_linear(s, r, sign, &mut acc);
-                        }
+                Crossing::Complex => {}
+            }
+            match restrict {
+                Restriction::Unrestricted => f.add_linear(s, r, sign, &mut acc),
+                Restriction::PaperRule => {
+                    let r_cc = if d.inside & (1 << 4) != 0 {
+                        mesh.region(t)
+                    } else {
+                        located_region(mesh, d.cc, t)
+                    };
+                    let r_fcc = if d.inside & (1 << l) != 0 {
+                        mesh.region(t)
+                    } else {
+                        located_region(mesh, d.fcc[l], t)
+                    };
+                    if sel.holds(r_cc) && sel.holds(r_fcc) {
+                        f.add_linear(s, r, sign, &mut acc);
                     }
-                    Restriction::Clip if !index.meets_interior(&s, sel, None) => {
-                        // No boundary face meets the interior of `s`: it
-                        // lies wholly in the region or wholly outside, as
-                        // its centroid does.
-                        let c = 0.25 * (s[0] + s[1] + s[2] + s[3]);
-                        if sel.holds(located_region(mesh, c, t)) {
-                            f.add_linear(s, r, sign, &mut acc);
-                        }
+                }
+                Restriction::Clip if !index.meets_interior(&s, sel, None) => {
+                    // No boundary face meets the interior of `s`: it
+                    // lies wholly in the region or wholly outside, as
+                    // its centroid does.
+                    let c = 0.25 * (s[0] + s[1] + s[2] + s[3]);
+                    if sel.holds(located_region(mesh, c, t)) {
+                        f.add_linear(s, r, sign, &mut acc);
                     }
-                    Restriction::Clip => {
-                        scratch.floods += 1;
-                        if !integrate_clipped(
-                            mesh,
-                            rho_tet(s, r),
-                            sign,
-                            t,
-                            &scratch.tets,
-                            sel,
-                            &mut f,
-                            &mut acc,
-                            &mut scratch.clip,
-                        ) {
-                            overflow = true;
-                        }
+                }
+                Restriction::Clip => {
+                    scratch.floods += 1;
+                    if !integrate_clipped(
+                        mesh,
+                        rho_tet(s, r),
+                        sign,
+                        t,
+                        &scratch.tets,
+                        sel,
+                        &mut f,
+                        &mut acc,
+                        &mut scratch.clip,
+                    ) {
+                        overflow = true;
                     }
                 }
             }
@@ -853,6 +891,22 @@ mod tests {
         assert_eq!(parity([0, 1, 2, 3]), 1.0);
         assert_eq!(parity([1, 0, 2, 3]), -1.0);
         assert_eq!(parity([1, 2, 0, 3]), 1.0);
+    }
+
+    /// The sub-tetrahedron table lists, in the summation order of the
+    /// reference loop, every `(j, k)` with its fourth index and parity.
+    #[test]
+    fn sub_tetrahedron_table_is_the_reference_loop() {
+        for i in 0..4 {
+            let mut expected = Vec::new();
+            for j in (0..4).filter(|&j| j != i) {
+                for k in (0..4).filter(|&k| k != i && k != j) {
+                    let l = 6 - i - j - k;
+                    expected.push((j, l, parity([i, j, k, l])));
+                }
+            }
+            assert_eq!(SUBS[i].to_vec(), expected, "i = {i}");
+        }
     }
 }
 

@@ -296,16 +296,38 @@ pub(crate) fn tet_duals(mesh: &TetMesh) -> Duals {
     }
 }
 
-/// The density at `m`, the midpoint of the cell vertex's edge to `w`,
-/// looked up in `mids` (a cell has a few dozen edges) or evaluated and
-/// added.
-fn mid_rho(mids: &mut Vec<(VertId, f64)>, w: VertId, m: DVec3, f: &mut Integrand<'_>) -> f64 {
-    if let Some(&(_, r)) = mids.iter().find(|e| e.0 == w) {
-        return r;
+/// The density at the midpoint of the current cell vertex's edge to each
+/// vertex, by the other end: an entry holds when its stamp is the cell's
+/// ([`MidRho::start`]), so starting a cell clears nothing.
+#[derive(Debug, Default)]
+struct MidRho {
+    stamp: u32,
+    at: Vec<(u32, f64)>,
+}
+
+impl MidRho {
+    /// Forget every entry, for a cell in a mesh of `n` points.
+    fn start(&mut self, n: usize) {
+        if self.at.len() < n {
+            self.at.resize(n, (0, 0.0));
+        }
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.at.fill((0, 0.0));
+            self.stamp = 1;
+        }
     }
-    let r = if m.is_finite() { f.rho(m) } else { f64::NAN };
-    mids.push((w, r));
-    r
+
+    /// The density at `m`, the midpoint of the cell vertex's edge to `w`:
+    /// looked up, or evaluated and kept.
+    #[inline]
+    fn get(&mut self, w: VertId, m: DVec3, f: &mut Integrand<'_>) -> f64 {
+        let e = &mut self.at[w.idx()];
+        if e.0 != self.stamp {
+            *e = (self.stamp, if m.is_finite() { f.rho(m) } else { f64::NAN });
+        }
+        e.1
+    }
 }
 
 /// A sub-tetrahedron with its vertex densities, for clipping.
@@ -407,8 +429,8 @@ pub(crate) struct CellScratch {
     /// not, for [`BoundaryIndex::crossing_among`].
     cross: Vec<u32>,
     /// The density at the midpoint of each edge of the cell's vertex
-    /// computed so far, by the other end.
-    mids: Vec<(VertId, f64)>,
+    /// computed so far.
+    mids: MidRho,
     /// Sub-tetrahedra clipped against the mesh ([`integrate_clipped`]) so
     /// far, for tests.
     pub(crate) floods: usize,
@@ -536,7 +558,7 @@ pub(crate) fn cell_moments(
     debug_assert_eq!(rho.exponent, exponent);
     let mut acc = Moments::default();
     let mut overflow = false;
-    scratch.mids.clear();
+    scratch.mids.start(mesh.num_points());
     // The star in increasing tetrahedron id: a fixed summation order.
     scratch.tets.clear();
     scratch.tets.extend_from_slice(duals.star(v));
@@ -566,15 +588,18 @@ pub(crate) fn cell_moments(
             continue;
         };
         let d = &duals.tets[t.idx()];
-        let mut sn = Seen {
+        // Filled in place (a `Seen` is large to copy).
+        seen.push(Seen {
             t,
             i,
             inside: d.inside,
             yc: d.cc - z,
             ..Seen::default()
-        };
+        });
+        let sn = seen.last_mut().expect("just pushed");
         sn.c2 = sn.yc.length_squared();
-        for l in 0..4 {
+        // Faces through `z` only (face `i` is no sub-tetrahedron's).
+        for l in (0..4).filter(|&l| l != i) {
             sn.yf[l] = d.fcc[l] - z;
             sn.f2[l] = sn.yf[l].length_squared();
         }
@@ -582,9 +607,8 @@ pub(crate) fn cell_moments(
             let m = 0.5 * (z + mesh.point(verts[j]));
             sn.ym[j] = m - z;
             sn.m2[j] = sn.ym[j].length_squared();
-            sn.rm[j] = mid_rho(&mut scratch.mids, verts[j], m, &mut f);
+            sn.rm[j] = scratch.mids.get(verts[j], m, &mut f);
         }
-        seen.push(sn);
     }
     // On the domain's outer boundary: its umbrella (`crate::umbrella`).
     let umbrella = match (restrict, sel) {
@@ -629,20 +653,27 @@ pub(crate) fn cell_moments(
             }
             let sign = par * vol6.signum();
             let r = [rz, sn.rm[j], dr.fcc[l], dr.cc];
-            // The whole sub-tetrahedron, from the vectors at hand.
-            let whole = |acc: &mut Moments| {
-                f.add_at_z(y, [sn.m2[j], sn.f2[l], sn.c2], r, sign * (vol6 / 6.0).abs(), acc)
-            };
             let in_t = d.inside & (1 << 4) != 0 && d.inside & (1 << l) != 0;
-            if in_t && t_in_r {
-                whole(&mut acc);
+            let near2 = sn.m2[j].max(sn.f2[l]).max(sn.c2);
+            // The common case, inlined: the whole sub-tetrahedron.
+            if (in_t && t_in_r) || (!in_t && near2 < clear2 && umbrella.is_none()) {
+                f.add_at_z(
+                    y,
+                    [sn.m2[j], sn.f2[l], sn.c2],
+                    r,
+                    sign * (vol6 / 6.0).abs(),
+                    &mut acc,
+                );
                 continue;
             }
             if in_t && restrict != Restriction::Unrestricted {
                 // `s` lies in a tetrahedron outside the region.
                 continue;
             }
-            let near2 = sn.m2[j].max(sn.f2[l]).max(sn.c2);
+            // The whole sub-tetrahedron, from the vectors at hand.
+            let whole = |acc: &mut Moments| {
+                f.add_at_z(y, [sn.m2[j], sn.f2[l], sn.c2], r, sign * (vol6 / 6.0).abs(), acc)
+            };
             if near2 < clear2 && umbrella.is_none() {
                 whole(&mut acc);
                 continue;

@@ -458,6 +458,10 @@ struct Seen {
     f2: [f64; 4],
     c2: f64,
     rm: [f64; 4],
+    /// The density at the circumcentres ([`TetRho`]), read here, where
+    /// the reads of consecutive tetrahedra overlap, not in the longer
+    /// sub-tetrahedron loop.
+    rho: TetRho,
 }
 
 /// A clearance of `v` (at `z`) good enough for every sub-tetrahedron of its
@@ -594,6 +598,7 @@ pub(crate) fn cell_moments(
             i,
             inside: d.inside,
             yc: d.cc - z,
+            rho: rho.tets[t.idx()],
             ..Seen::default()
         });
         let sn = seen.last_mut().expect("just pushed");
@@ -637,7 +642,7 @@ pub(crate) fn cell_moments(
         let (t, i) = (sn.t, sn.i);
         let verts = mesh.tet(t);
         let d = &duals.tets[t.idx()];
-        let dr = &rho.tets[t.idx()];
+        let dr = &sn.rho;
         let t_in_r = sel.holds(mesh.region(t));
         // With an umbrella: the boundary faces not through `z` near the
         // sub-tetrahedra of `t`, gathered for the first one reaching past
@@ -653,7 +658,7 @@ pub(crate) fn cell_moments(
             }
             let sign = par * vol6.signum();
             let r = [rz, sn.rm[j], dr.fcc[l], dr.cc];
-            let in_t = d.inside & (1 << 4) != 0 && d.inside & (1 << l) != 0;
+            let in_t = sn.inside & (1 << 4) != 0 && sn.inside & (1 << l) != 0;
             let near2 = sn.m2[j].max(sn.f2[l]).max(sn.c2);
             // The common case, inlined: the whole sub-tetrahedron.
             if (in_t && t_in_r) || (!in_t && near2 < clear2 && umbrella.is_none()) {

@@ -384,8 +384,11 @@ impl BoundaryIndex {
         // Skip a triangle whose ball is farther than the best so far, with
         // a margin far above the rounding of either distance, so that the
         // minimum is the one the full search finds.
+        // Compared squared (both sides are non-negative): no square root
+        // for the triangles left out.
         let (c, r) = self.balls[k];
-        if (c - z).length() - r > *best * (1.0 + 1e-9) {
+        let far = r + *best * (1.0 + 1e-9);
+        if (c - z).length_squared() > far * far {
             return;
         }
         let (q, _) = closest_point_on_triangle(z, self.tris[k]);

@@ -108,14 +108,17 @@ impl Primitive {
             Primitive::Union(parts) => {
                 // Spheres (the inclusions of the paper's examples) inline:
                 // the same operations in the same order as the recursive
-                // call, without its dispatch.
+                // call, without its dispatch. The minimum by `<` (one
+                // `minsd`, where `f64::min`'s NaN handling lengthens the
+                // loop's dependency chain) skips a NaN part as `min` does;
+                // the parts are never negative, so it is `min`'s value.
                 let mut best = f64::INFINITY;
                 for q in parts {
                     let d = match q {
                         Primitive::Sphere { centre, radius } => ((p - v(*centre)).length() - radius).abs(),
                         _ => q.distance(p),
                     };
-                    best = best.min(d);
+                    best = if d < best { d } else { best };
                 }
                 best
             }

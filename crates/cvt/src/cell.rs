@@ -204,37 +204,37 @@ fn dual_rho(mesh: &TetMesh, duals: &Duals, sizing: &SizingField, exponent: f64) 
         let n = mesh.adj(t, l).tet();
         n < t && mesh.is_live(n) && !mesh.is_hull(n)
     };
-    let own: Vec<TetRho> = (0..mesh.num_tet_slots())
+    // With each tetrahedron's own densities, bit `l` set where face `l`'s
+    // comes from the neighbour (so the copy does not test it again).
+    let own: Vec<(TetRho, u8)> = (0..mesh.num_tet_slots())
         .into_par_iter()
         .map(|t| {
             let t = TetId(t as u32);
-            let mut r = TetRho::default();
+            let (mut r, mut from) = (TetRho::default(), 0u8);
             if !mesh.is_live(t) || mesh.is_hull(t) {
-                return r;
+                return (r, from);
             }
             let d = &duals.tets[t.idx()];
             let mut f = integrand();
             r.cc = rho(d.cc, &mut f);
             for l in 0..4 {
-                if !copied(t, l) {
+                if copied(t, l) {
+                    from |= 1 << l;
+                } else {
                     r.fcc[l] = rho(d.fcc[l], &mut f);
                 }
             }
-            r
+            (r, from)
         })
         .collect();
     let tets = (0..mesh.num_tet_slots())
         .into_par_iter()
         .map(|t| {
             let t = TetId(t as u32);
-            let mut r = own[t.idx()];
-            if mesh.is_live(t) && !mesh.is_hull(t) {
-                for l in 0..4 {
-                    if copied(t, l) {
-                        let n = mesh.adj(t, l);
-                        r.fcc[l] = own[n.tet().idx()].fcc[n.local()];
-                    }
-                }
+            let (mut r, from) = own[t.idx()];
+            for l in (0..4).filter(|&l| from & (1 << l) != 0) {
+                let n = mesh.adj(t, l);
+                r.fcc[l] = own[n.tet().idx()].0.fcc[n.local()];
             }
             r
         })

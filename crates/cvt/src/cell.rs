@@ -500,12 +500,12 @@ fn star_clearance(
         let inside = sn.inside;
         for j in (0..4).filter(|&j| j != i) {
             edge2 = edge2.max(4.0 * sn.m2[j]);
-            for l in (0..4).filter(|&l| l != i && l != j) {
-                // Test 1 settles sub-tetrahedra inside `t`.
-                if inside & (1 << 4) == 0 || inside & (1 << l) == 0 {
-                    // `max` drops a NaN (a flat tetrahedron, skipped).
-                    need2 = need2.max(sn.m2[j].max(sn.f2[l]).max(sn.c2));
-                }
+        }
+        for &(j, l, _) in &SUBS[i] {
+            // Test 1 settles sub-tetrahedra inside `t`.
+            if inside & (1 << 4) == 0 || inside & (1 << l) == 0 {
+                // `max` drops a NaN (a flat tetrahedron, skipped).
+                need2 = need2.max(sn.m2[j].max(sn.f2[l]).max(sn.c2));
             }
         }
     }

@@ -35,7 +35,10 @@ pub fn run_tables(args: &[String]) -> Result<()> {
          alternated with the same flips, applied to the initial mesh. Departures from the paper, \
          all defaults of `cvdt`: the refinement also proposes one apex over each surface triangle \
          (`refine.offset`), Lloyd is over-relaxed (ω = 1.6, same fixed points, about half the \
-         iterations), and constrained insertion accepts valid non-Delaunay stars where no \
+         iterations), its mesh is updated between iterations by relocation (vertices moved in \
+         place and the constrained Delaunay property restored by flips, the vertices whose move \
+         would invert a tetrahedron removed and inserted again; rows `lloyd_relocated`, \
+         `lloyd_reinserted`; the paper reinserts every point), and constrained insertion accepts valid non-Delaunay stars where no \
          constrained Delaunay one exists (two of Example 3's spheres); the fifth column is what \
          `cvdt mesh` writes by default: after CCVDT, the LOCAL baseline's smoothing alternated \
          with the flips (`smooth_after_ccvdt`), then the dihedral-angle clean-up (`angles`), where the paper's CCVDT + Local flips only. `cargo xtask gmsh` \

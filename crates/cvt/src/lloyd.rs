@@ -1420,22 +1420,36 @@ mod relocate_tests {
         };
         out[0] = 1;
         out[2] = reinserted;
-        assert_eq!(left, 0, "seed {seed}: non-Delaunay faces without accept_non_delaunay");
+        assert_eq!(
+            left, 0,
+            "seed {seed}: non-Delaunay faces without accept_non_delaunay"
+        );
         m.check(CheckOptions::delaunay())
             .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
         for (&v, &p) in verts.iter().zip(&points) {
             assert_eq!(m.point(v), p);
             let t = m.vert_tet(v);
-            assert!(t != TetId::NONE && m.is_live(t) && m.tet(t).contains(&v), "seed {seed}: vert_tet of {}", v.0);
+            assert!(
+                t != TetId::NONE && m.is_live(t) && m.tet(t).contains(&v),
+                "seed {seed}: vert_tet of {}",
+                v.0
+            );
         }
         assert_eq!(constrained_faces(&m), faces, "seed {seed}");
         let now = region_volumes(&m);
         for r in 0..3 {
-            assert!((now[r] - vols[r]).abs() <= 1e-9, "seed {seed}: {now:?} vs {vols:?}");
+            assert!(
+                (now[r] - vols[r]).abs() <= 1e-9,
+                "seed {seed}: {now:?} vs {vols:?}"
+            );
         }
         if let Some(r) = reference(&mesh, &verts, &points) {
             out[3] = 1;
-            assert_eq!(sorted_tets(&m), sorted_tets(&r), "seed {seed}: differs from the reference");
+            assert_eq!(
+                sorted_tets(&m),
+                sorted_tets(&r),
+                "seed {seed}: differs from the reference"
+            );
         }
         out
     }
@@ -1447,7 +1461,8 @@ mod relocate_tests {
         for t in m.finite_tets() {
             for i in 0..4 {
                 let n = m.adj(t, i);
-                let exterior = m.region(t) == cvdt_tetmesh::EXTERIOR || m.region(n.tet()) == cvdt_tetmesh::EXTERIOR;
+                let exterior =
+                    m.region(t) == cvdt_tetmesh::EXTERIOR || m.region(n.tet()) == cvdt_tetmesh::EXTERIOR;
                 if m.is_constrained(t, i) || m.is_hull(n.tet()) || exterior {
                     continue;
                 }
@@ -1465,14 +1480,20 @@ mod relocate_tests {
     fn accepted_non_delaunay_relocations_are_valid_and_reported() {
         let (mut some, mut reported, mut unreported) = (0, 0, 0);
         for seed in 1..=80u64 {
-            for (rate, step, fraction) in [(0.05, 0.01, 1.0), (0.1, 0.02, 0.5), (0.2, 0.04, 0.3), (0.1, 0.005, 1.0)] {
+            for (rate, step, fraction) in [
+                (0.05, 0.01, 1.0),
+                (0.1, 0.02, 0.5),
+                (0.2, 0.04, 0.3),
+                (0.1, 0.005, 1.0),
+            ] {
                 let mesh = cdt_mesh_of(seed, rate, seed % 2 == 0);
                 let faces = constrained_faces(&mesh);
                 let mut rng = SplitMix64::new(seed);
                 let (mut verts, mut points) = (Vec::new(), Vec::new());
                 for v in free_vertices(&mesh) {
                     verts.push(v);
-                    let d = DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)) * step;
+                    let d =
+                        DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)) * step;
                     let moved = rng.range(0.0, 1.0) < fraction;
                     points.push(if moved {
                         (mesh.point(v) + d).clamp(DVec3::splat(0.01), DVec3::splat(0.99))
@@ -1496,7 +1517,9 @@ mod relocate_tests {
                 }
                 if bad > 0 && left == 0 {
                     unreported += 1;
-                    eprintln!("seed {seed} ({rate}, {step}, {fraction}): {bad} non-Delaunay faces, none reported");
+                    eprintln!(
+                        "seed {seed} ({rate}, {step}, {fraction}): {bad} non-Delaunay faces, none reported"
+                    );
                 }
             }
         }
@@ -1509,7 +1532,13 @@ mod relocate_tests {
     fn relocation_of_a_constrained_mesh_is_its_constrained_delaunay_mesh() {
         let mut total = [0usize; 4];
         for seed in 1..=60u64 {
-            for (rate, step, fraction) in [(0.0, 0.01, 1.0), (0.01, 0.02, 0.5), (0.02, 0.04, 0.2), (0.0, 0.005, 1.0), (0.01, 0.08, 0.05)] {
+            for (rate, step, fraction) in [
+                (0.0, 0.01, 1.0),
+                (0.01, 0.02, 0.5),
+                (0.02, 0.04, 0.2),
+                (0.0, 0.005, 1.0),
+                (0.01, 0.08, 0.05),
+            ] {
                 let c = run(seed, rate, step, fraction);
                 for k in 0..4 {
                     total[k] += c[k];

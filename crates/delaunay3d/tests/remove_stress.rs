@@ -50,7 +50,10 @@ fn sorted_tets(mesh: &TetMesh) -> Vec<([VertId; 4], u32, u8)> {
                 })
                 .collect();
             faces.sort_unstable();
-            let bits = faces.iter().enumerate().fold(0u8, |b, (k, f)| b | (u8::from(f.1) << k));
+            let bits = faces
+                .iter()
+                .enumerate()
+                .fold(0u8, |b, (k, f)| b | (u8::from(f.1) << k));
             let mut s = verts;
             s.sort_unstable();
             (s, mesh.region(t), bits)
@@ -71,7 +74,10 @@ fn check_vert_tets(mesh: &TetMesh, removed: &[bool]) {
     }
     for v in 0..mesh.num_points() {
         let t = mesh.vert_tet(VertId(v as u32));
-        assert_eq!(seen[v], !removed[v], "vertex {v} in a tetrahedron after its removal or lost");
+        assert_eq!(
+            seen[v], !removed[v],
+            "vertex {v} in a tetrahedron after its removal or lost"
+        );
         if seen[v] {
             assert!(t != TetId::NONE && mesh.is_live(t) && mesh.tet(t).contains(&VertId(v as u32)));
         } else {
@@ -124,7 +130,8 @@ fn cdt_mesh(seed: u64) -> TetMesh {
     assert!(inserted > 60, "only {inserted} inserted");
     assert_eq!(d.non_delaunay_stars(), 0);
     let mesh = d.into_mesh();
-    mesh.check(CheckOptions::delaunay()).expect("constrained Delaunay start");
+    mesh.check(CheckOptions::delaunay())
+        .expect("constrained Delaunay start");
     mesh
 }
 
@@ -182,7 +189,12 @@ fn remove_and_reinsert_at_the_same_point_gives_the_same_mesh() {
             if d.remove(v).is_err() {
                 continue;
             }
-            assert_eq!(d.reinsert(v, TetId::NONE), Ok(Inserted::New(v)), "seed {seed}, vertex {}", v.0);
+            assert_eq!(
+                d.reinsert(v, TetId::NONE),
+                Ok(Inserted::New(v)),
+                "seed {seed}, vertex {}",
+                v.0
+            );
             done += 1;
             assert_eq!(sorted_tets(d.mesh()), before, "seed {seed}, vertex {}", v.0);
         }
@@ -206,7 +218,8 @@ fn remove_move_reinsert_in_a_constrained_mesh() {
                 continue;
             }
             let p = old + DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)) * 0.03;
-            d.mesh_mut().set_point(v, p.clamp(DVec3::splat(0.005), DVec3::splat(0.995)));
+            d.mesh_mut()
+                .set_point(v, p.clamp(DVec3::splat(0.005), DVec3::splat(0.995)));
             match d.reinsert(v, TetId::NONE) {
                 Ok(Inserted::New(_)) => moved += 1,
                 _ => {
@@ -223,7 +236,10 @@ fn remove_move_reinsert_in_a_constrained_mesh() {
         assert_eq!(constrained_faces(&mesh), faces);
         let now = region_volumes(&mesh);
         for r in 0..3 {
-            assert!((now[r] - vols[r]).abs() <= 1e-9, "seed {seed}: {now:?} vs {vols:?}");
+            assert!(
+                (now[r] - vols[r]).abs() <= 1e-9,
+                "seed {seed}: {now:?} vs {vols:?}"
+            );
         }
     }
 }

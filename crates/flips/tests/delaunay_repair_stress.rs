@@ -166,11 +166,19 @@ fn run_case(seed: u64, n_constrained: usize, fraction: f64, step: f64) -> (usize
     let n_stuck = stuck.len();
     stuck.dedup();
     assert_eq!(n_stuck, stuck.len(), "seed {seed}: a stuck face reported twice");
-    assert_eq!(non_delaunay_faces(&mesh), stuck, "seed {seed}: unreported or wrongly reported faces");
+    assert_eq!(
+        non_delaunay_faces(&mesh),
+        stuck,
+        "seed {seed}: unreported or wrongly reported faces"
+    );
     if n_constrained == 0 && stuck.is_empty() {
         mesh.check(CheckOptions::delaunay()).unwrap();
         let (fresh, _) = Delaunay::from_points(mesh.points()).unwrap();
-        assert_eq!(tets_by_coordinates(&mesh), tets_by_coordinates(&fresh), "seed {seed}");
+        assert_eq!(
+            tets_by_coordinates(&mesh),
+            tets_by_coordinates(&fresh),
+            "seed {seed}"
+        );
     }
     (report.flips23 + report.flips32, stuck.len())
 }

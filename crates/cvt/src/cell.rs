@@ -685,29 +685,22 @@ pub(crate) fn cell_moments(
             }
             let s = [z, 0.5 * (z + mesh.point(verts[j])), d.fcc[l], d.cc];
             if let Some(u) = &umbrella {
-                if near2 < clear2 {
-                    integrate_in_cone(
-                        u,
-                        &scratch.cones,
-                        rho_tet(s, r),
-                        sign,
-                        &f,
-                        &mut acc,
-                        &mut scratch.cone,
-                    );
-                    continue;
-                }
-                // Only faces not through `z` can stop `s ∩ R = s ∩ C`.
-                let gathered = *near_faces.get_or_insert_with(|| {
-                    let mut pts = [z; 8];
-                    for (q, w) in (0..4).filter(|&q| q != i).enumerate() {
-                        pts[1 + q] = 0.5 * (z + mesh.point(verts[w]));
-                        pts[4 + q] = d.fcc[w];
-                    }
-                    pts[7] = d.cc;
-                    index.faces_in_box(&pts, sel, Some(v), &mut scratch.faces)
-                });
-                if gathered && !index.faces_meet_interior(&s, &scratch.faces) {
+                // Within the clearance, or beyond it with no face not
+                // through `z` meeting `s` (only those can stop
+                // `s ∩ R = s ∩ C`): `s` within the umbrella's cone.
+                let in_cone = near2 < clear2 || {
+                    let gathered = *near_faces.get_or_insert_with(|| {
+                        let mut pts = [z; 8];
+                        for (q, w) in (0..4).filter(|&q| q != i).enumerate() {
+                            pts[1 + q] = 0.5 * (z + mesh.point(verts[w]));
+                            pts[4 + q] = d.fcc[w];
+                        }
+                        pts[7] = d.cc;
+                        index.faces_in_box(&pts, sel, Some(v), &mut scratch.faces)
+                    });
+                    gathered && !index.faces_meet_interior(&s, &scratch.faces)
+                };
+                if in_cone {
                     integrate_in_cone(
                         u,
                         &scratch.cones,

@@ -447,11 +447,15 @@ fn perf_probe_27k_tets() {
     }
 }
 
-/// Two regions: the cube split at x = 1/2 by constrained faces of a
-/// 3×3×3 lattice (all lattice vertices fixed). Cells are restricted to
-/// their own region; the interface survives every rebuild.
-#[test]
-fn two_regions_keep_their_volumes_and_interface() {
+/// Mean x of a tetrahedron's corners (which side of x = 1/2 it is on).
+fn centroid_x(m: &TetMesh, t: TetId) -> f64 {
+    m.tet(t).iter().map(|&v| m.point(v).x).sum::<f64>() / 4.0
+}
+
+/// The cube split at x = 1/2 into regions 1 and 2 by constrained faces of a
+/// 3×3×3 lattice (all lattice vertices fixed), and the initial mesh with
+/// `interior` random points away from the interface: (boundary, initial).
+fn two_region_case(interior: usize, seed: u64) -> (TetMesh, TetMesh) {
     let mut points = Vec::new();
     for i in 0..3 {
         for j in 0..3 {
@@ -462,7 +466,6 @@ fn two_regions_keep_their_volumes_and_interface() {
     }
     let (mut boundary, _) = Delaunay::from_points(&points).unwrap();
     let tets: Vec<TetId> = boundary.live_tets().collect();
-    let centroid_x = |m: &TetMesh, t: TetId| m.tet(t).iter().map(|&v| m.point(v).x).sum::<f64>() / 4.0;
     for &t in &tets {
         let r = if boundary.is_hull(t) {
             EXTERIOR
@@ -485,7 +488,7 @@ fn two_regions_keep_their_volumes_and_interface() {
         boundary.set_vert_kind(VertId(v as u32), VertKind::Fixed);
     }
     let mut d = Delaunay::from_mesh(boundary.clone());
-    for p in random_points(200, 23, DVec3::splat(0.02), DVec3::splat(0.98)) {
+    for p in random_points(interior, seed, DVec3::splat(0.02), DVec3::splat(0.98)) {
         if (p.x - 0.5).abs() > 0.01 {
             assert!(matches!(
                 d.insert(p, VertKind::Interior, TetId::NONE),
@@ -493,7 +496,15 @@ fn two_regions_keep_their_volumes_and_interface() {
             ));
         }
     }
-    let initial = d.into_mesh();
+    (boundary, d.into_mesh())
+}
+
+/// Two regions: the cube split at x = 1/2 by constrained faces of a
+/// 3×3×3 lattice (all lattice vertices fixed). Cells are restricted to
+/// their own region; the interface survives every rebuild.
+#[test]
+fn two_regions_keep_their_volumes_and_interface() {
+    let (boundary, initial) = two_region_case(200, 23);
     let sizing = SizingField::Constant(0.15);
     // Restricted cells of one region's free vertices stay in that region.
     let c = cfg(Restriction::Clip, 1);
@@ -664,48 +675,7 @@ fn relocation_gives_the_iterates_of_the_rebuild_with_lbfgs() {
 /// without relocation, the same iterates; volumes and interface kept.
 #[test]
 fn relocation_with_two_regions_gives_the_iterates_of_the_rebuild() {
-    let mut points = Vec::new();
-    for i in 0..3 {
-        for j in 0..3 {
-            for k in 0..3 {
-                points.push(DVec3::new(i as f64, j as f64, k as f64) * 0.5);
-            }
-        }
-    }
-    let (mut boundary, _) = Delaunay::from_points(&points).unwrap();
-    let tets: Vec<TetId> = boundary.live_tets().collect();
-    let centroid_x = |m: &TetMesh, t: TetId| m.tet(t).iter().map(|&v| m.point(v).x).sum::<f64>() / 4.0;
-    for &t in &tets {
-        let r = if boundary.is_hull(t) {
-            EXTERIOR
-        } else if centroid_x(&boundary, t) < 0.5 {
-            1
-        } else {
-            2
-        };
-        boundary.set_region(t, r);
-    }
-    for &t in &tets {
-        for i in 0..4 {
-            let n = boundary.adj(t, i).tet();
-            if boundary.region(t) != boundary.region(n) {
-                boundary.set_constrained(t, i, true);
-            }
-        }
-    }
-    for v in 0..boundary.num_points() {
-        boundary.set_vert_kind(VertId(v as u32), VertKind::Fixed);
-    }
-    let mut d = Delaunay::from_mesh(boundary.clone());
-    for p in random_points(300, 29, DVec3::splat(0.02), DVec3::splat(0.98)) {
-        if (p.x - 0.5).abs() > 0.01 {
-            assert!(matches!(
-                d.insert(p, VertKind::Interior, TetId::NONE),
-                Ok(Inserted::New(_))
-            ));
-        }
-    }
-    let initial = d.into_mesh();
+    let (boundary, initial) = two_region_case(300, 29);
     let sizing = SizingField::Constant(0.13);
     // F here is negative: the Fixed vertices on the interface x = 0.5 get
     // negative cell masses (pre-existing, cell.rs); only equality matters.

@@ -116,9 +116,9 @@ fn located_region(mesh: &TetMesh, p: DVec3, hint: TetId) -> u32 {
     }
 }
 
-fn tet_dual(mesh: &TetMesh, t: TetId) -> TetDual {
+fn tet_dual(mesh: &TetMesh, t: TetId, domain_only: bool) -> TetDual {
     let mut d = TetDual::default();
-    if !mesh.is_live(t) || mesh.is_hull(t) {
+    if !mesh.is_live(t) || mesh.is_hull(t) || (domain_only && mesh.region(t) == EXTERIOR) {
         return d;
     }
     let v = mesh.tet(t);
@@ -153,6 +153,10 @@ fn tet_dual(mesh: &TetMesh, t: TetId) -> TetDual {
 #[derive(Debug, Default)]
 pub(crate) struct Duals {
     tets: Vec<TetDual>,
+    /// Exterior tetrahedra were skipped (their dual points and densities
+    /// left at zero): only cells of free vertices, whose stars hold none,
+    /// may be computed.
+    domain_only: bool,
     star_start: Vec<u32>,
     star: Vec<TetId>,
     /// The density at the dual points, filled by the first cell computed
@@ -200,9 +204,10 @@ fn dual_rho(mesh: &TetMesh, duals: &Duals, sizing: &SizingField, exponent: f64) 
         .map(|v| rho(mesh.point(VertId(v as u32)), &mut integrand()))
         .collect();
     // Does face `l` of `t` take its density from the neighbour?
+    let skipped = |t: TetId| duals.domain_only && mesh.region(t) == EXTERIOR;
     let copied = |t: TetId, l: usize| {
         let n = mesh.adj(t, l).tet();
-        n < t && mesh.is_live(n) && !mesh.is_hull(n)
+        n < t && mesh.is_live(n) && !mesh.is_hull(n) && !skipped(n)
     };
     // With each tetrahedron's own densities, bit `l` set where face `l`'s
     // comes from the neighbour (so the copy does not test it again).
@@ -211,7 +216,7 @@ fn dual_rho(mesh: &TetMesh, duals: &Duals, sizing: &SizingField, exponent: f64) 
         .map(|t| {
             let t = TetId(t as u32);
             let (mut r, mut from) = (TetRho::default(), 0u8);
-            if !mesh.is_live(t) || mesh.is_hull(t) {
+            if !mesh.is_live(t) || mesh.is_hull(t) || skipped(t) {
                 return (r, from);
             }
             let d = &duals.tets[t.idx()];
@@ -260,11 +265,14 @@ impl Duals {
 
 /// [`Duals`] of `mesh`: the per-tetrahedron part in parallel (each slot is
 /// independent, so the result does not depend on the thread count), the
-/// vertex stars by a counting sort over the tetrahedra.
-pub(crate) fn tet_duals(mesh: &TetMesh) -> Duals {
+/// vertex stars by a counting sort over the tetrahedra. With
+/// `domain_only`, exterior tetrahedra get no dual points (when only free
+/// vertices' cells are wanted: the tubes of paper2 are filled with
+/// exterior tetrahedra).
+pub(crate) fn tet_duals(mesh: &TetMesh, domain_only: bool) -> Duals {
     let tets = (0..mesh.num_tet_slots() as u32)
         .into_par_iter()
-        .map(|t| tet_dual(mesh, TetId(t)))
+        .map(|t| tet_dual(mesh, TetId(t), domain_only))
         .collect();
     let n = mesh.num_points();
     let mut star_start = vec![0u32; n + 1];
@@ -290,6 +298,7 @@ pub(crate) fn tet_duals(mesh: &TetMesh) -> Duals {
     }
     Duals {
         tets,
+        domain_only,
         star_start,
         star,
         rho: OnceLock::new(),
@@ -560,6 +569,10 @@ pub(crate) fn cell_moments(
     };
     let rho = duals.rho.get_or_init(|| dual_rho(mesh, duals, sizing, exponent));
     debug_assert_eq!(rho.exponent, exponent);
+    debug_assert!(
+        !duals.domain_only || matches!(sel, RegionSel::One(r) if r != EXTERIOR),
+        "a cell that may reach exterior tetrahedra without their dual points"
+    );
     let mut acc = Moments::default();
     let mut overflow = false;
     scratch.mids.start(mesh.num_points());
@@ -967,7 +980,7 @@ mod clip_tests {
                 .unwrap();
         }
         let mesh = d.into_mesh();
-        let duals = tet_duals(&mesh);
+        let duals = tet_duals(&mesh, false);
         let sizing = SizingField::Constant(1.0);
         let mut sc = ClipScratch::default();
         let mut star = Vec::new();

@@ -385,7 +385,7 @@ fn vertex_region(mesh: &TetMesh, v: VertId) -> u32 {
 /// Builds the per-iteration dual data and boundary index each call (O(mesh)):
 /// for tests and tools, not loops.
 pub fn cell_moments_of(mesh: &TetMesh, v: VertId, sizing: &SizingField, cfg: &LloydConfig) -> Moments {
-    let duals = tet_duals(mesh);
+    let duals = tet_duals(mesh, false);
     let sel = if mesh.vert_kind(v) == VertKind::Interior {
         RegionSel::One(vertex_region(mesh, v))
     } else {
@@ -484,7 +484,10 @@ pub fn lloyd<'a>(
     let mut qn = QuasiNewton::new(cfg.lbfgs_memory);
     while iterations < cfg.max_iters {
         let t0 = Instant::now();
-        let duals = tet_duals(&mesh);
+        // Only free vertices' cells (stars inside their regions) unless
+        // the fixed vertices' cells are measured too.
+        let fixed_cells = cfg.full_energy || cfg.lbfgs_memory > 0 || cfg.surface_relax;
+        let duals = tet_duals(&mesh, !fixed_cells);
         duals.init_rho(&mesh, sizing, cfg.density_exponent);
         let n = mesh.num_points();
         let mut results: Vec<Option<VertexResult>> = {

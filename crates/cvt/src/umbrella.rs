@@ -474,7 +474,7 @@ mod tests {
     /// concave, saddle) were checked to 1e-9, and how many cells were not.
     fn check(surface: TriSurface, interior: usize) -> ([usize; 3], usize) {
         let (mesh, nb) = mesh_of(surface, interior);
-        let duals = tet_duals(&mesh);
+        let duals = tet_duals(&mesh, false);
         let index = BoundaryIndex::new(&mesh);
         // A graded density, so that the interpolated density matters.
         let sizing = SizingField::Analytic(cvdt_sizing::Field::Linear {
@@ -567,7 +567,7 @@ mod tests {
             .collect();
         points.extend(random_points(60, 3, DVec3::splat(-1.0), DVec3::ONE));
         let (mesh, nb) = mesh_with(shell, points);
-        let duals = tet_duals(&mesh);
+        let duals = tet_duals(&mesh, false);
         let index = BoundaryIndex::new(&mesh);
         let sizing = SizingField::Analytic(cvdt_sizing::Field::Linear {
             at: [0.0; 3],

@@ -234,3 +234,78 @@ fn surface_relaxation_moves_within_the_geometry_and_lowers_the_energy() {
         assert_eq!(r.surface_relaxed, 0)
     });
 }
+
+/// Without the fixed vertices' cells (`full_energy` off, no L-BFGS, no
+/// surface relaxation) the exterior tetrahedra get no dual points; the
+/// free vertices' cells never reach them, so the iterates are bit for bit
+/// those computed with every dual point. A box with a cavity, whose hole
+/// is filled with exterior tetrahedra inside the hull.
+#[test]
+fn free_cells_do_not_need_the_exterior_dual_points() {
+    let (points, tris) = cvdt_test_support::box_with_cavity(3);
+    let refs = vec![1; tris.len()];
+    let surface = validate_surface(&points, &tris, &refs, &SurfaceOptions::default()).unwrap();
+    let mut rec = recover(&surface, &RecoveryOptions::default()).unwrap();
+    classify_regions(&mut rec, &surface);
+    let boundary = rec.delaunay.mesh().clone();
+    let hole = boundary
+        .live_tets()
+        .filter(|&t| !boundary.is_hull(t) && boundary.region(t) == cvdt_tetmesh::EXTERIOR)
+        .count();
+    assert!(hole > 10, "only {hole} exterior tetrahedra inside the hull");
+    let mut d = Delaunay::from_mesh(boundary.clone());
+    for p in random_points(400, 5, DVec3::splat(0.02), DVec3::splat(0.98)) {
+        let in_cavity = (p - DVec3::splat(0.5)).abs().max_element() < 0.2 + 0.03;
+        if !in_cavity {
+            let _ = d.insert(p, VertKind::Interior, TetId::NONE);
+        }
+    }
+    let case = Case {
+        surface,
+        boundary,
+        initial: d.into_mesh(),
+    };
+    let with = |full_energy: bool| LloydConfig {
+        max_iters: 6,
+        tol: 0.0,
+        fixed_boundary: true,
+        full_energy,
+        ..LloydConfig::default()
+    };
+    let (mut skip, mut all) = (Vec::new(), Vec::new());
+    let a = run_with_volume(&case, &with(false), &mut |r| skip.push(r.energy_free.to_bits()));
+    let b = run_with_volume(&case, &with(true), &mut |r| all.push(r.energy_free.to_bits()));
+    assert_eq!(skip, all);
+    let bits = |o: &LloydOutcome| -> Vec<[u64; 3]> {
+        o.mesh
+            .points()
+            .iter()
+            .map(|p| p.to_array().map(f64::to_bits))
+            .collect()
+    };
+    assert_eq!(bits(&a), bits(&b));
+    assert!(a.records.iter().all(|r| r.free_vertices > 100));
+}
+
+/// [`run_with`] for a domain of any volume (the box with a cavity).
+fn run_with_volume(
+    case: &Case,
+    cfg: &LloydConfig,
+    each: &mut dyn FnMut(&cvdt_cvt::IterationRecord),
+) -> LloydOutcome {
+    let (opts, recovery) = (SurfaceOptions::default(), RecoveryOptions::default());
+    let boundary = Boundary {
+        mesh: &case.boundary,
+        surface: Some(SurfaceInput {
+            surface: &case.surface,
+            options: &opts,
+            recovery: &recovery,
+        }),
+    };
+    let sizing = SizingField::Constant(0.14);
+    lloyd(boundary, &case.initial, &sizing, cfg, &mut |r, mesh| {
+        mesh.check(CheckOptions::delaunay()).unwrap();
+        each(r);
+    })
+    .unwrap()
+}

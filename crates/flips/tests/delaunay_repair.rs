@@ -53,21 +53,6 @@ fn jiggle(mesh: &mut TetMesh, first: usize, step: f64, rng: &mut SplitMix64) -> 
     moved
 }
 
-/// Finite tetrahedra as sorted coordinate quadruples (vertex ids may differ
-/// between two meshes of the same points).
-fn tets_by_coordinates(mesh: &TetMesh) -> Vec<[[u64; 3]; 4]> {
-    let mut v: Vec<[[u64; 3]; 4]> = mesh
-        .finite_tets()
-        .map(|t| {
-            let mut q = mesh.tet(t).map(|w| mesh.point(w).to_array().map(f64::to_bits));
-            q.sort_unstable();
-            q
-        })
-        .collect();
-    v.sort_unstable();
-    v
-}
-
 /// Unconstrained faces between two domain tetrahedra that are not locally
 /// Delaunay (exact, perturbed in-sphere test, both sides).
 fn non_delaunay_faces(mesh: &TetMesh) -> Vec<TetFace> {

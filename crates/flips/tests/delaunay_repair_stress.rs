@@ -15,7 +15,7 @@ use cvdt_delaunay3d::Delaunay;
 use cvdt_flips::restore_delaunay;
 use cvdt_predicates::{orient3d, Sign};
 use cvdt_test_support::{random_points, SplitMix64};
-use cvdt_tetmesh::{CheckOptions, TetFace, TetId, TetMesh, VertId, EXTERIOR};
+use cvdt_tetmesh::{CheckOptions, TetFace, TetMesh, VertId, EXTERIOR};
 use glam::DVec3;
 
 fn lattice_plus_random(n: usize, seed: u64) -> Vec<DVec3> {
@@ -29,22 +29,6 @@ fn lattice_plus_random(n: usize, seed: u64) -> Vec<DVec3> {
     }
     pts.extend(random_points(n, seed, DVec3::splat(0.02), DVec3::splat(0.98)));
     pts
-}
-
-fn constrain_some(mesh: &mut TetMesh, k: usize, rng: &mut SplitMix64) {
-    let mut done = 0;
-    while done < k {
-        let t = TetId((rng.next_u64() % mesh.num_tet_slots() as u64) as u32);
-        let i = (rng.next_u64() % 4) as usize;
-        if !mesh.is_live(t) || mesh.is_hull(t) || mesh.is_constrained(t, i) {
-            continue;
-        }
-        if mesh.is_hull(mesh.adj(t, i).tet()) {
-            continue;
-        }
-        mesh.set_constrained(t, i, true);
-        done += 1;
-    }
 }
 
 fn on_hull(mesh: &TetMesh) -> Vec<bool> {
@@ -117,19 +101,6 @@ fn non_delaunay_faces(mesh: &TetMesh) -> Vec<[VertId; 3]> {
     out.sort_unstable();
     out.dedup();
     out
-}
-
-fn tets_by_coordinates(mesh: &TetMesh) -> Vec<[[u64; 3]; 4]> {
-    let mut v: Vec<[[u64; 3]; 4]> = mesh
-        .finite_tets()
-        .map(|t| {
-            let mut q = mesh.tet(t).map(|w| mesh.point(w).to_array().map(f64::to_bits));
-            q.sort_unstable();
-            q
-        })
-        .collect();
-    v.sort_unstable();
-    v
 }
 
 fn run_case(seed: u64, n_constrained: usize, fraction: f64, step: f64) -> (usize, usize) {

@@ -19,23 +19,6 @@ fn random_mesh(n: usize, seed: u64) -> TetMesh {
     domain_mesh(&random_points(n, seed, DVec3::ZERO, DVec3::ONE))
 }
 
-/// Mark `k` random interior faces (between two finite tetrahedra) constrained.
-fn constrain_some(mesh: &mut TetMesh, k: usize, rng: &mut SplitMix64) {
-    let mut done = 0;
-    while done < k {
-        let t = TetId((rng.next_u64() % mesh.num_tet_slots() as u64) as u32);
-        let i = (rng.next_u64() % 4) as usize;
-        if !mesh.is_live(t) || mesh.is_hull(t) || mesh.is_constrained(t, i) {
-            continue;
-        }
-        if mesh.is_hull(mesh.adj(t, i).tet()) {
-            continue;
-        }
-        mesh.set_constrained(t, i, true);
-        done += 1;
-    }
-}
-
 fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-11 * a.abs().max(b.abs())
 }

@@ -102,3 +102,36 @@ pub fn assert_new(mesh: &TetMesh, tets: &[TetId]) {
         assert_eq!(mesh.region(t), 1);
     }
 }
+
+/// Mark `k` random faces between two finite tetrahedra constrained (the
+/// mesh stays constrained Delaunay: a Delaunay mesh with marked faces).
+pub fn constrain_some(mesh: &mut TetMesh, k: usize, rng: &mut cvdt_test_support::SplitMix64) {
+    let mut done = 0;
+    while done < k {
+        let t = TetId((rng.next_u64() % mesh.num_tet_slots() as u64) as u32);
+        let i = (rng.next_u64() % 4) as usize;
+        if !mesh.is_live(t) || mesh.is_hull(t) || mesh.is_constrained(t, i) {
+            continue;
+        }
+        if mesh.is_hull(mesh.adj(t, i).tet()) {
+            continue;
+        }
+        mesh.set_constrained(t, i, true);
+        done += 1;
+    }
+}
+
+/// Finite tetrahedra as sorted coordinate quadruples, sorted (vertex ids
+/// may differ between two meshes of the same points).
+pub fn tets_by_coordinates(mesh: &TetMesh) -> Vec<[[u64; 3]; 4]> {
+    let mut v: Vec<[[u64; 3]; 4]> = mesh
+        .finite_tets()
+        .map(|t| {
+            let mut q = mesh.tet(t).map(|w| mesh.point(w).to_array().map(f64::to_bits));
+            q.sort_unstable();
+            q
+        })
+        .collect();
+    v.sort_unstable();
+    v
+}

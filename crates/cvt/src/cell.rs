@@ -473,21 +473,67 @@ struct Seen {
     rho: TetRho,
 }
 
+/// A lower bound of a free vertex's clearance found in one Lloyd iteration
+/// and used in the next ones: no boundary face of region `region` lies
+/// within `bound` of `at`. The distance to a fixed set of faces is
+/// 1-Lipschitz, so from `z` none lies within `bound - |z - at|`. It holds
+/// while the boundary does not move (the Lloyd loop forgets every bound
+/// when it does) and only for the same region (checked here).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct KnownClearance {
+    /// The clearance bound at `at`.
+    pub(crate) bound: f64,
+    /// Where it was found.
+    pub(crate) at: DVec3,
+    /// The region it holds for ([`EXTERIOR`]: no bound).
+    pub(crate) region: u32,
+}
+
+impl Default for KnownClearance {
+    fn default() -> Self {
+        KnownClearance {
+            bound: 0.0,
+            at: DVec3::ZERO,
+            region: EXTERIOR,
+        }
+    }
+}
+
+impl KnownClearance {
+    /// The bound it gives at `z` for a cell restricted to `sel`.
+    fn at(&self, z: DVec3, sel: RegionSel) -> f64 {
+        match sel {
+            RegionSel::One(r) if r == self.region && r != EXTERIOR => {
+                // `max` also turns a NaN (a point at infinity) into zero.
+                (self.bound - (z - self.at).length() * (1.0 + 1e-12)).max(0.0)
+            }
+            _ => 0.0,
+        }
+    }
+}
+
+/// How much farther than needed a clearance search looks, so that the
+/// bound it leaves ([`KnownClearance`]) still covers the cell in the next
+/// iterations, when the vertex has moved and its cell changed a little.
+const SEARCH_SLACK: f64 = 1.25;
+
 /// A clearance of `v` (at `z`) good enough for every sub-tetrahedron of its
 /// cell that test 1 of [`cell_moments`] does not settle: no boundary face
 /// of the regions `sel` lies within the returned distance of `z`.
 ///
-/// Two bounds, the cheap one first. When every tetrahedron of the star is
-/// in `sel`, the star is a neighbourhood of `z` inside the region, so the
-/// ball reaching the nearest plane of the link faces (the faces opposite
-/// `z`) holds no boundary point: for well-shaped stars that ball already
-/// holds every dual point of the cell. Only when a sub-tetrahedron reaches
-/// past it is the boundary index searched, and then only as far as the
-/// farthest such sub-tetrahedron (at most twice the longest edge at `z`:
-/// slivers have far circumcentres, and their sub-tetrahedra take the slow
-/// path instead of a wide search). Searching nearer than the farthest dual
-/// point (as before) changes which of two computations of the same
-/// integral a sub-tetrahedron takes, not the integral.
+/// Three bounds, the cheap ones first. `known`, kept from an earlier
+/// iteration (and replaced when a search is made). When every tetrahedron
+/// of the star is in `sel`, the star is a neighbourhood of `z` inside the
+/// region, so the ball reaching the nearest plane of the link faces (the
+/// faces opposite `z`) holds no boundary point: for well-shaped stars that
+/// ball already holds every dual point of the cell. Only when a
+/// sub-tetrahedron reaches past both is the boundary index searched, as far
+/// as [`SEARCH_SLACK`] times the farthest such sub-tetrahedron (at most
+/// twice the longest edge at `z`: slivers have far circumcentres, and their
+/// sub-tetrahedra take the slow path instead of a wide search). Searching
+/// nearer than the farthest dual point changes which of two computations
+/// of the same integral a sub-tetrahedron takes, not the integral.
+#[allow(clippy::too_many_arguments)]
 fn star_clearance(
     mesh: &TetMesh,
     index: &BoundaryIndex,
@@ -495,6 +541,7 @@ fn star_clearance(
     sel: RegionSel,
     seen: &[Seen],
     has_hull: bool,
+    known: &mut KnownClearance,
     stats: &mut CellStats,
 ) -> f64 {
     let z = mesh.point(v);
@@ -519,23 +566,37 @@ fn star_clearance(
         }
     }
     // A NaN (a flat link face) leaves the bound at zero.
-    let lower = if star_in && link2 > 0.0 {
+    let link = if star_in && link2 > 0.0 {
         link2.sqrt() * (1.0 - 1e-9)
     } else {
         0.0
     };
+    let kept = known.at(z, sel);
+    let lower = link.max(kept);
     if need2 < lower * lower {
-        stats.star_bound += 1;
+        if kept > link {
+            stats.known_bound += 1;
+        } else {
+            stats.star_bound += 1;
+        }
         return lower;
     }
-    // Just beyond the farthest sub-tetrahedron, so that it passes when no
-    // face is nearer.
-    let reach = (need2.sqrt() * (1.0 + 1e-6)).min(2.0 * edge2.sqrt());
+    // Beyond the farthest sub-tetrahedron, so that it passes when no face
+    // is nearer.
+    let reach = (need2.sqrt() * (SEARCH_SLACK + 1e-6)).min(2.0 * edge2.sqrt());
     if reach.is_nan() || reach <= lower {
         return lower;
     }
     stats.searches += 1;
-    lower.max(index.clearance(z, sel, reach) * (1.0 - 1e-9))
+    let found = lower.max(index.clearance(z, sel, reach) * (1.0 - 1e-9));
+    if let RegionSel::One(r) = sel {
+        *known = KnownClearance {
+            bound: found,
+            at: z,
+            region: r,
+        };
+    }
+    found
 }
 
 /// How [`cell_moments`] took its decisions, for tests.
@@ -543,12 +604,18 @@ fn star_clearance(
 pub(crate) struct CellStats {
     /// Cells whose clearance came from the star alone.
     pub(crate) star_bound: usize,
+    /// Cells whose clearance came from a bound kept from an earlier
+    /// iteration ([`KnownClearance`]).
+    pub(crate) known_bound: usize,
     /// Cells whose clearance needed a search of the boundary index.
     pub(crate) searches: usize,
 }
 
 /// The moments of `v`'s restricted Voronoi cell about `v`, and whether a
-/// clipping flood fill was cut short.
+/// clipping flood fill was cut short. `known` is a clearance bound of `v`
+/// kept from an earlier iteration (the default: none), replaced when a
+/// search of the boundary index finds a new one.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn cell_moments(
     mesh: &TetMesh,
     duals: &Duals,
@@ -558,6 +625,7 @@ pub(crate) fn cell_moments(
     restrict: Restriction,
     sizing: &SizingField,
     exponent: f64,
+    known: &mut KnownClearance,
     scratch: &mut CellScratch,
 ) -> (Moments, bool) {
     let z = mesh.point(v);
@@ -646,7 +714,7 @@ pub(crate) fn cell_moments(
         }
         u.far
     } else {
-        star_clearance(mesh, index, v, sel, &seen, has_hull, &mut scratch.stats)
+        star_clearance(mesh, index, v, sel, &seen, has_hull, known, &mut scratch.stats)
     };
     // A NaN (far sliver circumcentres) compares false, as the distance did.
     let clear2 = clear * clear;
@@ -933,6 +1001,95 @@ mod tests {
         assert_eq!(parity([0, 1, 2, 3]), 1.0);
         assert_eq!(parity([1, 0, 2, 3]), -1.0);
         assert_eq!(parity([1, 2, 0, 3]), 1.0);
+    }
+
+    /// A clearance bound a search leaves is a true one (no nearer face of
+    /// the region's boundary: here the unit cube's), holds only for its
+    /// region and shrinks with the distance moved; a cell computed again
+    /// with it skips the search and gives bit-identical moments.
+    #[test]
+    fn kept_clearance_bounds_are_true_and_change_nothing() {
+        let (points, _) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 3);
+        let (mut mesh, _) = cvdt_delaunay3d::Delaunay::from_points(&points).unwrap();
+        let tets: Vec<TetId> = mesh.live_tets().collect();
+        for &t in &tets {
+            mesh.set_region(t, if mesh.is_hull(t) { EXTERIOR } else { 1 });
+        }
+        let mut d = cvdt_delaunay3d::Delaunay::from_mesh(mesh);
+        let mut free = Vec::new();
+        for p in cvdt_test_support::random_points(300, 5, DVec3::splat(0.01), DVec3::splat(0.99)) {
+            if let Ok(cvdt_delaunay3d::Inserted::New(v)) =
+                d.insert(p, cvdt_tetmesh::VertKind::Interior, TetId::NONE)
+            {
+                free.push(v);
+            }
+        }
+        let mesh = d.into_mesh();
+        let duals = tet_duals(&mesh, true);
+        let index = BoundaryIndex::new(&mesh);
+        let sizing = SizingField::Constant(0.3);
+        let mut scratch = CellScratch::default();
+        let (mut searched, mut reused) = (0, 0);
+        for &v in &free {
+            let z = mesh.point(v);
+            let sel = RegionSel::One(1);
+            let mut known = KnownClearance::default();
+            let before = scratch.stats;
+            let (m0, _) = cell_moments(
+                &mesh,
+                &duals,
+                &index,
+                v,
+                sel,
+                Restriction::Clip,
+                &sizing,
+                5.0,
+                &mut known,
+                &mut scratch,
+            );
+            if scratch.stats.searches == before.searches {
+                assert_eq!(known, KnownClearance::default(), "no search, no bound");
+                continue;
+            }
+            searched += 1;
+            let wall = z.min_element().min((DVec3::ONE - z).min_element());
+            assert!(
+                known.region == 1 && known.at == z && known.bound <= wall,
+                "{known:?} vs {wall}"
+            );
+            assert_eq!(known.at(z, RegionSel::One(2)), 0.0);
+            assert_eq!(known.at(z, RegionSel::Domain), 0.0);
+            let step = DVec3::new(0.01, -0.02, 0.005);
+            let moved = known.at(z + step, sel);
+            assert!(moved <= (known.bound - step.length()).max(0.0));
+            let wall_moved = (z + step)
+                .min_element()
+                .min((DVec3::ONE - z - step).min_element());
+            assert!(moved <= wall_moved.max(0.0));
+            let mut again = known;
+            let before = scratch.stats;
+            let (m1, _) = cell_moments(
+                &mesh,
+                &duals,
+                &index,
+                v,
+                sel,
+                Restriction::Clip,
+                &sizing,
+                5.0,
+                &mut again,
+                &mut scratch,
+            );
+            assert_eq!(m1, m0, "vertex {v:?}");
+            if scratch.stats.known_bound > before.known_bound {
+                reused += 1;
+                assert_eq!(again, known, "a reused bound is kept");
+            }
+        }
+        assert!(
+            searched > 50 && reused > 20,
+            "{searched} searched, {reused} reused"
+        );
     }
 
     /// The sub-tetrahedron table lists, in the summation order of the

@@ -27,7 +27,7 @@
 //! sequentially, so the output is bit-identical for any thread count.
 
 use crate::boundary::{decide, BoundaryIndex, NearBoundary};
-use crate::cell::{cell_moments, tet_duals, CellScratch, RegionSel};
+use crate::cell::{cell_moments, tet_duals, CellScratch, KnownClearance, RegionSel};
 use crate::lbfgs::Lbfgs;
 use crate::quad::Moments;
 use crate::surface_move::{Mobility, SurfaceState};
@@ -364,6 +364,8 @@ const DROP_NEAR_FIXED: u8 = 1;
 struct VertexResult {
     moments: Moments,
     overflow: bool,
+    /// The vertex's clearance bound after its cell, for the next iteration.
+    clearance: KnownClearance,
     fate: Fate,
     /// `|P - P_mc|^2` and `H(P)` for free vertices with a centre.
     moved2: f64,
@@ -402,6 +404,7 @@ pub fn cell_moments_of(mesh: &TetMesh, v: VertId, sizing: &SizingField, cfg: &Ll
         cfg.restrict,
         sizing,
         cfg.density_exponent,
+        &mut KnownClearance::default(),
         &mut scratch,
     )
     .0
@@ -482,6 +485,9 @@ pub fn lloyd<'a>(
     let mut converged = false;
     let mut iterations = 0;
     let mut qn = QuasiNewton::new(cfg.lbfgs_memory);
+    // Each vertex's clearance bound from the iterations before, by vertex
+    // id (none at first and after the boundary moves).
+    let mut known: Vec<KnownClearance> = Vec::new();
     while iterations < cfg.max_iters {
         let t0 = Instant::now();
         // Only free vertices' cells (stars inside their regions) unless
@@ -506,12 +512,19 @@ pub fn lloyd<'a>(
                         sizing,
                         cfg,
                         movable,
+                        known.get(v as usize).copied().unwrap_or_default(),
                         scratch,
                     )
                 })
                 .collect()
         };
         drop(duals);
+        // The bounds are facts about points and regions, whichever vertex
+        // holds them next.
+        let found: Vec<KnownClearance> = results
+            .iter()
+            .map(|r| r.as_ref().map(|r| r.clearance).unwrap_or_default())
+            .collect();
         // An L-BFGS step that raised the energy is undone.
         let energy: f64 = results.iter().flatten().map(|r| r.moments.energy).sum();
         let lbfgs_rejected = qn.undo_if_worse(energy, &mut mesh, &mut results);
@@ -718,6 +731,20 @@ pub fn lloyd<'a>(
         } else if let Some(ids) = point_ids {
             qn.track(&origin, &ids);
         }
+        known = if rec.boundary_moved > 0 {
+            Vec::new()
+        } else {
+            origin
+                .iter()
+                .map(|&k| {
+                    new_verts
+                        .get(k as usize)
+                        .and_then(|w| found.get(w.idx()))
+                        .copied()
+                        .unwrap_or_default()
+                })
+                .collect()
+        };
         // Before an L-BFGS step the mesh is kept, to undo the step.
         let before = std::mem::replace(&mut mesh, next);
         qn.stash(before);
@@ -944,6 +971,7 @@ fn vertex_step(
     sizing: &SizingField,
     cfg: &LloydConfig,
     movable: Option<&(dyn Fn(VertId) -> bool + Sync)>,
+    known: KnownClearance,
     scratch: &mut CellScratch,
 ) -> Option<VertexResult> {
     let start = mesh.vert_tet(v);
@@ -961,6 +989,7 @@ fn vertex_step(
     } else {
         RegionSel::Domain
     };
+    let mut clearance = known;
     let (moments, overflow) = cell_moments(
         mesh,
         duals,
@@ -970,11 +999,13 @@ fn vertex_step(
         cfg.restrict,
         sizing,
         cfg.density_exponent,
+        &mut clearance,
         scratch,
     );
     let mut out = VertexResult {
         moments,
         overflow,
+        clearance,
         fate: Fate::Fixed,
         moved2: 0.0,
         h: 0.0,

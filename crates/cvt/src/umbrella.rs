@@ -426,6 +426,7 @@ mod tests {
     use crate::boundary::BoundaryIndex;
     use crate::cell::{
         brute_force_cell_moments, cell_moments, tet_circumcentre, tet_duals, tri_circumcentre, CellScratch,
+        KnownClearance,
     };
     use crate::Restriction;
     use cvdt_boundary_recovery::surface::{validate_surface, SurfaceOptions};
@@ -510,6 +511,7 @@ mod tests {
                 Restriction::Clip,
                 &sizing,
                 5.0,
+                &mut KnownClearance::default(),
                 &mut scratch,
             );
             assert!(!overflow);
@@ -599,6 +601,7 @@ mod tests {
                 Restriction::Clip,
                 &sizing,
                 5.0,
+                &mut KnownClearance::default(),
                 &mut scratch,
             );
             assert!(!overflow);

@@ -1,7 +1,10 @@
 //! Time per call of `orient3d`, `insphere` and `insphere_sos` on random
-//! (non-degenerate) inputs and on exactly degenerate ones (lattice points,
-//! integer points of a sphere), where the adaptive arithmetic goes to its
-//! exact stage and the perturbation is taken.
+//! (non-degenerate) inputs, on points rounded onto a small sphere (nearly
+//! cospherical: past every floating-point filter), and on exactly
+//! degenerate ones (lattice points, integer points of a sphere), where the
+//! exact stage runs and the perturbation is taken. `robust_insphere` is
+//! the `robust` crate's adaptive predicate on the same inputs, the
+//! baseline of this crate's exact integer stage.
 //!
 //! Run with `cargo bench -p cvdt-predicates --bench predicates`. Each
 //! benchmark evaluates a batch of `BATCH` calls; criterion's per-iteration
@@ -86,6 +89,18 @@ fn sphere25() -> Vec<P3> {
     out
 }
 
+/// Points rounded onto the sphere of radius 0.08 about (0.5, 0.5, 0.5),
+/// like the vertices of one of the paper's inclusions.
+fn small_sphere(n: usize, rng: &mut Rng) -> Vec<P3> {
+    (0..n)
+        .map(|_| {
+            let (u, v) = (2.0 * rng.unit() - 1.0, std::f64::consts::TAU * rng.unit());
+            let w = (1.0 - u * u).sqrt();
+            [0.5 + 0.08 * w * v.cos(), 0.5 + 0.08 * w * v.sin(), 0.5 + 0.08 * u]
+        })
+        .collect()
+}
+
 fn bench_set(c: &mut Criterion, name: &str, points: &[P3], tuples: &[[usize; 5]]) {
     let mut g = c.benchmark_group(name);
     g.throughput(Throughput::Elements(BATCH as u64));
@@ -121,6 +136,20 @@ fn bench_set(c: &mut Criterion, name: &str, points: &[P3], tuples: &[[usize; 5]]
             black_box(acc)
         })
     });
+    g.bench_function("robust_insphere", |b| {
+        let c = |q: &P3| robust::Coord3D {
+            x: q[0],
+            y: q[1],
+            z: q[2],
+        };
+        b.iter(|| {
+            let mut acc = 0.0;
+            for t in tuples {
+                acc += robust::insphere(c(p(t[0])), c(p(t[1])), c(p(t[2])), c(p(t[3])), c(p(t[4]))).signum();
+            }
+            black_box(acc)
+        })
+    });
     g.bench_function("insphere_sos", |b| {
         b.iter(|| {
             let mut acc = 0i32;
@@ -139,6 +168,10 @@ fn predicates(c: &mut Criterion) {
     let random = random_points(4096, &mut rng);
     let t = tuples(&random, &mut rng, BATCH);
     bench_set(c, "random", &random, &t);
+
+    let near = small_sphere(4096, &mut rng);
+    let t = tuples(&near, &mut rng, BATCH);
+    bench_set(c, "near_cospherical", &near, &t);
 
     let lat = lattice(4);
     let t = tuples(&lat, &mut rng, BATCH);

@@ -2,7 +2,10 @@
 //!
 //! Every topological decision in cvdt goes through this crate. The
 //! predicates are evaluated exactly with Shewchuk's adaptive floating-point
-//! expansions (through the `robust` crate), then made non-degenerate by
+//! expansions (through the `robust` crate) — `insphere` first by a
+//! semi-static filter and, for coordinates spanning at most 62 bits, in
+//! fixed-width integers (`exact`), which is where nearly cospherical mesh
+//! points end up — then made non-degenerate by
 //! Simulation of Simplicity keyed by vertex index (Edelsbrunner–Mücke 1990,
 //! in the form of Devillers–Teillaud 2011, "Perturbations for Delaunay and
 //! weighted Delaunay 3D triangulations").
@@ -37,6 +40,7 @@
 //! of the perturbed point set alone, every caller (every tetrahedron sharing a
 //! face) gets a consistent answer.
 
+mod exact;
 pub mod filter;
 
 use std::fmt;
@@ -181,6 +185,15 @@ pub fn orient3d(a: &P3, b: &P3, c: &P3, d: &P3) -> Sign {
 /// tetrahedron is negatively oriented the sign is reversed.
 #[inline]
 pub fn insphere(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Sign {
+    if let Some(s) = filter::insphere_filter(a, b, c, d, e) {
+        return s;
+    }
+    // Coordinates of comparable magnitudes (nearly cospherical points in a
+    // mesh): the determinant in integers, exactly (its sign is the
+    // opposite of the predicate's, see `exact`).
+    if let Some(s) = exact::insphere_determinant(a, b, c, d, e) {
+        return s.flip();
+    }
     // Shewchuk's insphere is positive inside for his positive (our negative)
     // orientation, so the sign flips with the orientation convention.
     Sign::of(robust::insphere(c3(a), c3(b), c3(c), c3(d), c3(e))).flip()

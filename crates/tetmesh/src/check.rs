@@ -6,6 +6,8 @@
 use crate::{TetFace, TetId, TetMesh, VertId, FACE_VERTS};
 use cvdt_predicates::filter::{hull_conflict_sos, insphere_sos};
 use cvdt_predicates::{orient3d, Indexed, Sign};
+use std::collections::HashSet;
+use std::hash::{BuildHasherDefault, Hasher};
 
 /// What [`TetMesh::check`] verifies beyond combinatorics and orientation.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -302,10 +304,12 @@ impl TetMesh {
     /// when a tetrahedron across a constrained face of the region is also in
     /// conflict, i.e. the unconstrained Delaunay cavity would cross the
     /// surface. Exact, with the same perturbed predicate as the kernel.
-    /// Cost: O(region²) for the membership tests, regions being small.
+    /// Cost: O(region) (membership through a hash set of the region).
     pub fn conflict_region(&self, p: &[f64; 3], index: u64, start: TetId, out: &mut Vec<TetId>) -> bool {
         out.clear();
         out.push(start);
+        let mut member: HashSet<u32, BuildHasherDefault<SlotHasher>> = HashSet::default();
+        member.insert(start.0);
         let mut crosses = false;
         let mut k = 0;
         while k < out.len() {
@@ -322,7 +326,8 @@ impl TetMesh {
                     }
                     continue;
                 }
-                if !out.contains(&n.tet()) && self.conflict_point(n.tet(), p, index) == Sign::Positive {
+                if !member.contains(&n.tet().0) && self.conflict_point(n.tet(), p, index) == Sign::Positive {
+                    member.insert(n.tet().0);
                     out.push(n.tet());
                 }
             }
@@ -356,5 +361,27 @@ impl TetMesh {
             let ix = |j: usize| Indexed::new(self.p(v[j]), v[j].0 as u64);
             insphere_sos(ix(0), ix(1), ix(2), ix(3), e)
         }
+    }
+}
+
+/// A hasher for tetrahedron slot numbers in [`TetMesh::conflict_region`]:
+/// one multiplication (Fibonacci hashing), where the default hasher's
+/// SipHash costs more than the set saves on small regions.
+#[derive(Debug, Default)]
+struct SlotHasher(u64);
+
+impl Hasher for SlotHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(8) ^ u64::from(b)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        }
+    }
+
+    fn write_u32(&mut self, x: u32) {
+        self.0 = u64::from(x).wrapping_mul(0x9E37_79B9_7F4A_7C15);
     }
 }

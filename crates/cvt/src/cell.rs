@@ -487,6 +487,10 @@ pub(crate) struct KnownClearance {
     pub(crate) at: DVec3,
     /// The region it holds for ([`EXTERIOR`]: no bound).
     pub(crate) region: u32,
+    /// The search found a face within its reach: `bound` is (up to
+    /// rounding) the distance to the nearest boundary face from `at`, so no
+    /// search nearby can raise it by more than twice the distance moved.
+    pub(crate) nearest: bool,
 }
 
 impl Default for KnownClearance {
@@ -495,6 +499,7 @@ impl Default for KnownClearance {
             bound: 0.0,
             at: DVec3::ZERO,
             region: EXTERIOR,
+            nearest: false,
         }
     }
 }
@@ -509,6 +514,18 @@ impl KnownClearance {
             }
             _ => 0.0,
         }
+    }
+
+    /// True when the bound is the distance to the nearest face, found from
+    /// within `DRIFT` times that distance of `z`, for the same region: a
+    /// new search would gain at most twice the drift.
+    fn is_tight(&self, z: DVec3, sel: RegionSel) -> bool {
+        /// How far a vertex may drift before its nearest face is sought
+        /// again, relative to that face's distance.
+        const DRIFT: f64 = 0.05;
+        matches!(sel, RegionSel::One(r) if r == self.region)
+            && self.nearest
+            && (z - self.at).length() <= DRIFT * self.bound
     }
 }
 
@@ -527,7 +544,10 @@ const SEARCH_SLACK: f64 = 1.25;
 /// region, so the ball reaching the nearest plane of the link faces (the
 /// faces opposite `z`) holds no boundary point: for well-shaped stars that
 /// ball already holds every dual point of the cell. Only when a
-/// sub-tetrahedron reaches past both is the boundary index searched, as far
+/// sub-tetrahedron reaches past both is the boundary index searched —
+/// unless `known` is the distance to the nearest face, found nearby
+/// ([`KnownClearance::is_tight`]): the cell then reaches the boundary, and
+/// a search would barely raise the bound — as far
 /// as [`SEARCH_SLACK`] times the farthest such sub-tetrahedron (at most
 /// twice the longest edge at `z`: slivers have far circumcentres, and their
 /// sub-tetrahedra take the slow path instead of a wide search). Searching
@@ -581,6 +601,12 @@ fn star_clearance(
         }
         return lower;
     }
+    // The cell reaches past a nearest face found before: sub-tetrahedra
+    // beyond the bound take the crossing tests whatever a new search finds.
+    if known.is_tight(z, sel) {
+        stats.known_bound += 1;
+        return lower;
+    }
     // Beyond the farthest sub-tetrahedron, so that it passes when no face
     // is nearer.
     let reach = (need2.sqrt() * (SEARCH_SLACK + 1e-6)).min(2.0 * edge2.sqrt());
@@ -588,12 +614,14 @@ fn star_clearance(
         return lower;
     }
     stats.searches += 1;
-    let found = lower.max(index.clearance(z, sel, reach) * (1.0 - 1e-9));
+    let distance = index.clearance(z, sel, reach);
+    let found = lower.max(distance * (1.0 - 1e-9));
     if let RegionSel::One(r) = sel {
         *known = KnownClearance {
             bound: found,
             at: z,
             region: r,
+            nearest: distance < reach,
         };
     }
     found
@@ -1004,9 +1032,10 @@ mod tests {
     }
 
     /// A clearance bound a search leaves is a true one (no nearer face of
-    /// the region's boundary: here the unit cube's), holds only for its
-    /// region and shrinks with the distance moved; a cell computed again
-    /// with it skips the search and gives bit-identical moments.
+    /// the region's boundary: here the unit cube's), the exact distance
+    /// when the search found the nearest face, holds only for its region
+    /// and shrinks with the distance moved; a cell computed again with it
+    /// skips the search and gives bit-identical moments.
     #[test]
     fn kept_clearance_bounds_are_true_and_change_nothing() {
         let (points, _) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 3);
@@ -1029,7 +1058,7 @@ mod tests {
         let index = BoundaryIndex::new(&mesh);
         let sizing = SizingField::Constant(0.3);
         let mut scratch = CellScratch::default();
-        let (mut searched, mut reused) = (0, 0);
+        let (mut searched, mut reused, mut tight) = (0, 0, 0);
         for &v in &free {
             let z = mesh.point(v);
             let sel = RegionSel::One(1);
@@ -1057,6 +1086,12 @@ mod tests {
                 known.region == 1 && known.at == z && known.bound <= wall,
                 "{known:?} vs {wall}"
             );
+            if known.nearest {
+                // The nearest face was found: the bound is its distance.
+                assert!(known.bound >= wall * (1.0 - 1e-8), "{known:?} vs {wall}");
+                assert!(known.is_tight(z, sel) && !known.is_tight(z, RegionSel::One(2)));
+                tight += 1;
+            }
             assert_eq!(known.at(z, RegionSel::One(2)), 0.0);
             assert_eq!(known.at(z, RegionSel::Domain), 0.0);
             let step = DVec3::new(0.01, -0.02, 0.005);
@@ -1087,8 +1122,8 @@ mod tests {
             }
         }
         assert!(
-            searched > 50 && reused > 20,
-            "{searched} searched, {reused} reused"
+            searched > 50 && reused > 20 && tight > 20,
+            "{searched} searched, {reused} reused, {tight} tight"
         );
     }
 

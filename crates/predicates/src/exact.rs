@@ -111,6 +111,10 @@ impl Wide {
     }
 }
 
+/// Differences below this bound (`2^23`) keep the whole determinant in
+/// `i128`.
+const SMALL: u64 = 1 << 23;
+
 /// The significand (with its sign) and the power of two of `x`'s lowest
 /// set bit, `x = m · 2^e` with `m` odd; `None` for zero and non-finite `x`.
 fn odd_parts(x: f64) -> Option<(i64, i32)> {
@@ -166,34 +170,75 @@ pub(crate) fn insphere_determinant(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Op
         let ip = parts[r].map(int);
         [ip[0] - ie[0], ip[1] - ie[1], ip[2] - ie[2]]
     });
-    // 2x2 minors of the x, y columns, m(i, j) = x_i y_j - y_i x_j, for the
-    // pairs i < j in this order (|m| < 2^127).
-    const PAIRS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
-    let minor = PAIRS
-        .map(|(i, j)| i128::from(q[i][0]) * i128::from(q[j][1]) - i128::from(q[i][1]) * i128::from(q[j][0]));
-    // The 3x3 determinant of the rows other than `r`, (q0, q1, q2) in
-    // increasing order, along the z column: z_q0 m(q1, q2) - z_q1 m(q0, q2)
-    // + z_q2 m(q0, q1); per row, (row q, index of the minor, its sign).
-    const DET3: [[(usize, usize, bool); 3]; 4] = [
-        [(1, 5, false), (2, 4, true), (3, 3, false)],
-        [(0, 5, false), (2, 2, true), (3, 1, false)],
-        [(0, 4, false), (1, 2, true), (3, 0, false)],
-        [(0, 3, false), (1, 1, true), (2, 0, false)],
-    ];
+    if q.iter().flatten().all(|x| x.unsigned_abs() < SMALL) {
+        Some(small_determinant(&q))
+    } else {
+        Some(wide_determinant(&q))
+    }
+}
+
+/// The pairs `i < j` of rows whose 2x2 minors of the `x, y` columns,
+/// `m(i, j) = x_i y_j - y_i x_j`, the 3x3 determinants use, in this order.
+const PAIRS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+
+/// The 3x3 determinant of the rows other than `r`, `(q0, q1, q2)` in
+/// increasing order, along the z column, `z_q0 m(q1, q2) - z_q1 m(q0, q2)`
+/// plus `z_q2 m(q0, q1)`; per row `r`, `(row q, index of the minor in
+/// PAIRS, negated)` for the three terms.
+const DET3: [[(usize, usize, bool); 3]; 4] = [
+    [(1, 5, false), (2, 4, true), (3, 3, false)],
+    [(0, 5, false), (2, 2, true), (3, 1, false)],
+    [(0, 4, false), (1, 2, true), (3, 0, false)],
+    [(0, 3, false), (1, 1, true), (2, 0, false)],
+];
+
+/// The minors of `q` (each below `2^127` for differences below `2^63`).
+fn minors(q: &[[i64; 3]; 4]) -> [i128; 6] {
+    PAIRS.map(|(i, j)| i128::from(q[i][0]) * i128::from(q[j][1]) - i128::from(q[i][1]) * i128::from(q[j][0]))
+}
+
+/// The determinant of the differences `q` (below [`SMALL`]) in `i128`:
+/// minors below `2^47`, 3x3 determinants below `2^72`, lifts below `2^48`,
+/// the determinant below `2^122`.
+fn small_determinant(q: &[[i64; 3]; 4]) -> Sign {
+    let minor = minors(q);
+    let mut total = 0i128;
     // Along the lifted column: D = -l_0 det3(1,2,3) + l_1 det3(0,2,3)
-    // - l_2 det3(0,1,3) + l_3 det3(0,1,2), with l_r = |q_r|² < 2^128.
+    // - l_2 det3(0,1,3) + l_3 det3(0,1,2), with l_r = |q_r|².
+    for r in 0..4 {
+        let mut det3 = 0i128;
+        for &(row, k, negated) in &DET3[r] {
+            let t = minor[k] * i128::from(q[row][2]);
+            det3 += if negated { -t } else { t };
+        }
+        let lift: i128 = q[r].iter().map(|&x| i128::from(x) * i128::from(x)).sum();
+        let term = det3 * lift;
+        total += if r % 2 == 0 { -term } else { term };
+    }
+    match total.cmp(&0) {
+        std::cmp::Ordering::Less => Sign::Negative,
+        std::cmp::Ordering::Equal => Sign::Zero,
+        std::cmp::Ordering::Greater => Sign::Positive,
+    }
+}
+
+/// The determinant of the differences `q` (below `2^63`) in 384 bits: 3x3
+/// determinants below `2^192`, lifts below `2^128`, the determinant below
+/// `2^322`.
+fn wide_determinant(q: &[[i64; 3]; 4]) -> Sign {
+    let minor = minors(q);
     let mut total = Wide::from_i128(0);
     for r in 0..4 {
         let mut det3 = Wide::from_i128(0);
-        for &(row, k, negative) in &DET3[r] {
+        for &(row, k, negated) in &DET3[r] {
             let t = Wide::from_i128(minor[k]).mul_i64(q[row][2]);
-            det3 = det3.add(&if negative { t.negate() } else { t });
+            det3 = det3.add(&if negated { t.negate() } else { t });
         }
         let lift: u128 = q[r].iter().map(|&x| u128::from(x.unsigned_abs()).pow(2)).sum();
         let term = det3.mul_u128(lift);
         total = total.add(&if r % 2 == 0 { term.negate() } else { term });
     }
-    Some(total.sign())
+    total.sign()
 }
 
 #[cfg(test)]
@@ -283,6 +328,28 @@ mod tests {
         assert_eq!(odd_parts(f64::NAN), None);
         assert_eq!(odd_parts(5e-324), Some((1, -1074)));
         assert_eq!(odd_parts(-0.75), Some((-3, -2)));
+    }
+
+    /// The i128 and 384-bit evaluations agree where both apply, and grids
+    /// whose differences reach past `SMALL` agree with the reference.
+    #[test]
+    fn both_integer_evaluations_agree() {
+        let mut r = stream(9);
+        for k in 0..20_000 {
+            let bits = 18 + k % 8;
+            let scale = 2f64.powi(bits);
+            // A grid point near another, so that the determinant is small.
+            let base = [r(), r(), r()].map(|x| (x * scale).floor() / scale);
+            let pts: [P3; 5] =
+                std::array::from_fn(|_| base.map(|x| x + ((r() * 64.0).floor() - 32.0) / scale));
+            agree(&pts);
+            let q: [[i64; 3]; 4] = std::array::from_fn(|i| {
+                std::array::from_fn(|c| (((pts[i][c] - pts[4][c]) * scale).round()) as i64)
+            });
+            assert_eq!(small_determinant(&q), wide_determinant(&q), "{q:?}");
+            let far: [P3; 5] = std::array::from_fn(|_| [r(), r(), r()].map(|x| (x * scale).floor() / scale));
+            agree(&far);
+        }
     }
 
     /// Random points on a grid of step 2^-20: mostly decided by the

@@ -134,14 +134,11 @@ fn odd_parts(x: f64) -> Option<(i64, i32)> {
     Some((if x < 0.0 { -m } else { m }, e + tz as i32))
 }
 
-/// The exact sign of `det[p - e, |p - e|²]` (rows `p = a, b, c, d`), the
-/// opposite of [`crate::insphere`]'s, when the coordinates fit in 62 bits
-/// together; `None` otherwise (the caller then uses the general adaptive
-/// predicate).
-pub(crate) fn insphere_determinant(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<Sign> {
-    let pts = [a, b, c, d, e];
-    // The lowest set bit and the highest magnitude among the coordinates.
-    let mut parts = [[(0i64, 0i32); 3]; 5];
+/// The coordinates of `N` points as integers of one scale `2^low` (the
+/// lowest set bit among them), each below `2^62` in magnitude; `None` when
+/// they span more than 62 bits or one is not finite.
+fn integers<const N: usize>(pts: [&P3; N]) -> Option<[[i64; 3]; N]> {
+    let mut parts = [[(0i64, 0i32); 3]; N];
     let (mut low, mut high) = (i32::MAX, i32::MIN);
     for (row, p) in parts.iter_mut().zip(pts) {
         for k in 0..3 {
@@ -157,24 +154,51 @@ pub(crate) fn insphere_determinant(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Op
         }
     }
     if low == i32::MAX {
-        // Every coordinate is zero: five equal points.
-        return Some(Sign::Zero);
+        // Every coordinate is zero.
+        return Some([[0; 3]; N]);
     }
     if high - low > 62 {
         return None;
     }
-    // Coordinates as integers of the common scale 2^low, below 2^62.
     let int = |(m, s): (i64, i32)| if m == 0 { 0 } else { m << (s - low) };
-    let ie = parts[4].map(int);
-    let q: [[i64; 3]; 4] = std::array::from_fn(|r| {
-        let ip = parts[r].map(int);
-        [ip[0] - ie[0], ip[1] - ie[1], ip[2] - ie[2]]
-    });
+    Some(parts.map(|row| row.map(int)))
+}
+
+/// The differences `p - o` of integer points below `2^62` (below `2^63`).
+fn differences<const N: usize>(p: &[[i64; 3]; N], o: &[i64; 3]) -> [[i64; 3]; N] {
+    p.map(|r| [r[0] - o[0], r[1] - o[1], r[2] - o[2]])
+}
+
+/// The exact sign of `det[p - e, |p - e|²]` (rows `p = a, b, c, d`), the
+/// opposite of [`crate::insphere`]'s, when the coordinates fit in 62 bits
+/// together; `None` otherwise (the caller then uses the general adaptive
+/// predicate).
+pub(crate) fn insphere_determinant(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<Sign> {
+    let [ia, ib, ic, id, ie] = integers([a, b, c, d, e])?;
+    let q = differences(&[ia, ib, ic, id], &ie);
     if q.iter().flatten().all(|x| x.unsigned_abs() < SMALL) {
         Some(small_determinant(&q))
     } else {
         Some(wide_determinant(&q))
     }
+}
+
+/// The exact sign of `det[b - a, c - a, d - a]` ([`crate::orient3d`]'s)
+/// when the coordinates fit in 62 bits together; `None` otherwise.
+pub(crate) fn orient3d_determinant(a: &P3, b: &P3, c: &P3, d: &P3) -> Option<Sign> {
+    let [ia, ib, ic, id] = integers([a, b, c, d])?;
+    let [u, v, w] = differences(&[ib, ic, id], &ia);
+    // Along the z column: u_z m(v, w) - v_z m(u, w) + w_z m(u, v), minors
+    // below 2^127, the determinant below 2^192.
+    let m = |p: &[i64; 3], q: &[i64; 3]| {
+        i128::from(p[0]) * i128::from(q[1]) - i128::from(p[1]) * i128::from(q[0])
+    };
+    let terms = [(m(&v, &w), u[2]), (m(&u, &w), -v[2]), (m(&u, &v), w[2])];
+    let mut total = Wide::from_i128(0);
+    for (minor, z) in terms {
+        total = total.add(&Wide::from_i128(minor).mul_i64(z));
+    }
+    Some(total.sign())
 }
 
 /// The pairs `i < j` of rows whose 2x2 minors of the `x, y` columns,
@@ -328,6 +352,51 @@ mod tests {
         assert_eq!(odd_parts(f64::NAN), None);
         assert_eq!(odd_parts(5e-324), Some((1, -1074)));
         assert_eq!(odd_parts(-0.75), Some((-3, -2)));
+    }
+
+    /// The `robust` crate's orientation, in this crate's convention.
+    fn orient_reference(a: &P3, b: &P3, c: &P3, d: &P3) -> Sign {
+        Sign::of(robust::orient3d(
+            crate::c3(a),
+            crate::c3(b),
+            crate::c3(c),
+            crate::c3(d),
+        ))
+        .flip()
+    }
+
+    /// Orientations on grids (coplanar ties), near-coplanar points rounded
+    /// onto tilted planes, and spreads too wide for the integers.
+    #[test]
+    fn orientation_agrees_with_the_adaptive_predicate() {
+        let mut r = stream(13);
+        let (mut taken, mut zeros) = (0, 0);
+        for k in 0..30_000 {
+            let pts: [P3; 4] = match k % 3 {
+                0 => std::array::from_fn(|_| [r(), r(), r()].map(|x| (x * 8.0).floor() / 8.0)),
+                1 => std::array::from_fn(|_| {
+                    let (s, t) = (r(), r());
+                    [s, t, 0.3 + 0.7 * s - 0.2 * t]
+                }),
+                _ => std::array::from_fn(|_| [r(), r() * 1e-12, r()]),
+            };
+            let [a, b, c, d] = &pts;
+            let expect = orient_reference(a, b, c, d);
+            assert_eq!(crate::orient3d(a, b, c, d), expect, "{pts:?}");
+            if let Some(s) = orient3d_determinant(a, b, c, d) {
+                assert_eq!(s, expect, "{pts:?}");
+                taken += 1;
+                zeros += (s == Sign::Zero) as usize;
+            }
+        }
+        assert!(taken > 15_000 && zeros > 100, "{taken} {zeros}");
+        let wide = [
+            [1e-30, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        assert_eq!(orient3d_determinant(&wide[0], &wide[1], &wide[2], &wide[3]), None);
     }
 
     /// The i128 and 384-bit evaluations agree where both apply, and grids

@@ -175,6 +175,14 @@ pub fn incircle(a: &P2, b: &P2, c: &P2, d: &P2) -> Sign {
 /// signed volume `det[b-a, c-a, d-a] / 6` is positive (see the crate docs).
 #[inline]
 pub fn orient3d(a: &P3, b: &P3, c: &P3, d: &P3) -> Sign {
+    if let Some(s) = filter::orient3d_filter(a, b, c, d) {
+        return s;
+    }
+    // Coordinates of comparable magnitudes (coplanar grid points, mesh
+    // vertices on a plane): the determinant in integers, exactly.
+    if let Some(s) = exact::orient3d_determinant(a, b, c, d) {
+        return s;
+    }
     // Shewchuk's orient3d is det[a-d, b-d, c-d] = -det[b-a, c-a, d-a].
     Sign::of(robust::orient3d(c3(a), c3(b), c3(c), c3(d))).flip()
 }

@@ -26,12 +26,18 @@ const BITS: u32 = 21;
 fn hilbert_key(q: [u32; 3]) -> u64 {
     // Input bits interleaved: bit b of x0, x1, x2 at 3b + 2, 3b + 1, 3b.
     let w = (spread3(q[0]) << 2) | (spread3(q[1]) << 1) | spread3(q[2]);
-    let mut state = 0usize;
-    let mut y = 0u64;
-    for b in (0..BITS).rev() {
-        let e = HILBERT_STEP[state * 8 + ((w >> (3 * b)) & 7) as usize];
-        y |= u64::from(e & 7) << (3 * b);
-        state = usize::from(e >> 3);
+    // The top level alone, then two levels per step ([`HILBERT_STEP2`]):
+    // BITS is odd.
+    const _: () = assert!(BITS % 2 == 1);
+    let top = 3 * (BITS - 1);
+    let e = HILBERT_STEP[((w >> top) & 7) as usize];
+    let mut y = u64::from(e & 7) << top;
+    let mut state = usize::from(e >> 3);
+    for k in (0..BITS / 2).rev() {
+        let sh = 6 * k;
+        let e = HILBERT_STEP2[state * 64 + ((w >> sh) & 63) as usize];
+        y |= u64::from(e & 63) << sh;
+        state = usize::from(e >> 6);
     }
     // Gray encode: x1 ^= x0, then x2 ^= x1.
     const M0: u64 = 0x1249_2492_4924_9249;
@@ -90,6 +96,27 @@ const HILBERT_STEP: [u16; 384] = {
             let next_state = next * 8 + (flip[0] << 2 | flip[1] << 1 | flip[2]);
             let out = y[0] << 2 | y[1] << 1 | y[2];
             table[state * 8 + bits] = (next_state << 3 | out) as u16;
+            bits += 1;
+        }
+        state += 1;
+    }
+    table
+};
+
+/// Two levels of [`HILBERT_STEP`] at once: entry `state * 64 + bits` (the
+/// input bits of the higher level in bits 3..6, of the lower in 0..3) is
+/// `next_state << 6 | out`, `out` the two levels' transformed bits in the
+/// same layout (6 KiB, half the table steps of the level loop).
+const HILBERT_STEP2: [u16; 3072] = {
+    let mut table = [0u16; 3072];
+    let mut state = 0;
+    while state < 48 {
+        let mut bits = 0;
+        while bits < 64 {
+            let e1 = HILBERT_STEP[state * 8 + (bits >> 3)] as usize;
+            let e2 = HILBERT_STEP[(e1 >> 3) * 8 + (bits & 7)] as usize;
+            let out = (e1 & 7) << 3 | (e2 & 7);
+            table[state * 64 + bits] = ((e2 >> 3) << 6 | out) as u16;
             bits += 1;
         }
         state += 1;
@@ -169,10 +196,52 @@ fn sort_by_key(order: &mut [u32], point: impl Fn(usize, u32) -> DVec3) {
             (hilbert_key(q), order[k])
         })
         .collect();
-    keyed.sort_unstable();
+    sort_keyed(&mut keyed);
     for (o, (_, i)) in order.iter_mut().zip(keyed) {
         *o = i;
     }
+}
+
+/// Sort `(key, index)` pairs, the result that of `sort_unstable` (a total
+/// order: the indices are distinct): one bucket pass on the top bits of the
+/// key, then each bucket sorted by comparison. Hilbert keys of spread
+/// points fill the key range, so the buckets hold a few pairs each and the
+/// whole sort costs about two linear passes, a fraction of a comparison
+/// sort's work; skewed keys only make some buckets larger, and a bucket is
+/// sorted by the same comparison sort, so the result never depends on the
+/// distribution.
+fn sort_keyed(keyed: &mut Vec<(u64, u32)>) {
+    let n = keyed.len();
+    if n < 1024 {
+        keyed.sort_unstable();
+        return;
+    }
+    // About four pairs per bucket, at most 2^20 buckets (4 MiB of counts).
+    let bits = (usize::BITS - 1 - n.leading_zeros())
+        .saturating_sub(2)
+        .clamp(8, 20);
+    let shift = 3 * BITS - bits;
+    let mut start = vec![0u32; (1usize << bits) + 1];
+    for &(k, _) in keyed.iter() {
+        start[(k >> shift) as usize + 1] += 1;
+    }
+    for b in 1..start.len() {
+        start[b] += start[b - 1];
+    }
+    let mut out = vec![(0u64, 0u32); n];
+    let mut next = start.clone();
+    for &(k, i) in keyed.iter() {
+        let b = (k >> shift) as usize;
+        out[next[b] as usize] = (k, i);
+        next[b] += 1;
+    }
+    for w in start.windows(2) {
+        let bucket = &mut out[w[0] as usize..w[1] as usize];
+        if bucket.len() > 1 {
+            bucket.sort_unstable();
+        }
+    }
+    *keyed = out;
 }
 
 /// The BRIO order of `points`: a seeded shuffle split into rounds growing
@@ -299,6 +368,38 @@ mod tests {
                 "consecutive Hilbert cells are neighbours: {:?} {:?}",
                 w[0].1, w[1].1
             );
+        }
+    }
+
+    #[test]
+    fn bucketed_sort_equals_sort_unstable() {
+        let mut rng = SplitMix64::new(5);
+        for &(n, spread) in &[
+            (5000usize, 63u32),
+            (100_000, 63),
+            (50_000, 40),
+            (3000, 8),
+            (20_000, 0),
+        ] {
+            let mut v: Vec<(u64, u32)> = (0..n as u32)
+                .map(|i| {
+                    let k = if spread == 0 {
+                        7
+                    } else {
+                        rng.next_u64() >> (64 - spread)
+                    };
+                    // Keys up to 63 bits, top-aligned like Hilbert keys, with ties.
+                    ((k << (63 - spread.max(1))) & ((1 << 63) - 1), i ^ 0x5555)
+                })
+                .collect();
+            for k in 0..v.len() / 10 {
+                let j = (k * 7919) % v.len();
+                v[j].0 = v[k].0;
+            }
+            let mut a = v.clone();
+            a.sort_unstable();
+            sort_keyed(&mut v);
+            assert_eq!(a, v, "n = {n}, spread = {spread}");
         }
     }
 

@@ -8,7 +8,7 @@
 use crate::{Delaunay, Error, Inserted};
 use cvdt_predicates::filter::{insphere_filter, orient3d, orient3d_filter};
 use cvdt_predicates::{hull_conflict_sos, insphere_sos, Indexed, Sign, P3};
-use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, EXTERIOR, FACE_VERTS};
+use cvdt_tetmesh::{TetFace, TetId, TetMesh, TetRecord, VertId, EXTERIOR, FACE_VERTS};
 use glam::DVec3;
 
 /// Where a point lies.
@@ -107,8 +107,14 @@ pub fn locate(mesh: &TetMesh, p: DVec3, hint: TetId) -> Location {
 /// the answer is always the exact one.
 #[inline(always)]
 pub(crate) fn conflict(mesh: &TetMesh, keys: &[u32], t: TetId, p: &P3, index: u64) -> bool {
-    let v = mesh.tet(t);
-    let pts = mesh.points();
+    conflict_in(mesh.tet_records(), mesh.points(), keys, t, p, index)
+}
+
+/// [`conflict`] on the mesh's records and points, which a loop can keep in
+/// registers.
+#[inline(always)]
+fn conflict_in(recs: &[TetRecord], pts: &[DVec3], keys: &[u32], t: TetId, p: &P3, index: u64) -> bool {
+    let v = recs[t.idx()].verts;
     // One comparison for all four vertices (the vertex at infinity is
     // u32::MAX, beyond every point), which also lets the compiler drop the
     // four bounds checks of the common case: a finite tetrahedron.
@@ -119,15 +125,14 @@ pub(crate) fn conflict(mesh: &TetMesh, keys: &[u32], t: TetId, p: &P3, index: u6
             return s == Sign::Positive;
         }
     }
-    conflict_slow(mesh, keys, v, p, index)
+    conflict_slow(pts, keys, v, p, index)
 }
 
 /// [`conflict`] where the filter abstains or the tetrahedron is a hull one:
 /// out of line, so that the common path stays small.
 #[cold]
 #[inline(never)]
-fn conflict_slow(mesh: &TetMesh, keys: &[u32], v: [VertId; 4], p: &P3, index: u64) -> bool {
-    let pts = mesh.points();
+fn conflict_slow(pts: &[DVec3], keys: &[u32], v: [VertId; 4], p: &P3, index: u64) -> bool {
     let q = |w: VertId| -> &P3 { pts[w.idx()].as_ref() };
     let key = |w: VertId| -> u64 {
         if keys.is_empty() {
@@ -277,6 +282,14 @@ impl Delaunay {
             tested,
             ..
         } = self;
+        // The mesh is only read here: its records, its points and the
+        // marks as local slices, whose addresses and lengths stay in
+        // registers across the stores of the loop.
+        let mesh: &TetMesh = mesh;
+        let recs = mesh.tet_records();
+        let pts = mesh.points();
+        let mark = &mut mark[..];
+        let keys = &keys[..];
         cavity.clear();
         stack.clear();
         boundary.clear();
@@ -289,7 +302,7 @@ impl Delaunay {
             // A bulk build has no constrained faces.
             let bits = if bulk { 0 } else { mesh.constraint_bits(t) };
             constrained |= bits;
-            let adj = mesh.adjs(t);
+            let adj = recs[t.idx()].adj;
             for (i, n) in adj.into_iter().enumerate() {
                 let nt = n.tet();
                 let m = mark[nt.idx()];
@@ -300,7 +313,7 @@ impl Delaunay {
                     boundary.push(TetFace::new(t, i));
                     continue;
                 }
-                if conflict(mesh, keys, nt, &pa, key) {
+                if conflict_in(recs, pts, keys, nt, &pa, key) {
                     mark[nt.idx()] = IN;
                     cavity.push(nt);
                     stack.push(nt);

@@ -573,8 +573,7 @@ impl Delaunay {
             ..
         } = self;
         debug_assert!(edge_table.len().is_power_of_two());
-        let mask = edge_table.len() - 1;
-        let table = &mut edge_table[..=mask];
+        let table = &mut edge_table[..];
         for (k, sf) in star.iter().enumerate() {
             let i = sf.local as usize;
             let nt = if k < nc {
@@ -597,26 +596,13 @@ impl Delaunay {
             if sf.constrained {
                 mesh.set_constrained(nt, i, true);
             }
-            for (j, &(l0, l1)) in OTHER_TWO[i].iter().enumerate() {
-                if j == i {
-                    continue;
-                }
-                // Face j of the new tet holds v and the other two vertices.
-                let (a, b) = (sf.verts[l0].0, sf.verts[l1].0);
-                let key = (u64::from(a.min(b)) << 32) | u64::from(a.max(b));
-                let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 32) as usize & mask;
-                loop {
-                    let slot = &mut table[h];
-                    if slot.0 != stamp {
-                        *slot = (stamp, key, TetFace::new(nt, j));
-                        break;
-                    }
-                    if slot.1 == key {
-                        mesh.link(TetFace::new(nt, j), slot.2);
-                        break;
-                    }
-                    h = (h + 1) & mask;
-                }
+            // The three faces through v, with the edge indices constant.
+            let verts = &sf.verts;
+            match i {
+                0 => link_star_faces::<0>(mesh, table, stamp, nt, verts),
+                1 => link_star_faces::<1>(mesh, table, stamp, nt, verts),
+                2 => link_star_faces::<2>(mesh, table, stamp, nt, verts),
+                _ => link_star_faces::<3>(mesh, table, stamp, nt, verts),
             }
         }
         for &nt in self.new_tets.iter().filter(|_| !self.bulk) {
@@ -643,6 +629,42 @@ pub(crate) struct StarFace {
     constrained: bool,
     outside: TetFace,
     region: u32,
+}
+
+/// Link the faces through `v` (local vertex `I`) of new tetrahedron `nt`
+/// through the edge hash table (`table.len()` a power of two): the key is
+/// the sorted edge opposite `v` in the face; the first face with a key
+/// waits in the table, the second links both.
+#[inline(always)]
+fn link_star_faces<const I: usize>(
+    mesh: &mut TetMesh,
+    table: &mut [(u32, u64, TetFace)],
+    stamp: u32,
+    nt: TetId,
+    verts: &[VertId; 4],
+) {
+    let mask = table.len() - 1;
+    for (j, &(l0, l1)) in OTHER_TWO[I].iter().enumerate() {
+        if j == I {
+            continue;
+        }
+        // Face j of the new tet holds v and the other two vertices.
+        let (a, b) = (verts[l0].0, verts[l1].0);
+        let key = (u64::from(a.min(b)) << 32) | u64::from(a.max(b));
+        let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 32) as usize & mask;
+        loop {
+            let slot = &mut table[h];
+            if slot.0 != stamp {
+                *slot = (stamp, key, TetFace::new(nt, j));
+                break;
+            }
+            if slot.1 == key {
+                mesh.link(TetFace::new(nt, j), slot.2);
+                break;
+            }
+            h = (h + 1) & mask;
+        }
+    }
 }
 
 /// For local vertex `i` (the new point) and face `j != i`: the two local

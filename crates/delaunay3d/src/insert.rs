@@ -6,7 +6,7 @@
 //! table (no allocation per insertion once warm).
 
 use crate::{Delaunay, Error, Inserted};
-use cvdt_predicates::filter::{insphere_filter, orient3d, orient3d_filter};
+use cvdt_predicates::filter::{insphere_filter, insphere_filter_flags, orient3d, orient3d_filter};
 use cvdt_predicates::{hull_conflict_sos, insphere_sos, Indexed, Sign, P3};
 use cvdt_tetmesh::{TetFace, TetId, TetMesh, TetRecord, VertId, EXTERIOR, FACE_VERTS};
 use glam::DVec3;
@@ -121,8 +121,11 @@ fn conflict_in(recs: &[TetRecord], pts: &[DVec3], keys: &[u32], t: TetId, p: &P3
     let top = v[0].0.max(v[1].0).max(v[2].0).max(v[3].0) as usize;
     if top < pts.len() {
         let q = |w: VertId| -> &P3 { pts[w.idx()].as_ref() };
-        if let Some(s) = insphere_filter(q(v[0]), q(v[1]), q(v[2]), q(v[3]), p) {
-            return s == Sign::Positive;
+        // Branch on the filter's abstention only: the sign is returned as
+        // a value (the cavity search uses it without branching).
+        let (positive, decided) = insphere_filter_flags(q(v[0]), q(v[1]), q(v[2]), q(v[3]), p);
+        if decided {
+            return positive;
         }
     }
     conflict_slow(pts, keys, v, p, index)
@@ -154,6 +157,10 @@ fn conflict_slow(pts: &[DVec3], keys: &[u32], v: [VertId; 4], p: &P3, index: u64
     };
     s == Sign::Positive
 }
+
+/// The local faces other than the index, increasing (index 4: all four):
+/// the faces a cavity tetrahedron entered through that face looks across.
+const FACES_BUT: [&[usize]; 5] = [&[1, 2, 3], &[0, 2, 3], &[0, 1, 3], &[0, 1, 2], &[0, 1, 2, 3]];
 
 /// Mark of a tetrahedron in the current cavity.
 const IN: u8 = 1;
@@ -263,6 +270,15 @@ impl Delaunay {
     }
 
     /// Grow the conflict region of `p` (to become vertex `v`) from `t0`.
+    ///
+    /// Depth first, from an explicit stack; a tetrahedron entered from a
+    /// cavity tetrahedron skips the face it was entered through (its
+    /// neighbour there is in the cavity). The outcome of a conflict test is
+    /// as likely one way as the other, so it is used without branching: the
+    /// tested tetrahedron is written to the next slot of both the lists it
+    /// may join, and only the count of the one it joins advances (buffers
+    /// with their own counts, copied to `cavity`, `tested` and `boundary`
+    /// at the end).
     fn find_cavity(&mut self, t0: TetId, v: VertId, p: DVec3) {
         let pa = p.to_array();
         let key = if self.keys.is_empty() {
@@ -280,6 +296,7 @@ impl Delaunay {
             stack,
             boundary,
             tested,
+            search_bufs: (cav, tst, bnd),
             ..
         } = self;
         // The mesh is only read here: its records, its points and the
@@ -290,40 +307,67 @@ impl Delaunay {
         let pts = mesh.points();
         let mark = &mut mark[..];
         let keys = &keys[..];
-        cavity.clear();
-        stack.clear();
-        boundary.clear();
-        tested.clear();
-        mark[t0.idx()] = IN;
-        cavity.push(t0);
-        stack.push(t0);
+        let (mut ncav, mut ntst, mut nbnd, mut nstk) = (0usize, 0usize, 0usize, 0usize);
         let mut constrained = 0u8;
-        while let Some(t) = stack.pop() {
+        // Room for the four faces of one more cavity tetrahedron.
+        fn room<T: Copy>(buf: &mut Vec<T>, n: usize, fill: T) {
+            if buf.len() < n + 4 {
+                buf.resize(2 * buf.len() + 64, fill);
+            }
+        }
+        room(cav, 0, TetId::NONE);
+        mark[t0.idx()] = IN;
+        cav[0] = t0;
+        ncav += 1;
+        // The root has no entry face: FACES_BUT[4] is all four.
+        let mut next = Some((t0, 4usize));
+        while let Some((t, entry)) = next {
+            room(cav, ncav, TetId::NONE);
+            room(tst, ntst, TetId::NONE);
+            room(bnd, nbnd, TetFace::NONE);
+            room(stack, nstk, TetFace::NONE);
+            // As slices for the four faces: lengths in registers.
+            let (cav_s, tst_s, bnd_s, stk_s) = (&mut cav[..], &mut tst[..], &mut bnd[..], &mut stack[..]);
             // A bulk build has no constrained faces.
             let bits = if bulk { 0 } else { mesh.constraint_bits(t) };
             constrained |= bits;
             let adj = recs[t.idx()].adj;
-            for (i, n) in adj.into_iter().enumerate() {
+            for &i in FACES_BUT[entry] {
+                let n = adj[i];
                 let nt = n.tet();
                 let m = mark[nt.idx()];
                 if m == IN {
                     continue;
                 }
                 if bits & (1 << i) != 0 || m == OUT {
-                    boundary.push(TetFace::new(t, i));
+                    bnd_s[nbnd] = TetFace::new(t, i);
+                    nbnd += 1;
                     continue;
                 }
-                if conflict_in(recs, pts, keys, nt, &pa, key) {
-                    mark[nt.idx()] = IN;
-                    cavity.push(nt);
-                    stack.push(nt);
-                } else {
-                    mark[nt.idx()] = OUT;
-                    tested.push(nt);
-                    boundary.push(TetFace::new(t, i));
-                }
+                let inside = conflict_in(recs, pts, keys, nt, &pa, key);
+                mark[nt.idx()] = if inside { IN } else { OUT };
+                cav_s[ncav] = nt;
+                stk_s[nstk] = n;
+                tst_s[ntst] = nt;
+                bnd_s[nbnd] = TetFace::new(t, i);
+                ncav += usize::from(inside);
+                nstk += usize::from(inside);
+                ntst += usize::from(!inside);
+                nbnd += usize::from(!inside);
             }
+            next = if nstk > 0 {
+                nstk -= 1;
+                Some((stack[nstk].tet(), stack[nstk].local()))
+            } else {
+                None
+            };
         }
+        cavity.clear();
+        cavity.extend_from_slice(&cav[..ncav]);
+        tested.clear();
+        tested.extend_from_slice(&tst[..ntst]);
+        boundary.clear();
+        boundary.extend_from_slice(&bnd[..nbnd]);
         self.cavity_constrained = constrained != 0;
     }
 

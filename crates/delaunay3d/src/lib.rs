@@ -98,7 +98,12 @@ pub struct Delaunay {
     stamp: u32,
     last: TetId,
     cavity: Vec<TetId>,
-    stack: Vec<TetId>,
+    /// Cavity tetrahedra still to expand, each as the face it was entered
+    /// through; a buffer with its own count (see `insert::find_cavity`).
+    stack: Vec<TetFace>,
+    /// Buffers of the cavity search, written at their own counts and copied
+    /// to `cavity`, `tested` and `boundary` at the end.
+    search_bufs: (Vec<TetId>, Vec<TetId>, Vec<TetFace>),
     boundary: Vec<TetFace>,
     new_tets: Vec<TetId>,
     star: Vec<insert::StarFace>,
@@ -139,6 +144,7 @@ impl Delaunay {
             last,
             cavity: Vec::new(),
             stack: Vec::new(),
+            search_bufs: (Vec::new(), Vec::new(), Vec::new()),
             boundary: Vec::new(),
             new_tets: Vec::new(),
             star: Vec::new(),

@@ -84,6 +84,36 @@ pub fn orient3d_filter(a: &P3, b: &P3, c: &P3, d: &P3) -> Option<Sign> {
 /// `cvdt_predicates::insphere`), or `None` when the filter cannot decide.
 #[inline(always)]
 pub fn insphere_filter(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<Sign> {
+    let (det, eps) = insphere_det(a, b, c, d, e)?;
+    if det > eps {
+        Some(Sign::Positive)
+    } else if det < -eps {
+        Some(Sign::Negative)
+    } else {
+        None
+    }
+}
+
+/// [`insphere_filter`] as two flags, `(positive, decided)`: `decided` when
+/// the filter certifies a sign, `positive` when that sign is Positive. For
+/// a caller that branches only on `decided` (almost always true) and uses
+/// `positive` as a value, so that the sign, which is as likely one way as
+/// the other, costs no mispredicted branch.
+#[inline(always)]
+pub fn insphere_filter_flags(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> (bool, bool) {
+    match insphere_det(a, b, c, d, e) {
+        // |det| > eps is det > eps or det < -eps (negation is exact, eps
+        // is finite and non-negative, a NaN det fails both): one
+        // comparison, no short-circuit branch.
+        Some((det, eps)) => (det > eps, det.abs() > eps),
+        None => (false, false),
+    }
+}
+
+/// The determinant of [`insphere_filter`] and its error bound, or `None`
+/// outside the magnitude range of the bound.
+#[inline(always)]
+fn insphere_det(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<(f64, f64)> {
     let (ptx, pty, ptz) = (a[0] - e[0], a[1] - e[1], a[2] - e[2]);
     let (qtx, qty, qtz) = (b[0] - e[0], b[1] - e[1], b[2] - e[2]);
     let (rtx, rty, rtz) = (c[0] - e[0], c[1] - e[1], c[2] - e[2]);
@@ -121,13 +151,7 @@ pub fn insphere_filter(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<Sign> {
     // CGAL's bound with its magnitudes sorted: the product of the three is
     // symmetric, and the lifted column is bounded through the largest.
     let eps = 1.246_613_653_102_729_8e-13 * maxx * maxy * maxz * (hi * hi);
-    if det > eps {
-        Some(Sign::Positive)
-    } else if det < -eps {
-        Some(Sign::Negative)
-    } else {
-        None
-    }
+    Some((det, eps))
 }
 
 /// [`crate::orient3d`] through the filter: the exact answer, usually at
@@ -211,6 +235,27 @@ mod tests {
                 true
             }
             None => false,
+        }
+    }
+
+    #[test]
+    fn flags_equal_the_filter() {
+        let mut r = SplitMix64::new(31);
+        for k in 0..20_000 {
+            let p: Vec<P3> = if k % 2 == 0 {
+                (0..5).map(|_| point(&mut r, 1.0, 0.0)).collect()
+            } else {
+                (0..5)
+                    .map(|_| {
+                        let mut g = || ((r.next_u64() % 3) as f64 - 1.0) * 0.5;
+                        [g(), g(), g()]
+                    })
+                    .collect()
+            };
+            let f = insphere_filter(&p[0], &p[1], &p[2], &p[3], &p[4]);
+            let (pos, decided) = insphere_filter_flags(&p[0], &p[1], &p[2], &p[3], &p[4]);
+            assert_eq!(decided, f.is_some());
+            assert_eq!(pos, f == Some(Sign::Positive));
         }
     }
 

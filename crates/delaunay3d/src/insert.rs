@@ -207,7 +207,7 @@ impl Delaunay {
         self.find_cavity(t0, v, p);
         let plain = self.cavity_constrained && self.fully_delaunay && !self.cavity_cut_short(v, p);
         if defer && self.cavity_constrained && !plain {
-            self.clear_marks();
+            self.clear_marks(false);
             return Ok(None);
         }
         // Which checks the star needs. A constrained cavity not known to be
@@ -230,7 +230,7 @@ impl Delaunay {
                 self.non_delaunay_stars += usize::from(ok);
             }
             if !ok {
-                self.clear_marks();
+                self.clear_marks(false);
                 return Err(Error::Blocked {
                     point: p.to_array(),
                     tet: t0.0,
@@ -241,7 +241,7 @@ impl Delaunay {
             self.fully_delaunay &= !self.cavity_constrained;
         }
         self.fill_star(v);
-        self.clear_marks();
+        self.clear_marks(true);
         Ok(Some(Inserted::New(v)))
     }
 
@@ -254,19 +254,22 @@ impl Delaunay {
         self.stamp += 1;
     }
 
-    /// Reset the marks of the last insertion (cavity and tested tetrahedra;
-    /// the cavity's slots may already hold new tetrahedra, which must be
-    /// unmarked too), so that a byte per tetrahedron suffices.
-    fn clear_marks(&mut self) {
-        // Two plain loops: a chained iterator costs twice the instructions.
+    /// Reset the marks of the last insertion, so that a byte per
+    /// tetrahedron suffices: the cavity's (its slots may already hold new
+    /// tetrahedra, which must be unmarked too) and those of the tetrahedra
+    /// tested outside, each across a boundary face. `filled`: the star was
+    /// built, and `fill_star` has reset the latter while it read the
+    /// boundary's outside neighbours (then no longer across the old faces).
+    fn clear_marks(&mut self, filled: bool) {
         let mark = &mut self.mark;
         for &t in &self.cavity {
             mark[t.idx()] = 0;
         }
-        for &t in &self.tested {
-            mark[t.idx()] = 0;
+        if !filled {
+            for &bf in &self.boundary {
+                mark[self.mesh.adj(bf.tet(), bf.local()).tet().idx()] = 0;
+            }
         }
-        self.tested.clear();
     }
 
     /// Grow the conflict region of `p` (to become vertex `v`) from `t0`.
@@ -276,9 +279,10 @@ impl Delaunay {
     /// neighbour there is in the cavity). The outcome of a conflict test is
     /// as likely one way as the other, so it is used without branching: the
     /// tested tetrahedron is written to the next slot of both the lists it
-    /// may join, and only the count of the one it joins advances (buffers
-    /// with their own counts, copied to `cavity`, `tested` and `boundary`
-    /// at the end).
+    /// may join (the cavity and its stack, or the boundary), and only the
+    /// counts of the one it joins advance (buffers with their own counts,
+    /// copied to `cavity` and `boundary` at the end). The tetrahedra marked
+    /// outside are not listed: each lies across a boundary face.
     fn find_cavity(&mut self, t0: TetId, v: VertId, p: DVec3) {
         let pa = p.to_array();
         let key = if self.keys.is_empty() {
@@ -295,8 +299,7 @@ impl Delaunay {
             cavity,
             stack,
             boundary,
-            tested,
-            search_bufs: (cav, tst, bnd),
+            search_bufs: (cav, bnd),
             ..
         } = self;
         // The mesh is only read here: its records, its points and the
@@ -307,7 +310,7 @@ impl Delaunay {
         let pts = mesh.points();
         let mark = &mut mark[..];
         let keys = &keys[..];
-        let (mut ncav, mut ntst, mut nbnd, mut nstk) = (0usize, 0usize, 0usize, 0usize);
+        let (mut ncav, mut nbnd, mut nstk) = (0usize, 0usize, 0usize);
         let mut constrained = 0u8;
         // Room for the four faces of one more cavity tetrahedron.
         fn room<T: Copy>(buf: &mut Vec<T>, n: usize, fill: T) {
@@ -323,11 +326,10 @@ impl Delaunay {
         let mut next = Some((t0, 4usize));
         while let Some((t, entry)) = next {
             room(cav, ncav, TetId::NONE);
-            room(tst, ntst, TetId::NONE);
             room(bnd, nbnd, TetFace::NONE);
             room(stack, nstk, TetFace::NONE);
             // As slices for the four faces: lengths in registers.
-            let (cav_s, tst_s, bnd_s, stk_s) = (&mut cav[..], &mut tst[..], &mut bnd[..], &mut stack[..]);
+            let (cav_s, bnd_s, stk_s) = (&mut cav[..], &mut bnd[..], &mut stack[..]);
             // A bulk build has no constrained faces.
             let bits = if bulk { 0 } else { mesh.constraint_bits(t) };
             constrained |= bits;
@@ -348,11 +350,9 @@ impl Delaunay {
                 mark[nt.idx()] = if inside { IN } else { OUT };
                 cav_s[ncav] = nt;
                 stk_s[nstk] = n;
-                tst_s[ntst] = nt;
                 bnd_s[nbnd] = TetFace::new(t, i);
                 ncav += usize::from(inside);
                 nstk += usize::from(inside);
-                ntst += usize::from(!inside);
                 nbnd += usize::from(!inside);
             }
             next = if nstk > 0 {
@@ -364,8 +364,6 @@ impl Delaunay {
         }
         cavity.clear();
         cavity.extend_from_slice(&cav[..ncav]);
-        tested.clear();
-        tested.extend_from_slice(&tst[..ntst]);
         boundary.clear();
         boundary.extend_from_slice(&bnd[..nbnd]);
         self.cavity_constrained = constrained != 0;
@@ -579,11 +577,15 @@ impl Delaunay {
             // defeats store forwarding (about 15% of this function's time).
             let old = self.mesh.tet(t);
             let verts: [VertId; 4] = std::array::from_fn(|k| if k == i { v } else { old[k] });
+            let outside = self.mesh.adj(t, i);
+            // The outside neighbour's mark (out, or none across a
+            // constraint), reset here (see `clear_marks`).
+            self.mark[outside.tet().idx()] = 0;
             self.star.push(StarFace {
                 verts,
                 local: i as u8,
                 constrained: !bulk && self.mesh.is_constrained(t, i),
-                outside: self.mesh.adj(t, i),
+                outside,
                 region: if bulk { EXTERIOR } else { self.mesh.region(t) },
             });
         }
@@ -741,3 +743,48 @@ const OTHER_TWO: [[(usize, usize); 4]; 4] = {
     }
     t
 };
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cvdt_test_support::random_points;
+    use cvdt_tetmesh::VertKind;
+
+    /// Every mark is reset after each insertion, whether the star was
+    /// built, the point was a duplicate, or a constrained cavity was
+    /// refused or deferred (the marks of tetrahedra tested outside are
+    /// reset through the boundary faces, not from a list).
+    #[test]
+    fn marks_are_reset_after_every_insertion() {
+        let pts = random_points(400, 5, DVec3::ZERO, DVec3::ONE);
+        let (mut mesh, _) = Delaunay::from_points(&pts[..200]).expect("mesh");
+        let tets: Vec<TetId> = mesh.live_tets().collect();
+        for (k, &t) in tets.iter().enumerate() {
+            if !mesh.is_hull(t) {
+                mesh.set_region(t, 1 + (k % 3) as u32);
+                if k % 7 == 0 && !mesh.is_hull(mesh.adj(t, 0).tet()) {
+                    mesh.set_constrained(t, 0, true);
+                }
+            }
+        }
+        let mut d = Delaunay::from_mesh(mesh);
+        let (mut refused, mut deferred) = (0, 0);
+        for (k, &p) in pts[200..].iter().enumerate() {
+            if k % 3 == 0 {
+                deferred += usize::from(matches!(
+                    d.insert_unless_cut(p, VertKind::Interior, TetId::NONE),
+                    Ok(None)
+                ));
+            } else {
+                refused += usize::from(d.insert(p, VertKind::Interior, TetId::NONE).is_err());
+            }
+            // A duplicate too.
+            let _ = d.insert(pts[k], VertKind::Interior, TetId::NONE);
+            assert!(d.mark.iter().all(|&m| m == 0), "a mark left after point {k}");
+        }
+        assert!(
+            refused > 0 && deferred > 0,
+            "{refused} refused, {deferred} deferred"
+        );
+    }
+}

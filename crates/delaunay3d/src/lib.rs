@@ -92,8 +92,6 @@ pub struct Delaunay {
     /// Per-tetrahedron mark of the current insertion (in the cavity, or
     /// tested outside), reset after each insertion.
     mark: Vec<u8>,
-    /// Tetrahedra marked outside by the current insertion (to unmark).
-    tested: Vec<TetId>,
     /// Insertion counter, stamping the edge hash table.
     stamp: u32,
     last: TetId,
@@ -102,8 +100,8 @@ pub struct Delaunay {
     /// through; a buffer with its own count (see `insert::find_cavity`).
     stack: Vec<TetFace>,
     /// Buffers of the cavity search, written at their own counts and copied
-    /// to `cavity`, `tested` and `boundary` at the end.
-    search_bufs: (Vec<TetId>, Vec<TetId>, Vec<TetFace>),
+    /// to `cavity` and `boundary` at the end.
+    search_bufs: (Vec<TetId>, Vec<TetFace>),
     boundary: Vec<TetFace>,
     new_tets: Vec<TetId>,
     star: Vec<insert::StarFace>,
@@ -139,12 +137,11 @@ impl Delaunay {
         Delaunay {
             mark: vec![0; mesh.num_tet_slots()],
             mesh,
-            tested: Vec::new(),
             stamp: 0,
             last,
             cavity: Vec::new(),
             stack: Vec::new(),
-            search_bufs: (Vec::new(), Vec::new(), Vec::new()),
+            search_bufs: (Vec::new(), Vec::new()),
             boundary: Vec::new(),
             new_tets: Vec::new(),
             star: Vec::new(),

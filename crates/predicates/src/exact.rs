@@ -530,4 +530,471 @@ mod tests {
             Some(Sign::Zero)
         );
     }
+
+    /// A xorshift stream of 64-bit words.
+    fn words(mut s: u64) -> impl FnMut() -> u64 {
+        move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        }
+    }
+
+    /// `2^e` for `-1074 <= e <= 1023`, built from its bits (subnormal
+    /// powers included).
+    fn pow2(e: i32) -> f64 {
+        assert!((-1074..=1023).contains(&e));
+        if e >= -1022 {
+            f64::from_bits(((e + 1023) as u64) << 52)
+        } else {
+            f64::from_bits(1u64 << (e + 1074))
+        }
+    }
+
+    /// `pts` times `2^t`, when every coordinate scales exactly (no bit
+    /// falls below the subnormal range or past the largest finite value).
+    fn scaled<const N: usize>(pts: &[P3; N], t: i32) -> Option<[P3; N]> {
+        // In two halves, so that the factors are finite and normal; each
+        // step is exact when the final product is.
+        let times = |x: f64, t: i32| x * pow2(t / 2) * pow2(t - t / 2);
+        let s = pts.map(|p| p.map(|x| times(x, t)));
+        let back = s.map(|p| p.map(|x| times(x, -t)));
+        (back == *pts && s.iter().flatten().all(|x| x.is_finite())).then_some(s)
+    }
+
+    /// The 384-bit value as three 128-bit words, least significant first.
+    fn halves(w: &Wide) -> [u128; 3] {
+        std::array::from_fn(|k| u128::from(w.0[2 * k]) | u128::from(w.0[2 * k + 1]) << 64)
+    }
+
+    /// Addition modulo 2^384 through 128-bit words: independent of
+    /// `Wide::add`'s 64-bit limbs.
+    fn add_by_halves(x: &Wide, y: &Wide) -> Wide {
+        let (x, y) = (halves(x), halves(y));
+        let mut out = [0u64; 6];
+        let mut carry = false;
+        for k in 0..3 {
+            let (s, c1) = x[k].overflowing_add(y[k]);
+            let (s, c2) = s.overflowing_add(u128::from(carry));
+            carry = c1 || c2;
+            out[2 * k] = s as u64;
+            out[2 * k + 1] = (s >> 64) as u64;
+        }
+        Wide(out)
+    }
+
+    /// `x · m` modulo 2^384 by doubling and adding.
+    fn mul_by_doubling(x: &Wide, m: u128) -> Wide {
+        let (mut acc, mut p) = (Wide([0; 6]), *x);
+        for bit in 0..128 {
+            if m >> bit & 1 == 1 {
+                acc = add_by_halves(&acc, &p);
+            }
+            p = add_by_halves(&p, &p);
+        }
+        acc
+    }
+
+    /// The 384-bit operations on arbitrary bit patterns (the whole width,
+    /// both signs, limbs of all ones and of zeros) against addition through
+    /// 128-bit words and multiplication by doubling: all of them are
+    /// arithmetic modulo 2^384, so only the final determinant has to fit.
+    #[test]
+    fn wide_arithmetic_on_full_width_values() {
+        let mut r = words(21);
+        let special = [0, 1, u64::MAX, 1 << 63, u64::MAX >> 1];
+        for k in 0..3_000 {
+            let mut limb = |i: usize| {
+                if (k + i).is_multiple_of(7) {
+                    special[(k / 7 + i) % special.len()]
+                } else {
+                    r()
+                }
+            };
+            let x = Wide(std::array::from_fn(&mut limb));
+            let y = Wide(std::array::from_fn(|i| limb(i + 3)));
+            let m64 = if k % 5 == 0 {
+                special[k / 5 % special.len()]
+            } else {
+                r()
+            };
+            let m128 = u128::from(r()) << 64 | u128::from(m64);
+            let zero = Wide([0; 6]);
+            assert_eq!(x.add(&y), add_by_halves(&x, &y));
+            assert_eq!(x.add(&x.negate()), zero);
+            assert_eq!(x.negate().negate(), x);
+            assert_eq!(
+                x.mul_u64(m64),
+                mul_by_doubling(&x, u128::from(m64)),
+                "{x:?} {m64}"
+            );
+            assert_eq!(x.mul_u128(m128), mul_by_doubling(&x, m128), "{x:?} {m128}");
+            let s = m64 as i64;
+            let expect = mul_by_doubling(&x, u128::from(s.unsigned_abs()));
+            let expect = if s < 0 { expect.negate() } else { expect };
+            assert_eq!(x.mul_i64(s), expect);
+            // The sign reads the top bit; zero only for all-zero limbs.
+            let top = x.0[5] >> 63 == 1;
+            assert_eq!(x.sign() == Sign::Negative, top);
+            assert_eq!(x.sign() == Sign::Zero, x == zero);
+        }
+        // Products of the largest magnitudes the determinants produce, in
+        // both signs, where mul_u128's shifted half is non-zero.
+        let minor = 2 * ((1i128 << 63) - 2).pow(2);
+        for z in [i64::MAX - 1, -(i64::MAX - 1), 1, -1] {
+            let lift = 3 * ((1u128 << 63) - 2).pow(2);
+            let w = Wide::from_i128(minor).mul_i64(z).mul_u128(lift);
+            let neg = Wide::from_i128(-minor).mul_i64(z).mul_u128(lift);
+            assert_eq!(w.negate(), neg);
+            assert_eq!(w.sign(), if z > 0 { Sign::Positive } else { Sign::Negative });
+        }
+    }
+
+    /// `odd_parts` at the ends of the range: the largest finite values,
+    /// the smallest normal, the subnormals, signed zeros and non-finite
+    /// values; every power of two; random bit patterns reassembled.
+    #[test]
+    fn odd_parts_at_the_extremes() {
+        assert_eq!(odd_parts(f64::MAX), Some(((1 << 53) - 1, 971)));
+        assert_eq!(odd_parts(-f64::MAX), Some((-((1 << 53) - 1), 971)));
+        assert_eq!(odd_parts(f64::MIN_POSITIVE), Some((1, -1022)));
+        assert_eq!(
+            odd_parts(f64::MIN_POSITIVE.next_down()),
+            Some(((1 << 52) - 1, -1074))
+        );
+        assert_eq!(odd_parts(-5e-324), Some((-1, -1074)));
+        assert_eq!(odd_parts(1e-323), Some((1, -1073)));
+        for x in [-0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN] {
+            assert_eq!(odd_parts(x), None, "{x}");
+        }
+        for e in -1074..=1023 {
+            assert_eq!(odd_parts(pow2(e)), Some((1, e)));
+            assert_eq!(odd_parts(-pow2(e)), Some((-1, e)));
+        }
+        let mut r = words(8);
+        for k in 0..20_000 {
+            let mut bits = r();
+            if k % 4 == 0 {
+                // A subnormal.
+                bits &= (1 << 63) | ((1 << 52) - 1);
+            }
+            let x = f64::from_bits(bits);
+            if x == 0.0 || !x.is_finite() {
+                continue;
+            }
+            let (m, e) = odd_parts(x).unwrap();
+            assert!(m % 2 != 0 && m.unsigned_abs() < 1 << 53);
+            // Exact: the product is x, which is representable.
+            assert_eq!(m as f64 * pow2(e), x, "{x:e}");
+        }
+    }
+
+    /// Points whose coordinates span exactly 62 bits (the integer path,
+    /// differences up to 2^63 - 2^10) and exactly 63 (left to the adaptive
+    /// predicate): full 53-bit significands at the top, odd integers and
+    /// signed zeros at the bottom, both signs.
+    #[test]
+    fn spreads_of_62_and_63_bits() {
+        let mut r = words(31);
+        let mut f = stream(32);
+        for k in 0..20_000 {
+            let high = 62 + (k % 2) as i32;
+            let mut big = || {
+                let m = (r() >> 11) | (1 << 52);
+                let x = m as f64 * pow2(high - 53);
+                if r() & 1 == 0 {
+                    -x
+                } else {
+                    x
+                }
+            };
+            let mut pts: [P3; 5] = std::array::from_fn(|_| std::array::from_fn(|_| big()));
+            for p in pts.iter_mut() {
+                for x in p.iter_mut() {
+                    match (f() * 6.0) as u32 {
+                        0 => *x = ((f() * 2000.0).floor() - 1000.0) * 2.0 + 1.0,
+                        1 => *x = if f() < 0.5 { 0.0 } else { -0.0 },
+                        _ => {}
+                    }
+                }
+            }
+            // The lowest bit 2^0 and the highest 2^(high - 1).
+            pts[(k / 2) % 4][k % 3] = 1.0;
+            pts[(k / 2 + 1) % 4][(k + 1) % 3] = big();
+            let taken = agree(&pts);
+            assert_eq!(taken, high == 62, "{pts:?}");
+            let [a, b, c, d, _] = &pts;
+            let expect = orient_reference(a, b, c, d);
+            assert_eq!(crate::orient3d(a, b, c, d), expect, "{pts:?}");
+            let s = orient3d_determinant(a, b, c, d);
+            assert_eq!(s, (high == 62).then_some(expect), "{pts:?}");
+        }
+    }
+
+    /// Exact zeros and their neighbours with differences near 2^62: the
+    /// integer points of a sphere of radius 5 about a lattice centre,
+    /// scaled by 2^k, with one zero coordinate moved to a small odd
+    /// integer (the spread is then k + 3 or k + 4 bits), and the points of
+    /// the plane x = 3z - 2y through (1, 1, 1) with y, z multiples of 2^9
+    /// below 2^59, one coordinate then moved by an ulp or by 2.
+    #[test]
+    fn large_scale_lattice_spheres_and_planes() {
+        let on: Vec<[i32; 3]> = (-5i32..=5)
+            .flat_map(|x| (-5i32..=5).flat_map(move |y| (-5i32..=5).map(move |z| [x, y, z])))
+            .filter(|&[x, y, z]| x * x + y * y + z * z == 25)
+            .collect();
+        let mut r = words(41);
+        let mut signs = [0usize; 3];
+        let (mut taken, mut left) = (0, 0);
+        for k in 0..6_000 {
+            let shift = 40 + k % 21;
+            let centre = [0, 1, 2].map(|_| (r() % 3) as i32 - 1);
+            let pick = |r: &mut dyn FnMut() -> u64| on[(r() % on.len() as u64) as usize];
+            let mut pts: [P3; 5] = std::array::from_fn(|_| {
+                let p = pick(&mut r);
+                std::array::from_fn(|c| f64::from(p[c] + centre[c]) * pow2(shift))
+            });
+            // Five points of one sphere: zero whatever the orientation.
+            let [a, b, c, d, e] = &pts;
+            assert_eq!(insphere_determinant(a, b, c, d, e), Some(Sign::Zero));
+            assert_eq!(crate::insphere(a, b, c, d, e), Sign::Zero);
+            let zeros: Vec<(usize, usize)> = (0..15)
+                .map(|i| (i / 3, i % 3))
+                .filter(|&(p, c)| pts[p][c] == 0.0)
+                .collect();
+            if zeros.is_empty() {
+                continue;
+            }
+            let (p, c) = zeros[(r() % zeros.len() as u64) as usize];
+            pts[p][c] = (r() % 7) as f64 * 2.0 - 5.0;
+            if agree(&pts) {
+                taken += 1;
+                let [a, b, c, d, e] = &pts;
+                signs[(reference(a, b, c, d, e).as_i32() + 1) as usize] += 1;
+            } else {
+                left += 1;
+            }
+        }
+        assert!(taken > 3_000 && left > 100, "{taken} {left}");
+        assert!(signs[0] > 500 && signs[2] > 500, "{signs:?}");
+
+        let mut f = stream(42);
+        let mut nonzero = 0;
+        for k in 0..10_000 {
+            let mut coarse = || ((r() >> 13) as i64 - (1 << 50)) as f64 * 512.0;
+            let mut pts: [P3; 4] = std::array::from_fn(|_| {
+                let (y, z) = (coarse(), coarse());
+                [3.0 * z - 2.0 * y, y, z]
+            });
+            pts[k % 4] = [1.0, 1.0, 1.0];
+            let [a, b, c, d] = &pts;
+            assert_eq!(orient3d_determinant(a, b, c, d), Some(Sign::Zero), "{pts:?}");
+            assert_eq!(crate::orient3d(a, b, c, d), Sign::Zero, "{pts:?}");
+            let (i, j) = ((f() * 4.0) as usize, (f() * 3.0) as usize);
+            match k % 3 {
+                0 => pts[i][j] = pts[i][j].next_up(),
+                1 => pts[i][j] = pts[i][j].next_down(),
+                // (1, 1, 1) off the plane by 2.
+                _ => pts[k % 4][j] += 2.0,
+            }
+            let [a, b, c, d] = &pts;
+            let expect = orient_reference(a, b, c, d);
+            assert_eq!(crate::orient3d(a, b, c, d), expect, "{pts:?}");
+            if let Some(s) = orient3d_determinant(a, b, c, d) {
+                assert_eq!(s, expect, "{pts:?}");
+                nonzero += (s != Sign::Zero) as usize;
+            }
+        }
+        assert!(nonzero > 7_000, "{nonzero}");
+    }
+
+    /// Scaling every coordinate by a power of two keeps both signs: near-
+    /// cospherical and grid configurations scaled into the subnormal range
+    /// and up to 2^960, where the adaptive predicate under- or overflows
+    /// but the integers are exact, against the reference unscaled.
+    #[test]
+    fn power_of_two_scalings_down_to_subnormals_and_up_to_huge() {
+        let mut r = stream(51);
+        let shifts = [-1060, -1040, -1000, -700, -300, 300, 700, 900, 960];
+        let mut checked = 0;
+        for k in 0..3_000 {
+            let pts: [P3; 5] = if k % 2 == 0 {
+                let mut g = || (r() * 1024.0).floor() / 1024.0;
+                std::array::from_fn(|_| [g(), g(), g()])
+            } else {
+                std::array::from_fn(|_| {
+                    let (u, v) = (r() * 2.0 - 1.0, r() * std::f64::consts::TAU);
+                    let w = (1.0 - u * u).sqrt();
+                    [
+                        0.5 + 0.25 * w * v.cos(),
+                        0.75 + 0.25 * w * v.sin(),
+                        0.625 + 0.25 * u,
+                    ]
+                })
+            };
+            let [a, b, c, d, e] = &pts;
+            let expect = reference(a, b, c, d, e);
+            let orient = orient_reference(a, b, c, d);
+            let Some(s) = insphere_determinant(a, b, c, d, e) else {
+                continue;
+            };
+            assert_eq!(s.flip(), expect);
+            for &t in &shifts {
+                let Some(q) = scaled(&pts, t) else {
+                    continue;
+                };
+                let [a, b, c, d, e] = &q;
+                assert_eq!(insphere_determinant(a, b, c, d, e), Some(s), "{t} {pts:?}");
+                assert_eq!(crate::insphere(a, b, c, d, e), expect, "{t} {pts:?}");
+                assert_eq!(orient3d_determinant(a, b, c, d), Some(orient), "{t} {pts:?}");
+                assert_eq!(crate::orient3d(a, b, c, d), orient, "{t} {pts:?}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 15_000, "{checked}");
+    }
+
+    /// Coordinates that are small multiples of the smallest subnormal,
+    /// with -0.0 and 0.0 mixed (both are the integer 0), against the
+    /// reference on the same points scaled by 2^1000 (no underflow).
+    #[test]
+    fn subnormals_and_signed_zeros() {
+        let mut r = stream(61);
+        let (mut zeros, mut decided) = (0, 0);
+        for _ in 0..20_000 {
+            let mut g = || match (r() * 10.0) as i32 {
+                0 => 0.0,
+                1 => -0.0,
+                n => f64::from(n - 5) * 5e-324,
+            };
+            let pts: [P3; 5] = std::array::from_fn(|_| [g(), g(), g()]);
+            let up = scaled(&pts, 1000).unwrap();
+            let [a, b, c, d, e] = &pts;
+            let [ua, ub, uc, ud, ue] = &up;
+            let expect = reference(ua, ub, uc, ud, ue);
+            assert_eq!(crate::insphere(a, b, c, d, e), expect, "{pts:?}");
+            assert_eq!(insphere_determinant(a, b, c, d, e), Some(expect.flip()));
+            let orient = orient_reference(ua, ub, uc, ud);
+            assert_eq!(crate::orient3d(a, b, c, d), orient, "{pts:?}");
+            assert_eq!(orient3d_determinant(a, b, c, d), Some(orient));
+            // -0.0 and 0.0 swapped give the same answers.
+            let flipped = pts.map(|p| p.map(|x| if x == 0.0 { -x } else { x }));
+            let [a, b, c, d, e] = &flipped;
+            assert_eq!(crate::insphere(a, b, c, d, e), expect, "{flipped:?}");
+            assert_eq!(crate::orient3d(a, b, c, d), orient, "{flipped:?}");
+            zeros += (expect == Sign::Zero) as usize;
+            decided += (expect != Sign::Zero) as usize;
+        }
+        assert!(zeros > 100 && decided > 10_000, "{zeros} {decided}");
+        for bad in [
+            [0.0, f64::NAN, 1.0],
+            [f64::INFINITY, 0.0, 0.0],
+            [0.0, 0.0, -f64::INFINITY],
+        ] {
+            let mut pts = [[1.0, 2.0, 3.0]; 5];
+            pts[3] = bad;
+            let [a, b, c, d, e] = &pts;
+            assert_eq!(insphere_determinant(a, b, c, d, e), None);
+            assert_eq!(orient3d_determinant(a, b, c, d), None);
+        }
+    }
+
+    /// Differences at the switch between the i128 and the 384-bit
+    /// evaluations (magnitudes 2^23 - 2 .. 2^23 + 1, and the largest i128
+    /// terms: all twelve at 2^23 - 1), through points against the
+    /// reference and directly between the two evaluations.
+    #[test]
+    fn differences_at_the_i128_bound() {
+        let mut r = words(71);
+        let near = [
+            SMALL as i64 - 2,
+            SMALL as i64 - 1,
+            SMALL as i64,
+            SMALL as i64 + 1,
+            0,
+            1,
+        ];
+        let (mut small, mut wide) = (0, 0);
+        for k in 0..20_000 {
+            let mut entry = || {
+                let v = if k % 2 == 0 {
+                    SMALL as i64 - 1
+                } else {
+                    near[(r() % 6) as usize]
+                };
+                if r() & 1 == 0 {
+                    -v
+                } else {
+                    v
+                }
+            };
+            let q: [[i64; 3]; 4] = std::array::from_fn(|_| std::array::from_fn(|_| entry()));
+            if q.iter().flatten().all(|x| x.unsigned_abs() < SMALL) {
+                assert_eq!(small_determinant(&q), wide_determinant(&q), "{q:?}");
+                small += 1;
+            } else {
+                wide += 1;
+            }
+            // As points about an odd centre (so the scale is 1).
+            let centre = [(r() % 1000) as f64 * 2.0 + 1.0, -3.0, 5.0];
+            let mut pts = [centre; 5];
+            for i in 0..4 {
+                for c in 0..3 {
+                    pts[i][c] = centre[c] + q[i][c] as f64;
+                }
+            }
+            assert!(agree(&pts), "{pts:?}");
+            let [a, b, c, d, e] = &pts;
+            assert_eq!(insphere_determinant(a, b, c, d, e), Some(wide_determinant(&q)));
+        }
+        assert!(small > 9_000 && wide > 5_000, "{small} {wide}");
+    }
+
+    /// Nearly cospherical and nearly coplanar points rounded in boxes of
+    /// one binade and wider, then a coordinate moved by one to three ulps.
+    #[test]
+    fn rounded_then_moved_by_ulps() {
+        let mut r = stream(81);
+        let boxes = [(1.0, 1.0), (0.25, 3.75), (1000.0, 1.0), (-2.0, 4.0)];
+        let mut taken = 0;
+        for k in 0..20_000 {
+            let (lo, w) = boxes[k % 4];
+            let mut g = || lo + w * r();
+            let centre = [g(), g(), g()];
+            let radius = w * (0.05 + 0.2 * r());
+            let mut pts: [P3; 5] = std::array::from_fn(|_| {
+                let (u, v) = (r() * 2.0 - 1.0, r() * std::f64::consts::TAU);
+                let s = (1.0 - u * u).sqrt();
+                [
+                    centre[0] + radius * s * v.cos(),
+                    centre[1] + radius * s * v.sin(),
+                    centre[2] + radius * u,
+                ]
+            });
+            let (i, c) = ((r() * 5.0) as usize, (r() * 3.0) as usize);
+            for _ in 0..1 + (r() * 3.0) as usize {
+                pts[i][c] = if k % 2 == 0 {
+                    pts[i][c].next_up()
+                } else {
+                    pts[i][c].next_down()
+                };
+            }
+            taken += agree(&pts) as usize;
+            // The first three points and a fourth rounded onto their plane.
+            let [a, b, c, _, _] = pts;
+            let (s, t) = (r(), r());
+            let mut d: P3 = std::array::from_fn(|j| a[j] + s * (b[j] - a[j]) + t * (c[j] - a[j]));
+            let j = (r() * 3.0) as usize;
+            if k % 3 == 0 {
+                d[j] = d[j].next_up();
+            }
+            let expect = orient_reference(&a, &b, &c, &d);
+            assert_eq!(crate::orient3d(&a, &b, &c, &d), expect);
+            if let Some(o) = orient3d_determinant(&a, &b, &c, &d) {
+                assert_eq!(o, expect);
+            }
+        }
+        assert!(taken > 9_000, "{taken}");
+    }
 }

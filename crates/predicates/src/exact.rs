@@ -730,6 +730,20 @@ mod tests {
             let s = orient3d_determinant(a, b, c, d);
             assert_eq!(s, (high == 62).then_some(expect), "{pts:?}");
         }
+        // The largest integers of a 62-bit spread, 2^62 - 2^9, against ±1
+        // and zeros: differences, minors and lifts all near their bounds
+        // (2^63, 2^127, 3 · 2^126) at once.
+        let top = ((1u64 << 53) - 1) as f64 * 512.0;
+        // Every subset spans at most 62 bits: all take the integer path.
+        let values = [top, -top, 1.0, -1.0, 0.0, -0.0, top - 512.0, 512.0 - top];
+        for _ in 0..20_000 {
+            let pts: [P3; 5] = std::array::from_fn(|_| std::array::from_fn(|_| values[(r() % 8) as usize]));
+            let [a, b, c, d, _] = &pts;
+            assert!(agree(&pts), "{pts:?}");
+            let expect = orient_reference(a, b, c, d);
+            assert_eq!(crate::orient3d(a, b, c, d), expect, "{pts:?}");
+            assert_eq!(orient3d_determinant(a, b, c, d), Some(expect), "{pts:?}");
+        }
     }
 
     /// Exact zeros and their neighbours with differences near 2^62: the
@@ -949,6 +963,23 @@ mod tests {
             assert_eq!(insphere_determinant(a, b, c, d, e), Some(wide_determinant(&q)));
         }
         assert!(small > 9_000 && wide > 5_000, "{small} {wide}");
+        // All twelve differences at ±(2^n - 1), the largest determinants
+        // for their magnitude: past the switch an i128 evaluation would
+        // overflow (from about n = 25), the answers must not.
+        for k in 0..8_000 {
+            let n = 21 + k % 10;
+            let v = (1i64 << n) - 1;
+            let q: [[i64; 3]; 4] =
+                std::array::from_fn(|_| std::array::from_fn(|_| if r() & 1 == 0 { -v } else { v }));
+            let centre = [1.0, -3.0, 5.0];
+            let mut pts = [centre; 5];
+            for i in 0..4 {
+                for c in 0..3 {
+                    pts[i][c] = centre[c] + q[i][c] as f64;
+                }
+            }
+            assert!(agree(&pts), "{pts:?}");
+        }
     }
 
     /// Nearly cospherical and nearly coplanar points rounded in boxes of
@@ -996,5 +1027,64 @@ mod tests {
             }
         }
         assert!(taken > 9_000, "{taken}");
+    }
+
+    /// Coordinates at and next to ±2^k for k in a window of 10, so that
+    /// the spreads fall on both sides of 62 bits (2^k has one set bit,
+    /// its neighbours 53 or 52 bits below and above).
+    #[test]
+    fn coordinates_next_to_powers_of_two() {
+        let mut r = words(91);
+        let (mut taken, mut left, mut tiny) = (0, 0, 0);
+        for k in 0..20_000 {
+            let base = [-40, 0, 150, -1030][k % 4];
+            let mut g = || {
+                let x = pow2(base + (r() % 10) as i32);
+                let x = match r() % 4 {
+                    0 => x.next_down(),
+                    1 => x.next_up(),
+                    2 => 0.0,
+                    _ => x,
+                };
+                if r() & 1 == 0 {
+                    -x
+                } else {
+                    x
+                }
+            };
+            let pts: [P3; 5] = std::array::from_fn(|_| [g(), g(), g()]);
+            if base == -1030 {
+                // Subnormal products: the reference scaled up by 2^1000.
+                let [a, b, c, d, e] = &pts;
+                let [ua, ub, uc, ud, ue] = &scaled(&pts, 1000).unwrap();
+                let expect = reference(ua, ub, uc, ud, ue);
+                if let Some(s) = insphere_determinant(a, b, c, d, e) {
+                    assert_eq!(s.flip(), expect, "{pts:?}");
+                    assert_eq!(crate::insphere(a, b, c, d, e), expect, "{pts:?}");
+                    tiny += 1;
+                }
+                let orient = orient_reference(ua, ub, uc, ud);
+                if let Some(s) = orient3d_determinant(a, b, c, d) {
+                    assert_eq!(s, orient, "{pts:?}");
+                    assert_eq!(crate::orient3d(a, b, c, d), orient, "{pts:?}");
+                }
+                continue;
+            }
+            if agree(&pts) {
+                taken += 1;
+            } else {
+                left += 1;
+            }
+            let [a, b, c, d, _] = &pts;
+            let expect = orient_reference(a, b, c, d);
+            assert_eq!(crate::orient3d(a, b, c, d), expect, "{pts:?}");
+            if let Some(s) = orient3d_determinant(a, b, c, d) {
+                assert_eq!(s, expect, "{pts:?}");
+            }
+        }
+        assert!(
+            taken > 2_000 && left > 2_000 && tiny > 500,
+            "{taken} {left} {tiny}"
+        );
     }
 }

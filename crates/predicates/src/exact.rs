@@ -1,14 +1,15 @@
-//! The exact in-sphere sign in fixed-width integer arithmetic, for five
-//! points whose coordinates span at most 62 bits together.
+//! The exact in-sphere and orientation signs in fixed-width integer
+//! arithmetic, for points whose coordinates span at most 62 bits together.
 //!
-//! Every finite `f64` is an integer times a power of two. When the fifteen
+//! Every finite `f64` is an integer times a power of two. When the
 //! coordinates, scaled by the power of two of the lowest set bit among
 //! them, are all below `2^62` in magnitude — points whose coordinates have
 //! comparable magnitudes, as the vertices of a mesh in a box do, down to
-//! coordinates about `2^-9` times the largest when their significands are
-//! full — the determinant is a polynomial in those integers: the coordinate
-//! differences fit in `i64`, the 2x2 minors in `i128`, and the whole
-//! degree-5 determinant in 384 bits. Evaluating it there is exact, costs a
+//! coordinates about a thousandth of the largest (between `2^-10` and
+//! `2^-9`) when their significands are full — the determinant is a
+//! polynomial in those integers: the coordinate differences fit in `i64`,
+//! the 2x2 minors in `i128`, and the whole degree-5 in-sphere determinant
+//! in 384 bits (the orientation's, of degree 3, in 192). Evaluating it there is exact, costs a
 //! few hundred instructions with almost no branches, and needs no scratch.
 //!
 //! This is the case the adaptive predicate reaches most often in meshing:

@@ -2,10 +2,10 @@
 //!
 //! Every topological decision in cvdt goes through this crate. The
 //! predicates are evaluated exactly with Shewchuk's adaptive floating-point
-//! expansions (through the `robust` crate) — `insphere` first by a
-//! semi-static filter and, for coordinates spanning at most 62 bits, in
-//! fixed-width integers (`exact`), which is where nearly cospherical mesh
-//! points end up — then made non-degenerate by
+//! expansions (through the `robust` crate) — `insphere` and `orient3d`
+//! first by a semi-static filter and, for coordinates spanning at most 62
+//! bits, in fixed-width integers (`exact`), which is where nearly
+//! cospherical or coplanar mesh points end up — then made non-degenerate by
 //! Simulation of Simplicity keyed by vertex index (Edelsbrunner–Mücke 1990,
 //! in the form of Devillers–Teillaud 2011, "Perturbations for Delaunay and
 //! weighted Delaunay 3D triangulations").

@@ -1059,12 +1059,9 @@ mod tests {
         let sizing = SizingField::Constant(0.3);
         let mut scratch = CellScratch::default();
         let (mut searched, mut reused, mut tight) = (0, 0, 0);
-        for &v in &free {
-            let z = mesh.point(v);
-            let sel = RegionSel::One(1);
-            let mut known = KnownClearance::default();
-            let before = scratch.stats;
-            let (m0, _) = cell_moments(
+        let sel = RegionSel::One(1);
+        let cell = |v: VertId, known: &mut KnownClearance, scratch: &mut CellScratch| {
+            cell_moments(
                 &mesh,
                 &duals,
                 &index,
@@ -1073,9 +1070,16 @@ mod tests {
                 Restriction::Clip,
                 &sizing,
                 5.0,
-                &mut known,
-                &mut scratch,
-            );
+                known,
+                scratch,
+            )
+            .0
+        };
+        for &v in &free {
+            let z = mesh.point(v);
+            let mut known = KnownClearance::default();
+            let before = scratch.stats;
+            let m0 = cell(v, &mut known, &mut scratch);
             if scratch.stats.searches == before.searches {
                 assert_eq!(known, KnownClearance::default(), "no search, no bound");
                 continue;
@@ -1103,18 +1107,7 @@ mod tests {
             assert!(moved <= wall_moved.max(0.0));
             let mut again = known;
             let before = scratch.stats;
-            let (m1, _) = cell_moments(
-                &mesh,
-                &duals,
-                &index,
-                v,
-                sel,
-                Restriction::Clip,
-                &sizing,
-                5.0,
-                &mut again,
-                &mut scratch,
-            );
+            let m1 = cell(v, &mut again, &mut scratch);
             assert_eq!(m1, m0, "vertex {v:?}");
             if scratch.stats.known_bound > before.known_bound {
                 reused += 1;

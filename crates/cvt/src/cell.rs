@@ -1003,6 +1003,29 @@ pub(crate) fn brute_force_cell_moments(
     acc
 }
 
+/// The unit cube's boundary-grid mesh (region 1, the hull its boundary)
+/// with `n` random interior points (seed `seed`, at least `margin` from the
+/// faces) inserted, and those points' vertices.
+#[cfg(test)]
+fn unit_cube_mesh(n: usize, seed: u64, margin: f64) -> (TetMesh, Vec<VertId>) {
+    let (points, _) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 3);
+    let (mut mesh, _) = cvdt_delaunay3d::Delaunay::from_points(&points).unwrap();
+    let tets: Vec<TetId> = mesh.live_tets().collect();
+    for &t in &tets {
+        mesh.set_region(t, if mesh.is_hull(t) { EXTERIOR } else { 1 });
+    }
+    let mut d = cvdt_delaunay3d::Delaunay::from_mesh(mesh);
+    let mut free = Vec::new();
+    for p in cvdt_test_support::random_points(n, seed, DVec3::splat(margin), DVec3::splat(1.0 - margin)) {
+        if let Ok(cvdt_delaunay3d::Inserted::New(v)) =
+            d.insert(p, cvdt_tetmesh::VertKind::Interior, TetId::NONE)
+        {
+            free.push(v);
+        }
+    }
+    (d.into_mesh(), free)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1038,22 +1061,7 @@ mod tests {
     /// skips the search and gives bit-identical moments.
     #[test]
     fn kept_clearance_bounds_are_true_and_change_nothing() {
-        let (points, _) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 3);
-        let (mut mesh, _) = cvdt_delaunay3d::Delaunay::from_points(&points).unwrap();
-        let tets: Vec<TetId> = mesh.live_tets().collect();
-        for &t in &tets {
-            mesh.set_region(t, if mesh.is_hull(t) { EXTERIOR } else { 1 });
-        }
-        let mut d = cvdt_delaunay3d::Delaunay::from_mesh(mesh);
-        let mut free = Vec::new();
-        for p in cvdt_test_support::random_points(300, 5, DVec3::splat(0.01), DVec3::splat(0.99)) {
-            if let Ok(cvdt_delaunay3d::Inserted::New(v)) =
-                d.insert(p, cvdt_tetmesh::VertKind::Interior, TetId::NONE)
-            {
-                free.push(v);
-            }
-        }
-        let mesh = d.into_mesh();
+        let (mesh, free) = unit_cube_mesh(300, 5, 0.01);
         let duals = tet_duals(&mesh, true);
         let index = BoundaryIndex::new(&mesh);
         let sizing = SizingField::Constant(0.3);
@@ -1153,18 +1161,8 @@ mod clip_tests {
     /// six cube planes directly.
     #[test]
     fn clipping_against_the_mesh_equals_clipping_by_the_cube() {
-        let (points, _) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 3);
-        let (mut mesh, _) = cvdt_delaunay3d::Delaunay::from_points(&points).unwrap();
-        let tets: Vec<TetId> = mesh.live_tets().collect();
-        for &t in &tets {
-            mesh.set_region(t, if mesh.is_hull(t) { EXTERIOR } else { 1 });
-        }
-        let mut d = cvdt_delaunay3d::Delaunay::from_mesh(mesh);
-        for p in cvdt_test_support::random_points(150, 7, DVec3::splat(0.02), DVec3::splat(0.98)) {
-            d.insert(p, cvdt_tetmesh::VertKind::Interior, TetId::NONE)
-                .unwrap();
-        }
-        let mesh = d.into_mesh();
+        let (mesh, free) = unit_cube_mesh(150, 7, 0.02);
+        assert_eq!(free.len(), 150);
         let duals = tet_duals(&mesh, false);
         let sizing = SizingField::Constant(1.0);
         let mut sc = ClipScratch::default();

@@ -6,7 +6,9 @@
 //! table (no allocation per insertion once warm).
 
 use crate::{Delaunay, Error, Inserted};
-use cvdt_predicates::filter::{insphere_filter, insphere_filter_flags, orient3d, orient3d_filter};
+use cvdt_predicates::filter::{
+    insphere_filter, insphere_filter_flags_static, insphere_static_bound, orient3d, orient3d_filter,
+};
 use cvdt_predicates::{hull_conflict_sos, insphere_sos, Indexed, Sign, P3};
 use cvdt_tetmesh::{TetFace, TetId, TetMesh, TetRecord, VertId, EXTERIOR, FACE_VERTS};
 use glam::DVec3;
@@ -107,13 +109,31 @@ pub fn locate(mesh: &TetMesh, p: DVec3, hint: TetId) -> Location {
 /// the answer is always the exact one.
 #[inline(always)]
 pub(crate) fn conflict(mesh: &TetMesh, keys: &[u32], t: TetId, p: &P3, index: u64) -> bool {
-    conflict_in(mesh.tet_records(), mesh.points(), keys, t, p, index)
+    let bound = static_bound(mesh);
+    conflict_in(mesh.tet_records(), mesh.points(), keys, t, p, index, bound)
+}
+
+/// The static in-sphere bound for tests among the mesh's points
+/// ([`insphere_static_bound`] of [`TetMesh::extent`], which holds every
+/// point, the one being inserted included).
+#[inline]
+fn static_bound(mesh: &TetMesh) -> f64 {
+    let (lo, hi) = mesh.extent();
+    insphere_static_bound(lo.to_array(), hi.to_array())
 }
 
 /// [`conflict`] on the mesh's records and points, which a loop can keep in
-/// registers.
+/// registers, with the static bound of [`static_bound`].
 #[inline(always)]
-fn conflict_in(recs: &[TetRecord], pts: &[DVec3], keys: &[u32], t: TetId, p: &P3, index: u64) -> bool {
+fn conflict_in(
+    recs: &[TetRecord],
+    pts: &[DVec3],
+    keys: &[u32],
+    t: TetId,
+    p: &P3,
+    index: u64,
+    bound: f64,
+) -> bool {
     let v = recs[t.idx()].verts;
     // One comparison for all four vertices (the vertex at infinity is
     // u32::MAX, beyond every point), which also lets the compiler drop the
@@ -123,7 +143,7 @@ fn conflict_in(recs: &[TetRecord], pts: &[DVec3], keys: &[u32], t: TetId, p: &P3
         let q = |w: VertId| -> &P3 { pts[w.idx()].as_ref() };
         // Branch on the filter's abstention only: the sign is returned as
         // a value (the cavity search uses it without branching).
-        let (positive, decided) = insphere_filter_flags(q(v[0]), q(v[1]), q(v[2]), q(v[3]), p);
+        let (positive, decided) = insphere_filter_flags_static(q(v[0]), q(v[1]), q(v[2]), q(v[3]), p, bound);
         if decided {
             return positive;
         }
@@ -306,6 +326,7 @@ impl Delaunay {
         // marks as local slices, whose addresses and lengths stay in
         // registers across the stores of the loop.
         let mesh: &TetMesh = mesh;
+        let bound = static_bound(mesh);
         let recs = mesh.tet_records();
         let pts = mesh.points();
         let mark = &mut mark[..];
@@ -346,7 +367,7 @@ impl Delaunay {
                     nbnd += 1;
                     continue;
                 }
-                let inside = conflict_in(recs, pts, keys, nt, &pa, key);
+                let inside = conflict_in(recs, pts, keys, nt, &pa, key, bound);
                 mark[nt.idx()] = if inside { IN } else { OUT };
                 cav_s[ncav] = nt;
                 stk_s[nstk] = n;

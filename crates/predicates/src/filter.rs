@@ -110,14 +110,58 @@ pub fn insphere_filter_flags(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> (bool, b
     }
 }
 
-/// The determinant of [`insphere_filter`] and its error bound, or `None`
-/// outside the magnitude range of the bound.
+/// The error bound of the in-sphere filter over every set of points in the
+/// box `[lo, hi]`: a static filter (Devillers–Pion 2003), the semi-static
+/// bound of [`insphere_filter`] with each coordinate's largest difference
+/// replaced by the box's extent along it, which bounds every (rounded)
+/// difference of two points in the box: rounding is monotone and the
+/// extent is itself one rounded subtraction. `f64::INFINITY` (the static
+/// stage never decides) for a box with an extent outside `[1e-30, 1e30]`
+/// or not finite. Inside that range no determinant overflows, and the
+/// absolute error an underflow can add is over a hundred orders of
+/// magnitude below the bound; the bound is still raised by `1e-6`
+/// relative, for the rounding of its own product.
+pub fn insphere_static_bound(lo: [f64; 3], hi: [f64; 3]) -> f64 {
+    let e = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
+    // Written so that a NaN fails.
+    if !e.iter().all(|x| (1e-30..=1e30).contains(x)) {
+        return f64::INFINITY;
+    }
+    let large = e[0].max(e[1]).max(e[2]);
+    1.246_613_653_102_729_8e-13 * e[0] * e[1] * e[2] * (large * large) * (1.0 + 1e-6)
+}
+
+/// [`insphere_filter_flags`] with a static stage first: `bound` from
+/// [`insphere_static_bound`] of a box holding all five points. When the
+/// determinant clears it, the magnitudes of the differences (twelve
+/// absolute values and their maxima) are not needed; otherwise the
+/// semi-static bound is tried on the same determinant.
 #[inline(always)]
-fn insphere_det(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<(f64, f64)> {
-    let (ptx, pty, ptz) = (a[0] - e[0], a[1] - e[1], a[2] - e[2]);
-    let (qtx, qty, qtz) = (b[0] - e[0], b[1] - e[1], b[2] - e[2]);
-    let (rtx, rty, rtz) = (c[0] - e[0], c[1] - e[1], c[2] - e[2]);
-    let (stx, sty, stz) = (d[0] - e[0], d[1] - e[1], d[2] - e[2]);
+pub fn insphere_filter_flags_static(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3, bound: f64) -> (bool, bool) {
+    let diffs = insphere_diffs(a, b, c, d, e);
+    let det = insphere_det_of(&diffs);
+    if det.abs() > bound {
+        return (det > bound, true);
+    }
+    match semi_static_bound(&diffs) {
+        Some(eps) => (det > eps, det.abs() > eps),
+        None => (false, false),
+    }
+}
+
+/// The coordinate differences `a - e`, `b - e`, `c - e`, `d - e`.
+type Diffs = [[f64; 3]; 4];
+
+#[inline(always)]
+fn insphere_diffs(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Diffs {
+    [a, b, c, d].map(|q| [q[0] - e[0], q[1] - e[1], q[2] - e[2]])
+}
+
+/// The semi-static error bound of the in-sphere determinant over `diffs`,
+/// or `None` outside the magnitude range in which it holds.
+#[inline(always)]
+fn semi_static_bound(diffs: &Diffs) -> Option<f64> {
+    let [[ptx, pty, ptz], [qtx, qty, qtz], [rtx, rty, rtz], [stx, sty, stz]] = *diffs;
     let maxx = fmax(fmax(ptx.abs(), qtx.abs()), fmax(rtx.abs(), stx.abs()));
     let maxy = fmax(fmax(pty.abs(), qty.abs()), fmax(rty.abs(), sty.abs()));
     let maxz = fmax(fmax(ptz.abs(), qtz.abs()), fmax(rtz.abs(), stz.abs()));
@@ -127,6 +171,24 @@ fn insphere_det(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<(f64, f64)> {
     if !(lo >= 1e-58 && hi < 1e61) {
         return None;
     }
+    // CGAL's bound with its magnitudes sorted: the product of the three is
+    // symmetric, and the lifted column is bounded through the largest.
+    Some(1.246_613_653_102_729_8e-13 * maxx * maxy * maxz * (hi * hi))
+}
+
+/// The determinant of [`insphere_filter`] and its error bound, or `None`
+/// outside the magnitude range of the bound.
+#[inline(always)]
+fn insphere_det(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<(f64, f64)> {
+    let diffs = insphere_diffs(a, b, c, d, e);
+    let eps = semi_static_bound(&diffs)?;
+    Some((insphere_det_of(&diffs), eps))
+}
+
+/// The in-sphere determinant in `f64` over the differences.
+#[inline(always)]
+fn insphere_det_of(diffs: &Diffs) -> f64 {
+    let [[ptx, pty, ptz], [qtx, qty, qtz], [rtx, rty, rtz], [stx, sty, stz]] = *diffs;
     let pt2 = ptx * ptx + pty * pty + ptz * ptz;
     let qt2 = qtx * qtx + qty * qty + qtz * qtz;
     let rt2 = rtx * rtx + rty * rty + rtz * rtz;
@@ -147,11 +209,7 @@ fn insphere_det(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<(f64, f64)> {
     let m013 = m13 * a02 - m03 * a12 + m01 * a32;
     let m023 = m23 * a02 - m03 * a22 + m02 * a32;
     let m123 = m23 * a12 - m13 * a22 + m12 * a32;
-    let det = m123 * a03 - m023 * a13 + m013 * a23 - m012 * a33;
-    // CGAL's bound with its magnitudes sorted: the product of the three is
-    // symmetric, and the lifted column is bounded through the largest.
-    let eps = 1.246_613_653_102_729_8e-13 * maxx * maxy * maxz * (hi * hi);
-    Some((det, eps))
+    m123 * a03 - m023 * a13 + m013 * a23 - m012 * a33
 }
 
 /// [`crate::orient3d`] through the filter: the exact answer, usually at
@@ -235,6 +293,167 @@ mod tests {
                 true
             }
             None => false,
+        }
+    }
+
+    /// The bounding box of `pts`.
+    fn bbox(pts: &[P3]) -> ([f64; 3], [f64; 3]) {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in pts {
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// [`insphere_filter_flags_static`] with the bound of the box `lo, hi`
+    /// (holding the five points) abstains or agrees with the exact
+    /// predicate; returns whether the static stage alone decided.
+    fn check_static(p: &[P3], lo: [f64; 3], hi: [f64; 3]) -> bool {
+        let bound = insphere_static_bound(lo, hi);
+        let (pos, decided) = insphere_filter_flags_static(&p[0], &p[1], &p[2], &p[3], &p[4], bound);
+        if decided {
+            let exact = insphere(&p[0], &p[1], &p[2], &p[3], &p[4]);
+            let got = if pos { Sign::Positive } else { Sign::Negative };
+            assert_eq!(got, exact, "static filter wrong on {p:?} in {lo:?} {hi:?}");
+        }
+        insphere_det_of(&insphere_diffs(&p[0], &p[1], &p[2], &p[3], &p[4])).abs() > bound
+    }
+
+    /// The static stage is right whenever it decides, on well-spread
+    /// points (where it decides nearly always), on points nudged off a
+    /// sphere by a few ulps, on tight clusters in a large box (tiny
+    /// differences, the bound of the whole box) and at the ends of its
+    /// magnitude range; with the semi-static stage after it, the flags
+    /// decide exactly what the semi-static filter alone decides, or more.
+    #[test]
+    fn static_stage_agrees_with_exact() {
+        let mut r = SplitMix64::new(41);
+        let mut by_static = [0usize; 7];
+        let n = 14_000;
+        for k in 0..n {
+            let case = k % 7;
+            let p: Vec<P3> = match case {
+                0 => (0..5).map(|_| point(&mut r, 1.0, 0.0)).collect(),
+                1 => (0..5).map(|_| point(&mut r, 1e-6, 3.0)).collect(),
+                2 => (0..5).map(|_| point(&mut r, 0.9e30, -0.4e30)).collect(),
+                3 => (0..5).map(|_| point(&mut r, 1e-29, 1e-28)).collect(),
+                4 => {
+                    // A cluster of size 1e-9 somewhere in the unit box.
+                    let c = point(&mut r, 1.0, 0.0);
+                    (0..5)
+                        .map(|_| {
+                            let d = point(&mut r, 1e-9, 0.0);
+                            [c[0] + d[0], c[1] + d[1], c[2] + d[2]]
+                        })
+                        .collect()
+                }
+                5 => {
+                    // Five points rounded onto the sphere the box holds,
+                    // the last nudged by a few ulps: determinants at the
+                    // level of their own rounding error, which the static
+                    // bound must cover.
+                    let mut q: Vec<P3> = (0..5)
+                        .map(|_| {
+                            let (u, v) = (unit(&mut r) * std::f64::consts::TAU, unit(&mut r) * 2.0 - 1.0);
+                            let w = (1.0 - v * v).sqrt();
+                            [0.5 + 0.5 * w * u.cos(), 0.5 + 0.5 * w * u.sin(), 0.5 + 0.5 * v]
+                        })
+                        .collect();
+                    let axis = (r.next_u64() % 3) as usize;
+                    for _ in 0..(r.next_u64() % 4) {
+                        q[4][axis] = q[4][axis].next_up();
+                    }
+                    q
+                }
+                _ => {
+                    // Five points on a sphere of radius 0.01, the last
+                    // nudged by a few ulps.
+                    let c = point(&mut r, 1.0, 0.0);
+                    let mut q: Vec<P3> = (0..5)
+                        .map(|_| {
+                            let (u, v) = (unit(&mut r) * std::f64::consts::TAU, unit(&mut r) * 2.0 - 1.0);
+                            let w = (1.0 - v * v).sqrt();
+                            [
+                                c[0] + 0.01 * w * u.cos(),
+                                c[1] + 0.01 * w * u.sin(),
+                                c[2] + 0.01 * v,
+                            ]
+                        })
+                        .collect();
+                    let axis = (r.next_u64() % 3) as usize;
+                    for _ in 0..(r.next_u64() % 4) {
+                        q[4][axis] = q[4][axis].next_up();
+                    }
+                    q
+                }
+            };
+            // The points' own box, or the unit box around a cluster.
+            let (lo, hi) = if case == 4 || case == 6 {
+                ([-0.1; 3], [1.1; 3])
+            } else {
+                bbox(&p)
+            };
+            by_static[case] += usize::from(check_static(&p, lo, hi));
+            let (_, decided) = insphere_filter_flags_static(
+                &p[0],
+                &p[1],
+                &p[2],
+                &p[3],
+                &p[4],
+                insphere_static_bound(lo, hi),
+            );
+            if insphere_filter(&p[0], &p[1], &p[2], &p[3], &p[4]).is_some() {
+                assert!(decided, "{p:?}");
+            }
+        }
+        // Spread points: the static stage decides nearly all; a cluster
+        // 1e-9 across in the unit box: none (its determinant is ~1e-45).
+        for case in 0..4 {
+            assert!(
+                by_static[case] > n / 7 * 9 / 10,
+                "case {case}: {}",
+                by_static[case]
+            );
+        }
+        assert_eq!(by_static[4], 0);
+    }
+
+    /// Outside `[1e-30, 1e30]` per axis, or with a NaN or infinite
+    /// coordinate, there is no static bound; exactly cospherical points
+    /// are never decided with one.
+    #[test]
+    fn static_bound_range_and_degenerate_inputs() {
+        let unit = ([0.0; 3], [1.0; 3]);
+        assert!(insphere_static_bound(unit.0, unit.1).is_finite());
+        for (lo, hi) in [
+            ([0.0; 3], [1.0, 1.0, 1e-31]),
+            ([0.0; 3], [1.0, 2e30, 1.0]),
+            ([-1e30, 0.0, 0.0], [1e30, 1.0, 1.0]),
+            ([0.0; 3], [1.0, f64::NAN, 1.0]),
+            ([0.0, f64::NEG_INFINITY, 0.0], [1.0; 3]),
+            ([1.0; 3], [0.0; 3]),
+        ] {
+            assert_eq!(insphere_static_bound(lo, hi), f64::INFINITY, "{lo:?} {hi:?}");
+        }
+        let mut r = SplitMix64::new(42);
+        for _ in 0..2_000 {
+            let mut g = || (r.next_u64() % 64) as f64 - 32.0;
+            let (x0, y0, z0) = (g(), g(), g());
+            let (x1, y1, z1) = (x0 + 1.0 + g().abs(), y0 + 1.0 + g().abs(), z0 + 1.0 + g().abs());
+            let c = [
+                [x0, y0, z0],
+                [x1, y1, z0],
+                [x1, y0, z1],
+                [x0, y1, z1],
+                [x1, y1, z1],
+            ];
+            let bound = insphere_static_bound([-32.0; 3], [100.0; 3]);
+            let (_, decided) = insphere_filter_flags_static(&c[0], &c[1], &c[2], &c[3], &c[4], bound);
+            assert!(!decided, "{c:?}");
         }
     }
 

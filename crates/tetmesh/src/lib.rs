@@ -149,6 +149,43 @@ pub struct TetMesh {
     /// Bit *i* set: face *i* is constrained (a recovered input triangle).
     tet_constraint: Vec<u8>,
     free: Vec<TetId>,
+    /// A box holding every point (see [`TetMesh::extent`]).
+    extent: Extent,
+}
+
+/// A box holding every point of a mesh: grown by every point added or
+/// moved, never shrunk, so it may be larger than the points' bounding box.
+/// A cached bound, not part of the mesh's value: it takes no part in
+/// equality.
+#[derive(Clone, Copy, Debug)]
+struct Extent {
+    lo: DVec3,
+    hi: DVec3,
+}
+
+impl Default for Extent {
+    fn default() -> Self {
+        Extent {
+            lo: DVec3::INFINITY,
+            hi: DVec3::NEG_INFINITY,
+        }
+    }
+}
+
+impl PartialEq for Extent {
+    fn eq(&self, _: &Extent) -> bool {
+        true
+    }
+}
+
+impl Extent {
+    /// Grow to hold `p`. A NaN coordinate is left out (`f64::min` and
+    /// `max` skip it): no floating-point test with it is ever certain.
+    #[inline]
+    fn hold(&mut self, p: DVec3) {
+        self.lo = self.lo.min(p);
+        self.hi = self.hi.max(p);
+    }
 }
 
 impl TetMesh {
@@ -160,10 +197,15 @@ impl TetMesh {
     /// An empty mesh over these points (every vertex [`VertKind::Interior`]).
     pub fn with_points(points: Vec<DVec3>) -> TetMesh {
         let n = points.len();
+        let mut extent = Extent::default();
+        for &p in &points {
+            extent.hold(p);
+        }
         TetMesh {
             points,
             vert_kind: vec![VertKind::Interior; n],
             vert_tet: vec![TetId::NONE; n],
+            extent,
             ..TetMesh::default()
         }
     }
@@ -198,6 +240,7 @@ impl TetMesh {
     /// Add a point; returns its id. It is not yet in any tetrahedron.
     pub fn push_point(&mut self, p: DVec3, kind: VertKind) -> VertId {
         let v = VertId(self.points.len() as u32);
+        self.extent.hold(p);
         self.points.push(p);
         self.vert_kind.push(kind);
         self.vert_tet.push(TetId::NONE);
@@ -216,7 +259,17 @@ impl TetMesh {
     /// Move a vertex. The caller restores the orientation and Delaunay
     /// invariants (e.g. by checking every incident tetrahedron first).
     pub fn set_point(&mut self, v: VertId, p: DVec3) {
+        self.extent.hold(p);
         self.points[v.idx()] = p;
+    }
+
+    /// A box `(lo, hi)` holding every point, for static error bounds: grown
+    /// by every point added or moved, never shrunk (so possibly larger than
+    /// the points' bounding box). NaN coordinates are left out; a mesh
+    /// without points has an empty box (`lo > hi`).
+    #[inline]
+    pub fn extent(&self) -> (DVec3, DVec3) {
+        (self.extent.lo, self.extent.hi)
     }
 
     /// The kind of a vertex.

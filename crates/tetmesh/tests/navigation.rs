@@ -281,3 +281,40 @@ fn freed_slots_are_reused() {
     assert_eq!(m.region(again), EXTERIOR);
     assert_eq!(m.num_tet_slots(), 6);
 }
+
+/// The extent holds every point added (`with_points`, `push_point`) or
+/// moved (`set_point`), grows only, leaves NaN coordinates out, and takes
+/// no part in equality.
+#[test]
+fn extent_holds_every_point() {
+    use cvdt_tetmesh::VertKind;
+    use glam::DVec3;
+    let holds = |m: &TetMesh| {
+        let (lo, hi) = m.extent();
+        m.points()
+            .iter()
+            .all(|p| (0..3).all(|a| p[a].is_nan() || (lo[a] <= p[a] && p[a] <= hi[a])))
+    };
+    let mut m = TetMesh::with_points(vec![DVec3::new(0.0, 1.0, 2.0), DVec3::new(-1.0, 3.0, 0.5)]);
+    assert!(holds(&m));
+    assert_eq!(
+        m.extent(),
+        (DVec3::new(-1.0, 1.0, 0.5), DVec3::new(0.0, 3.0, 2.0))
+    );
+    let twin = m.clone();
+    m.push_point(DVec3::new(5.0, f64::NAN, -2.0), VertKind::Interior);
+    assert!(holds(&m));
+    assert_eq!(
+        m.extent(),
+        (DVec3::new(-1.0, 1.0, -2.0), DVec3::new(5.0, 3.0, 2.0))
+    );
+    m.pop_point();
+    // Moved out and back: the box keeps what it held, the mesh is the same.
+    m.set_point(VertId(0), DVec3::new(0.0, 9.0, 2.0));
+    assert!(holds(&m));
+    m.set_point(VertId(0), DVec3::new(0.0, 1.0, 2.0));
+    assert_eq!(m.extent().1.y, 9.0);
+    assert_eq!(m, twin);
+    let (lo, hi) = TetMesh::new().extent();
+    assert!(lo.x > hi.x, "an empty mesh has an empty box");
+}

@@ -8,6 +8,7 @@
 use crate::{Delaunay, Error, Inserted};
 use cvdt_predicates::filter::{
     insphere_filter, insphere_filter_flags_static, insphere_static_bound, orient3d, orient3d_filter,
+    orient3d_static, orient3d_static_bound,
 };
 use cvdt_predicates::{hull_conflict_sos, insphere_sos, Indexed, Sign, P3};
 use cvdt_tetmesh::{TetFace, TetId, TetMesh, TetRecord, VertId, EXTERIOR, FACE_VERTS};
@@ -40,6 +41,11 @@ impl Location {
 /// O(n^(1/3)) steps from a random start, O(1) from a nearby hint.
 pub fn locate(mesh: &TetMesh, p: DVec3, hint: TetId) -> Location {
     let pa = p.to_array();
+    // The static bound of a box holding the mesh's points and `p` (which
+    // may lie anywhere): the walk's orientations, the exact ones.
+    let (lo, hi) = mesh.extent();
+    let bound = orient3d_static_bound(lo.min(p).to_array(), hi.max(p).to_array());
+    let orient3d = |a: &P3, b: &P3, c: &P3, d: &P3| orient3d_static(a, b, c, d, bound);
     let mut t = if hint != TetId::NONE && hint.idx() < mesh.num_tet_slots() && mesh.is_live(hint) {
         hint
     } else {

@@ -79,6 +79,47 @@ pub fn orient3d_filter(a: &P3, b: &P3, c: &P3, d: &P3) -> Option<Sign> {
     }
 }
 
+/// The static error bound of [`orient3d_filter`] over every set of points
+/// in the box `[lo, hi]` (see [`insphere_static_bound`], whose argument
+/// and range it shares): `f64::INFINITY` outside that range.
+pub fn orient3d_static_bound(lo: [f64; 3], hi: [f64; 3]) -> f64 {
+    let e = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
+    // Written so that a NaN fails.
+    if !e.iter().all(|x| (1e-30..=1e30).contains(x)) {
+        return f64::INFINITY;
+    }
+    5.110_712_782_997_33e-15 * e[0] * e[1] * e[2] * (1.0 + 1e-6)
+}
+
+/// [`orient3d`] with a static stage first: `bound` from
+/// [`orient3d_static_bound`] of a box holding the four points. The exact
+/// sign, at the cost of one determinant and one comparison when it clears
+/// the bound.
+#[inline(always)]
+pub fn orient3d_static(a: &P3, b: &P3, c: &P3, d: &P3, bound: f64) -> Sign {
+    let det = orient3d_det(a, b, c, d);
+    if det > bound {
+        Sign::Positive
+    } else if det < -bound {
+        Sign::Negative
+    } else {
+        orient3d(a, b, c, d)
+    }
+}
+
+/// The orientation determinant in `f64`, evaluated as [`orient3d_filter`]
+/// does.
+#[inline(always)]
+fn orient3d_det(a: &P3, b: &P3, c: &P3, d: &P3) -> f64 {
+    let (pqx, pqy, pqz) = (b[0] - a[0], b[1] - a[1], b[2] - a[2]);
+    let (prx, pry, prz) = (c[0] - a[0], c[1] - a[1], c[2] - a[2]);
+    let (psx, psy, psz) = (d[0] - a[0], d[1] - a[1], d[2] - a[2]);
+    let m01 = pqx * pry - prx * pqy;
+    let m02 = pqx * psy - psx * pqy;
+    let m12 = prx * psy - psx * pry;
+    m01 * psz - m02 * prz + m12 * pqz
+}
+
 /// Filtered in-sphere test: Positive when `e` is strictly inside the sphere
 /// through the positively oriented `a, b, c, d` (the convention of
 /// `cvdt_predicates::insphere`), or `None` when the filter cannot decide.
@@ -420,6 +461,67 @@ mod tests {
             );
         }
         assert_eq!(by_static[4], 0);
+    }
+
+    /// The static orientation is the exact one, on spread points (where
+    /// its stage decides nearly always), nudged coplanar points, clusters in
+    /// a large box and at the ends of its range; no bound outside it.
+    #[test]
+    fn static_orientation_is_exact() {
+        let mut r = SplitMix64::new(43);
+        let mut by_static = 0;
+        let n = 8_000;
+        for k in 0..n {
+            let p: Vec<P3> = match k % 4 {
+                0 => (0..4).map(|_| point(&mut r, 1.0, 0.0)).collect(),
+                1 => (0..4).map(|_| point(&mut r, 0.9e30, -0.4e30)).collect(),
+                2 => {
+                    let c = point(&mut r, 1.0, 0.0);
+                    (0..4)
+                        .map(|_| {
+                            let d = point(&mut r, 1e-9, 0.0);
+                            [c[0] + d[0], c[1] + d[1], c[2] + d[2]]
+                        })
+                        .collect()
+                }
+                _ => {
+                    let (a, b, c) = (
+                        point(&mut r, 1.0, 0.0),
+                        point(&mut r, 1.0, 0.0),
+                        point(&mut r, 1.0, 0.0),
+                    );
+                    let (s, t) = (unit(&mut r), unit(&mut r));
+                    let mut d = [0.0; 3];
+                    for i in 0..3 {
+                        d[i] = a[i] + s * (b[i] - a[i]) + t * (c[i] - a[i]);
+                    }
+                    for _ in 0..(r.next_u64() % 4) {
+                        d[0] = d[0].next_up();
+                    }
+                    vec![a, b, c, d]
+                }
+            };
+            let (lo, hi) = if k % 4 == 2 {
+                ([-0.1; 3], [1.1; 3])
+            } else {
+                bbox(&p)
+            };
+            let bound = orient3d_static_bound(lo, hi);
+            assert_eq!(
+                orient3d_static(&p[0], &p[1], &p[2], &p[3], bound),
+                exact_orient3d(&p[0], &p[1], &p[2], &p[3]),
+                "{p:?}"
+            );
+            by_static += usize::from(k % 4 == 0 && orient3d_det(&p[0], &p[1], &p[2], &p[3]).abs() > bound);
+        }
+        assert!(by_static > n / 4 * 9 / 10, "{by_static}");
+        for (lo, hi) in [
+            ([0.0; 3], [1.0, 1.0, 1e-31]),
+            ([0.0; 3], [1.0, f64::NAN, 1.0]),
+            ([1.0; 3], [0.0; 3]),
+        ] {
+            assert_eq!(orient3d_static_bound(lo, hi), f64::INFINITY, "{lo:?} {hi:?}");
+        }
     }
 
     /// Outside `[1e-30, 1e30]` per axis, or with a NaN or infinite

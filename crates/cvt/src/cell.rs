@@ -404,6 +404,103 @@ const fn sub_tets() -> [[(usize, usize, f64); 6]; 4] {
     out
 }
 
+/// The local vertices other than the index, increasing.
+const OTHERS: [[usize; 3]; 4] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]];
+
+/// The sub-tetrahedra of [`SUBS`] as positions `(a, c)` in [`OTHERS`]: the
+/// sub-tetrahedron `SUBS[i][n]` is `(OTHERS[i][a], OTHERS[i][c])`, for every
+/// `i` (test `whole_pieces_follow_the_sub_tetrahedra`).
+const PAIRS: [(usize, usize); 6] = [(0, 2), (0, 1), (1, 2), (1, 0), (2, 1), (2, 0)];
+
+/// The common case of [`cell_moments`]: star tetrahedra whose six
+/// sub-tetrahedra each lie in the region whole. Their moments, those of
+/// [`Integrand::add_at_z`] (the same closed form), summed in units of six
+/// times the volume and with the first moment about `z`, and converted
+/// once per cell ([`WholePieces::add_to`]); the terms shared by the
+/// sub-tetrahedra of a tetrahedron (the cross products of the volumes, the
+/// density-weighted vectors) computed once.
+#[derive(Clone, Copy, Debug, Default)]
+struct WholePieces {
+    /// `Σ 6V · Σ_k r_k`.
+    mass: f64,
+    /// `Σ 6V · (Σ_k r_k · Σ_k y_k + Σ_k r_k y_k)`, about `z`.
+    first: DVec3,
+    /// `Σ 6V · (Σ_k r_k (|Σ_k y_k|² + Σ_k |y_k|²) + 2 (Σ_k r_k y_k · Σ_k y_k + Σ_k r_k |y_k|²))`.
+    energy: f64,
+    /// `Σ 6V`.
+    volume: f64,
+}
+
+impl WholePieces {
+    /// Add the six sub-tetrahedra of the star tetrahedron `sn` when each
+    /// lies in the region whole: inside the tetrahedron, of the region
+    /// (`t_in_r`); or within the clearance (`clear2`, squared; the caller
+    /// has no umbrella). Returns false, adding nothing, when one of them
+    /// needs the sub-tetrahedron loop's other cases.
+    #[inline(always)]
+    fn add_piece(&mut self, sn: &Seen, t_in_r: bool, clear2: f64, rz: f64) -> bool {
+        let o = OTHERS[sn.i];
+        let m2 = o.map(|k| sn.m2[k]);
+        let f2 = o.map(|k| sn.f2[k]);
+        let in_t = o.map(|k| sn.inside & (1 << 4) != 0 && sn.inside & (1 << k) != 0);
+        let c2 = sn.c2;
+        for (a, c) in PAIRS {
+            let whole = if in_t[c] {
+                t_in_r
+            } else {
+                m2[a].max(f2[c]).max(c2) < clear2
+            };
+            if !whole {
+                return false;
+            }
+        }
+        let (yc, rc) = (sn.yc, sn.rho.cc);
+        let ym = o.map(|k| sn.ym[k]);
+        let yf = o.map(|k| sn.yf[k]);
+        let rm = o.map(|k| sn.rm[k]);
+        let rf = o.map(|k| sn.rho.fcc[k]);
+        // Per edge (position `a`) and per face (`c`): the volume's cross
+        // product, and the sums' parts of the edge, face and centre.
+        let g = yf.map(|y| y.cross(yc));
+        let rs_a = rm.map(|r| rz + r + rc);
+        let ys_a = ym.map(|y| y + yc);
+        let ry_a: [DVec3; 3] = std::array::from_fn(|a| rm[a] * ym[a] + rc * yc);
+        let yy_a = m2.map(|m| m + c2);
+        let ryy_a: [f64; 3] = std::array::from_fn(|a| rm[a] * m2[a] + rc * c2);
+        let ry_c: [DVec3; 3] = std::array::from_fn(|c| rf[c] * yf[c]);
+        let ryy_c: [f64; 3] = std::array::from_fn(|c| rf[c] * f2[c]);
+        let subs = &SUBS[sn.i];
+        for (n, (a, c)) in PAIRS.into_iter().enumerate() {
+            let vol6 = ym[a].dot(g[c]);
+            if vol6 == 0.0 || !vol6.is_finite() {
+                continue;
+            }
+            let w6 = subs[n].2 * vol6;
+            let rs = rs_a[a] + rf[c];
+            let ys = ys_a[a] + yf[c];
+            let ry = ry_a[a] + ry_c[c];
+            let yys = yy_a[a] + f2[c];
+            let ryy = ryy_a[a] + ryy_c[c];
+            self.mass += w6 * rs;
+            self.first += w6 * (rs * ys + ry);
+            self.energy += w6 * (rs * (ys.length_squared() + yys) + 2.0 * (ry.dot(ys) + ryy));
+            self.volume += w6;
+        }
+        true
+    }
+
+    /// Add the sums to the moments of the cell of `z`: `∫ rho = V Σ r / 4`,
+    /// `∫ rho (x - z) = V (Σr Σy + Σ r y) / 20`, `∫ rho |x - z|² = V (...)
+    /// / 120` per sub-tetrahedron ([`Integrand::add_at_z`]).
+    fn add_to(&self, z: DVec3, acc: &mut Moments) {
+        let mass = self.mass / 24.0;
+        acc.mass += mass;
+        acc.first += self.first / 120.0 + mass * z;
+        acc.energy += self.energy / 720.0;
+        acc.volume += self.volume / 6.0;
+    }
+}
+
 /// Which tetrahedra a cell is restricted to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum RegionSel {
@@ -747,12 +844,16 @@ pub(crate) fn cell_moments(
     // A NaN (far sliver circumcentres) compares false, as the distance did.
     let clear2 = clear * clear;
     let rz = rho.vert[v.idx()];
+    let mut fast = WholePieces::default();
     for sn in &seen {
         let (t, i) = (sn.t, sn.i);
         let verts = mesh.tet(t);
         let d = &duals.tets[t.idx()];
         let dr = &sn.rho;
         let t_in_r = sel.holds(mesh.region(t));
+        if umbrella.is_none() && fast.add_piece(sn, t_in_r, clear2, rz) {
+            continue;
+        }
         // With an umbrella: the boundary faces not through `z` near the
         // sub-tetrahedra of `t`, gathered for the first one reaching past
         // `clear` (`None`: not yet; `Some(false)`: too far for the grid).
@@ -928,6 +1029,7 @@ pub(crate) fn cell_moments(
         }
     }
     scratch.seen = seen;
+    fast.add_to(z, &mut acc);
     (acc, overflow)
 }
 
@@ -1029,6 +1131,81 @@ fn unit_cube_mesh(n: usize, seed: u64, margin: f64) -> (TetMesh, Vec<VertId>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`PAIRS`] over [`OTHERS`] lists the sub-tetrahedra in the order and
+    /// with the vertices of [`SUBS`].
+    #[test]
+    fn whole_pieces_follow_the_sub_tetrahedra() {
+        for i in 0..4 {
+            let o = OTHERS[i];
+            assert!(o.iter().all(|&k| k != i) && o.windows(2).all(|w| w[0] < w[1]));
+            for (n, (a, c)) in PAIRS.into_iter().enumerate() {
+                assert_eq!((SUBS[i][n].0, SUBS[i][n].1), (o[a], o[c]), "i {i}, n {n}");
+            }
+        }
+    }
+
+    /// The grouped sums of [`WholePieces`] are the moments
+    /// [`Integrand::add_at_z`] gives sub-tetrahedron by sub-tetrahedron, to
+    /// rounding, on random star tetrahedra with random densities.
+    #[test]
+    fn whole_pieces_equal_the_sub_tetrahedra_moments() {
+        let mut rng = cvdt_test_support::SplitMix64::new(77);
+        let mut u = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let sizing = SizingField::Constant(1.0);
+        for _ in 0..200 {
+            let z = DVec3::new(u(), u(), u());
+            let mut sn = Seen {
+                i: (u() * 4.0) as usize % 4,
+                inside: 0b1_1111,
+                yc: DVec3::new(u(), u(), u()) - 0.5,
+                ..Seen::default()
+            };
+            sn.c2 = sn.yc.length_squared();
+            sn.rho.cc = u();
+            for k in 0..4 {
+                sn.ym[k] = DVec3::new(u(), u(), u()) - 0.5;
+                sn.yf[k] = DVec3::new(u(), u(), u()) - 0.5;
+                sn.m2[k] = sn.ym[k].length_squared();
+                sn.f2[k] = sn.yf[k].length_squared();
+                sn.rm[k] = u();
+                sn.rho.fcc[k] = u();
+            }
+            let rz = u();
+            let mut fast = WholePieces::default();
+            assert!(fast.add_piece(&sn, true, 0.0, rz));
+            let mut got = Moments::default();
+            fast.add_to(z, &mut got);
+            let f = Integrand {
+                sizing: &sizing,
+                exponent: 5.0,
+                z,
+                hint: TetId::NONE,
+            };
+            let mut want = Moments::default();
+            for &(j, l, par) in &SUBS[sn.i] {
+                let y = [sn.ym[j], sn.yf[l], sn.yc];
+                let vol6 = y[0].cross(y[1]).dot(y[2]);
+                let r = [rz, sn.rm[j], sn.rho.fcc[l], sn.rho.cc];
+                let w = par * vol6.signum() * (vol6 / 6.0).abs();
+                f.add_at_z(y, [sn.m2[j], sn.f2[l], sn.c2], r, w, &mut want);
+            }
+            let scale = want.mass.abs().max(1e-3);
+            assert!((got.mass - want.mass).abs() < 1e-12 * scale, "{got:?} {want:?}");
+            assert!(
+                (got.first - want.first).length() < 1e-12 * scale,
+                "{got:?} {want:?}"
+            );
+            assert!(
+                (got.energy - want.energy).abs() < 1e-12 * scale,
+                "{got:?} {want:?}"
+            );
+            assert!((got.volume - want.volume).abs() < 1e-12, "{got:?} {want:?}");
+            // Outside its tetrahedron and beyond the clearance: not whole.
+            sn.inside = 0;
+            assert!(!WholePieces::default().add_piece(&sn, true, 0.0, rz));
+        }
+    }
 
     #[test]
     fn circumcentres_are_equidistant() {

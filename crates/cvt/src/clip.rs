@@ -33,6 +33,35 @@ pub(crate) struct ClipScratch {
     soup: Vec<RhoTet>,
     next: Vec<RhoTet>,
     visited: Vec<TetId>,
+    /// `mark[t] == stamp`: `t` is in `visited` (a flood fill reaches
+    /// thousands of tetrahedra around a sliver's far circumcentres, where
+    /// a scan of `visited` made each fill quadratic).
+    mark: Vec<u32>,
+    stamp: u32,
+}
+
+impl ClipScratch {
+    /// Start a flood fill in a mesh of `slots` tetrahedron slots: no
+    /// tetrahedron visited.
+    fn start(&mut self, slots: usize) {
+        if self.mark.len() < slots {
+            self.mark.resize(slots, 0);
+        }
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.mark.fill(0);
+            self.stamp = 1;
+        }
+        self.visited.clear();
+    }
+
+    /// Whether `t` was visited in this fill; marks it.
+    fn seen(&mut self, t: TetId) -> bool {
+        let m = &mut self.mark[t.idx()];
+        let was = *m == self.stamp;
+        *m = self.stamp;
+        was
+    }
 }
 
 /// Keep the part of every tetrahedron of `soup` where `n·x + off >= 0`
@@ -122,7 +151,8 @@ pub(crate) fn integrate_clipped(
     acc: &mut Moments,
     scratch: &mut ClipScratch,
 ) -> bool {
-    scratch.visited.clear();
+    scratch.start(mesh.num_tet_slots());
+    scratch.seen(start);
     scratch.visited.push(start);
     let sp = s.map(|p| p.truncate());
     let lo = sp[0].min(sp[1]).min(sp[2]).min(sp[3]);
@@ -160,7 +190,7 @@ pub(crate) fn integrate_clipped(
             // `start` meets `s` in (numerically) no volume: restart from
             // the star, and never expand from a mere contact.
             for &t in star {
-                if !scratch.visited.contains(&t) {
+                if !scratch.seen(t) {
                     scratch.visited.push(t);
                 }
             }
@@ -179,7 +209,7 @@ pub(crate) fn integrate_clipped(
                 continue;
             }
             let n = mesh.adj(t, i).tet();
-            if !scratch.visited.contains(&n) {
+            if !scratch.seen(n) {
                 if scratch.visited.len() >= MAX_FLOOD {
                     return false;
                 }

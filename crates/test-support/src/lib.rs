@@ -9,7 +9,7 @@
 mod random;
 mod shapes;
 
-pub use random::{random_points, SplitMix64};
+pub use random::{cospherical_integer_points, random_points, SplitMix64};
 pub use shapes::{
     box_mesh, box_with_cavity, hollow_box, icosphere, merge, nested_spheres, plate_with_holes, reversed,
     signed_volume, slivery_box, thin_walled_box, torus, uv_sphere,

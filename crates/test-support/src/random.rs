@@ -50,6 +50,53 @@ pub fn random_points(n: usize, seed: u64, lo: DVec3, hi: DVec3) -> Vec<DVec3> {
         .collect()
 }
 
+/// The Hamilton product of two integer quaternions `a + bi + cj + dk`.
+fn qmul(p: [i64; 4], q: [i64; 4]) -> [i64; 4] {
+    [
+        p[0] * q[0] - p[1] * q[1] - p[2] * q[2] - p[3] * q[3],
+        p[0] * q[1] + p[1] * q[0] + p[2] * q[3] - p[3] * q[2],
+        p[0] * q[2] - p[1] * q[3] + p[2] * q[0] + p[3] * q[1],
+        p[0] * q[3] + p[1] * q[2] - p[2] * q[1] + p[3] * q[0],
+    ]
+}
+
+/// Integer points exactly on one sphere about the origin, with generic
+/// coordinates of up to `2 bits + 9` bits (`bits` at most 21, so that they
+/// stay below 2^52): `q i q̄` (the vector `(a² + b² − c² − d², 2(ad + bc),
+/// 2(bd − ac))`, whose norm is `|q|²`) for `q = α β`, `α` random with
+/// entries of magnitude at most `2^bits` and `β` every integer quaternion
+/// of norm 65. That is the 150 or so integer points of the sphere of
+/// radius 65, turned by `α` and scaled by `|α|²`, on the sphere of radius
+/// `65 |α|²`: exactly cospherical sets whose in-sphere determinants, in
+/// floating point, are rounded (for `bits` above a few), for tests of
+/// filters that must never certify a sign there. Sorted, distinct.
+pub fn cospherical_integer_points(rng: &mut SplitMix64, bits: u32) -> Vec<[i64; 3]> {
+    assert!(bits <= 21, "coordinates must stay below 2^52");
+    let b = 1u64 << bits;
+    let alpha: [i64; 4] = std::array::from_fn(|_| (rng.next_u64() % (2 * b + 1)) as i64 - b as i64);
+    let mut pts = Vec::new();
+    for a in -8i64..=8 {
+        for bb in -8i64..=8 {
+            for c in -8i64..=8 {
+                for d in -8i64..=8 {
+                    if a * a + bb * bb + c * c + d * d != 65 {
+                        continue;
+                    }
+                    let [a, b, c, d] = qmul(alpha, [a, bb, c, d]);
+                    pts.push([
+                        a * a + b * b - c * c - d * d,
+                        2 * (a * d + b * c),
+                        2 * (b * d - a * c),
+                    ]);
+                }
+            }
+        }
+    }
+    pts.sort_unstable();
+    pts.dedup();
+    pts
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -60,6 +107,18 @@ mod tests {
         let mut r = SplitMix64::new(0);
         assert_eq!(r.next_u64(), 0xE220_A839_7B1D_CDAF);
         assert_eq!(r.next_u64(), 0x6E78_9E6A_A1B9_65F4);
+    }
+
+    #[test]
+    fn cospherical_points_are_on_one_sphere() {
+        let mut r = SplitMix64::new(1);
+        for bits in [0, 4, 12, 21] {
+            let pts = cospherical_integer_points(&mut r, bits);
+            assert!(pts.len() > 100 || bits == 0, "{}", pts.len());
+            let norm = |p: &[i64; 3]| p.iter().map(|&x| i128::from(x) * i128::from(x)).sum::<i128>();
+            assert!(pts.iter().all(|p| norm(p) == norm(&pts[0])));
+            assert!(pts.iter().all(|p| p.iter().all(|x| x.abs() < 1 << 52)));
+        }
     }
 
     #[test]

@@ -298,7 +298,7 @@ mod tests {
     use super::*;
     use crate::{insphere, orient3d as exact_orient3d};
 
-    use cvdt_test_support::SplitMix64;
+    use cvdt_test_support::{cospherical_integer_points, SplitMix64};
 
     fn unit(r: &mut SplitMix64) -> f64 {
         (r.next_u64() >> 11) as f64 / (1u64 << 53) as f64
@@ -735,5 +735,502 @@ mod tests {
                 crate::hull_conflict_sos(ix(k[0]), ix(k[1]), ix(k[2]), ix(k[4]))
             );
         }
+    }
+
+    // ---- adversarial sets for the static stage ---------------------------
+
+    /// `2^k`, exactly, for `k` in the normal range.
+    fn pow2(k: i32) -> f64 {
+        assert!((-1022..=1023).contains(&k));
+        f64::from_bits(((1023 + k) as u64) << 52)
+    }
+
+    /// Five distinct entries of `pts`: at random, or (`slab`) five
+    /// consecutive ones in the order of one axis, so that the box is thin
+    /// along that axis (the bound must use the largest extent for the
+    /// lifted column, not that of one axis).
+    fn pick5(r: &mut SplitMix64, pts: &[[i64; 3]], slab: bool) -> [[i64; 3]; 5] {
+        if slab {
+            let axis = (r.next_u64() % 3) as usize;
+            let mut sorted = pts.to_vec();
+            sorted.sort_unstable_by_key(|p| p[axis]);
+            let at = (r.next_u64() % (sorted.len() as u64 - 4)) as usize;
+            return std::array::from_fn(|k| sorted[at + k]);
+        }
+        let mut k = [0usize; 5];
+        let mut n = 0;
+        while n < 5 {
+            let i = (r.next_u64() % pts.len() as u64) as usize;
+            if !k[..n].contains(&i) {
+                k[n] = i;
+                n += 1;
+            }
+        }
+        k.map(|i| pts[i])
+    }
+
+    /// Integer points `x` shifted by `c` and scaled by `2^k` (exactly).
+    fn place<const N: usize>(x: &[[i64; 3]; N], c: [i64; 3], k: i32) -> [P3; N] {
+        x.map(|q| std::array::from_fn(|a| (q[a] + c[a]) as f64 * pow2(k)))
+    }
+
+    /// The formula of [`insphere_static_bound`] without its range check.
+    fn unchecked_insphere_bound(lo: [f64; 3], hi: [f64; 3]) -> f64 {
+        let e = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
+        let large = e[0].max(e[1]).max(e[2]);
+        1.246_613_653_102_729_8e-13 * e[0] * e[1] * e[2] * (large * large) * (1.0 + 1e-6)
+    }
+
+    /// Exactly cospherical sets (so every certified sign is wrong) whose
+    /// determinants are pure rounding error: the static stage, with the
+    /// bound of the tightest box (their own), never decides, at every
+    /// power-of-two scale of its range, for boxes thin along one axis too;
+    /// and the rounding error comes within a small factor of the bound, so
+    /// that a bound too small by that factor fails here. Outside the
+    /// range, where the determinant's products underflow or overflow, the
+    /// formula without its range check would certify wrong signs; the
+    /// bound is infinite there and nothing is decided.
+    #[test]
+    fn static_stage_never_decides_exactly_cospherical_sets() {
+        let mut r = SplitMix64::new(51);
+        let (mut worst, mut nonzero, mut total) = (0f64, 0usize, 0usize);
+        let (mut wrong_unchecked_low, mut wrong_unchecked_high, mut finite_outside) =
+            (0usize, 0usize, 0usize);
+        for round in 0..24 {
+            let bits = [4, 12, 20][round % 3];
+            let pts = cospherical_integer_points(&mut r, bits);
+            let c: [i64; 3] = std::array::from_fn(|_| (r.next_u64() % (1 << 20)) as i64 - (1 << 19));
+            // The coordinates have about 2 bits + 8 bits: scales that
+            // keep every extent within [1e-30, 1e30] (2^±99).
+            let top = 2 * bits as i32 + 10;
+            for j in 0..400 {
+                let q = pick5(&mut r, &pts, j % 2 == 1);
+                if (0..3).any(|a| q.iter().all(|x| x[a] == q[0][a])) {
+                    // Flat along an axis: no static bound.
+                    continue;
+                }
+                if j == 0 {
+                    let p = place(&q, c, 0);
+                    assert_eq!(insphere(&p[0], &p[1], &p[2], &p[3], &p[4]), Sign::Zero);
+                }
+                let k = (r.next_u64() % 150) as i32 - 75 - top / 2;
+                let p = place(&q, c, k);
+                let (lo, hi) = bbox(&p);
+                let bound = insphere_static_bound(lo, hi);
+                assert!(bound.is_finite(), "{lo:?} {hi:?}");
+                let det = insphere_det_of(&insphere_diffs(&p[0], &p[1], &p[2], &p[3], &p[4]));
+                total += 1;
+                nonzero += usize::from(det != 0.0);
+                worst = worst.max(det.abs() / bound);
+                let (_, decided) = insphere_filter_flags_static(&p[0], &p[1], &p[2], &p[3], &p[4], bound);
+                assert!(
+                    !decided,
+                    "cospherical {p:?} decided, det {det:e}, bound {bound:e}"
+                );
+                // Where the products of five differences are subnormal
+                // (2^-1030 or so), and where they overflow.
+                for k in [-1030 / 5 - top, -1060 / 5 - top, 1024 / 5 - top + 6] {
+                    let p = place(&q, c, k);
+                    let (lo, hi) = bbox(&p);
+                    let bound = insphere_static_bound(lo, hi);
+                    let (_, decided) = insphere_filter_flags_static(&p[0], &p[1], &p[2], &p[3], &p[4], bound);
+                    assert!(!decided, "cospherical {p:?} decided at 2^{k}");
+                    finite_outside += usize::from(bound.is_finite());
+                    let det = insphere_det_of(&insphere_diffs(&p[0], &p[1], &p[2], &p[3], &p[4]));
+                    if det.abs() > unchecked_insphere_bound(lo, hi) {
+                        *(if k < 0 {
+                            &mut wrong_unchecked_low
+                        } else {
+                            &mut wrong_unchecked_high
+                        }) += 1;
+                    }
+                }
+            }
+        }
+        // Non-vacuous: most determinants are not exactly zero, and some
+        // come within 1/300 of the bound.
+        assert!(nonzero > total / 2, "{nonzero} of {total}");
+        assert!(worst > 1.0 / 300.0, "worst |det| / bound {worst:e}");
+        assert!(
+            wrong_unchecked_low > 0 && wrong_unchecked_high > 0,
+            "{wrong_unchecked_low} {wrong_unchecked_high}"
+        );
+        assert_eq!(finite_outside, 0, "a static bound outside the range");
+    }
+
+    /// Exactly cospherical integer sets found by a search over 4.5 million
+    /// five-point sets of [`cospherical_integer_points`] (and their
+    /// orderings and reflections): those whose rounding error comes
+    /// closest to the static bound of their own box, about 1/126 of it.
+    /// The bound is about 1100 units in the last place of its magnitude
+    /// product, for a worst case that real sets do not approach.
+    const WORST_COSPHERICAL: [[[i64; 3]; 5]; 3] = [
+        [
+            [-28165347984682, -49817505854476, 94797117339980],
+            [-74070815176886, 81768125109580, -9436748789948],
+            [62286911190986, 88634893071260, 22929470058452],
+            [-59329687576694, 29228702612908, 88810108029700],
+            [77453017523210, -78696570019252, -8333313649636],
+        ],
+        [
+            [-19785596885, 17715976660, 23687381920],
+            [-24144774595, -21961795360, -14181930040],
+            [19040991061, -24124833248, 17940201100],
+            [-14437717517, -26803495220, 18426684244],
+            [25281536701, 24971132440, -1924625168],
+        ],
+        [
+            [2153635780, -8805057974, 12334891868],
+            [-6844375060, -12459685162, 5676929284],
+            [-7250663980, 3181663766, 13100444188],
+            [-7127937820, -7860749974, 11032581868],
+            [13064458940, 7888402262, 1187338516],
+        ],
+    ];
+
+    /// The sets of [`WORST_COSPHERICAL`] are exactly cospherical, come
+    /// within 1/130 of the static bound, and are never decided, at every
+    /// power-of-two scale of the range (a bound too small by a factor of
+    /// 130 fails here).
+    #[test]
+    fn static_stage_never_decides_the_worst_cospherical_sets() {
+        for q in &WORST_COSPHERICAL {
+            let p = place(q, [0; 3], 0);
+            assert_eq!(insphere(&p[0], &p[1], &p[2], &p[3], &p[4]), Sign::Zero);
+            let (lo, hi) = bbox(&p);
+            let det = insphere_det_of(&insphere_diffs(&p[0], &p[1], &p[2], &p[3], &p[4]));
+            assert!(det.abs() > insphere_static_bound(lo, hi) / 130.0, "{det:e}");
+            let mut scales = 0;
+            for k in -200..=120 {
+                let p = place(q, [0; 3], k);
+                let (lo, hi) = bbox(&p);
+                let bound = insphere_static_bound(lo, hi);
+                scales += usize::from(bound.is_finite());
+                let (_, decided) = insphere_filter_flags_static(&p[0], &p[1], &p[2], &p[3], &p[4], bound);
+                assert!(!decided, "{p:?}");
+            }
+            // 2^±99 is 1e±30: the whole range, but for the spread of the
+            // extents.
+            assert!(scales > 180, "{scales}");
+        }
+    }
+
+    /// The sets of [`cospherical_integer_points`] with one coordinate of one point
+    /// moved by one to three units: in-sphere determinants a few units
+    /// from zero among terms of up to 2^250 or so (at unit scale), whose
+    /// exact sign (the same at every power-of-two scale) the static stage
+    /// must give whenever it decides, for the tightest box and for boxes
+    /// thin along one axis, at scales across its whole range.
+    #[test]
+    fn static_stage_agrees_with_exact_on_nudged_cospherical_sets() {
+        let mut r = SplitMix64::new(52);
+        let (mut by_static, mut tried) = ([0usize; 4], [0usize; 4]);
+        for round in 0..32 {
+            let bits = [4, 12, 16, 20][round % 4];
+            let pts = cospherical_integer_points(&mut r, bits);
+            let c: [i64; 3] = std::array::from_fn(|_| (r.next_u64() % (1 << 20)) as i64 - (1 << 19));
+            let top = 2 * bits as i32 + 10;
+            for j in 0..100 {
+                let mut q = pick5(&mut r, &pts, j % 2 == 1);
+                let (who, axis) = ((r.next_u64() % 5) as usize, (r.next_u64() % 3) as usize);
+                q[who][axis] += [-3, -2, -1, 1, 2, 3][(r.next_u64() % 6) as usize];
+                if (0..3).any(|a| q.iter().all(|x| x[a] == q[0][a])) {
+                    continue;
+                }
+                let p = place(&q, c, 0);
+                let exact = insphere(&p[0], &p[1], &p[2], &p[3], &p[4]);
+                if exact == Sign::Zero {
+                    // Moved onto the sphere (or plane) of the other four.
+                    continue;
+                }
+                for _ in 0..8 {
+                    let k = (r.next_u64() % 150) as i32 - 75 - top / 2;
+                    let p = place(&q, c, k);
+                    let (lo, hi) = bbox(&p);
+                    let bound = insphere_static_bound(lo, hi);
+                    assert!(bound.is_finite());
+                    let (pos, decided) =
+                        insphere_filter_flags_static(&p[0], &p[1], &p[2], &p[3], &p[4], bound);
+                    if decided {
+                        let got = if pos { Sign::Positive } else { Sign::Negative };
+                        assert_eq!(got, exact, "{p:?} at 2^{k}");
+                    }
+                    let det = insphere_det_of(&insphere_diffs(&p[0], &p[1], &p[2], &p[3], &p[4]));
+                    by_static[round % 4] += usize::from(det.abs() > bound);
+                    tried[round % 4] += 1;
+                }
+            }
+        }
+        // One unit out of 2^16 or 2^32 per coordinate: decided by the
+        // static stage; out of 2^40, often (determinants near the bound);
+        // out of 2^48, mostly not.
+        let share = |i: usize| by_static[i] as f64 / tried[i] as f64;
+        assert!(share(0) > 0.9 && share(1) > 0.9, "{by_static:?} of {tried:?}");
+        assert!(share(2) > 0.1 && share(2) < 0.9, "{by_static:?} of {tried:?}");
+        assert!(share(3) < 0.5, "{by_static:?} of {tried:?}");
+    }
+
+    /// The extents of the boxes of the range-end tests: both ends of the
+    /// range, and between.
+    const EXTENTS: [f64; 5] = [1e-30, 1e-15, 1.0, 1e15, 1e30];
+
+    /// Boxes `[E, 2E]` along each axis (so that the rounded extent is `E`
+    /// and the coordinates stay within the exact predicates' range), with
+    /// every combination of [`EXTENTS`]: mixing `1e-30` and `1e30` along
+    /// different axes, and each point set of `sets` in each box, to be
+    /// checked against the exact predicate whenever the static filter
+    /// decides.
+    fn range_end_boxes(mut each: impl FnMut([f64; 3], [f64; 3])) {
+        for ex in EXTENTS {
+            for ey in EXTENTS {
+                for ez in EXTENTS {
+                    let e = [ex, ey, ez];
+                    let hi = e.map(|x| 2.0 * x);
+                    assert_eq!([hi[0] - e[0], hi[1] - e[1], hi[2] - e[2]], e);
+                    each(e, hi);
+                }
+            }
+        }
+    }
+
+    /// At the ends of the range and across it, in boxes mixing the
+    /// smallest and the largest extents: five corners of the box (exactly
+    /// cospherical, never to be decided), corners moved by a few ulps
+    /// (nearly cospherical points spanning the box), random points, a
+    /// point a few ulps from another (a tiny difference beside huge ones)
+    /// and a tight cluster in the box; every decision the exact one.
+    #[test]
+    fn static_stage_agrees_with_exact_at_the_range_ends() {
+        let mut r = SplitMix64::new(53);
+        let mut decided_on_corners = 0usize;
+        let mut by_static = [0usize; 2];
+        range_end_boxes(|lo, hi| {
+            let bound = insphere_static_bound(lo, hi);
+            assert!(bound.is_finite() && bound > 0.0, "{lo:?}");
+            let corner =
+                |m: usize| -> P3 { std::array::from_fn(|a| if m & (1 << a) == 0 { lo[a] } else { hi[a] }) };
+            let inside =
+                |r: &mut SplitMix64| -> P3 { std::array::from_fn(|a| lo[a] + unit(r) * (hi[a] - lo[a])) };
+            let nudge = |r: &mut SplitMix64, p: &mut P3| {
+                for _ in 0..1 + r.next_u64() % 3 {
+                    let a = (r.next_u64() % 3) as usize;
+                    // Towards the inside of the box.
+                    p[a] = if p[a] == hi[a] {
+                        p[a].next_down()
+                    } else {
+                        p[a].next_up()
+                    };
+                }
+            };
+            for _ in 0..40 {
+                let m: [usize; 5] = {
+                    let mut k = [0usize; 5];
+                    let mut n = 0;
+                    while n < 5 {
+                        let i = (r.next_u64() % 8) as usize;
+                        if !k[..n].contains(&i) {
+                            k[n] = i;
+                            n += 1;
+                        }
+                    }
+                    k
+                };
+                let p = m.map(corner);
+                assert_eq!(insphere(&p[0], &p[1], &p[2], &p[3], &p[4]), Sign::Zero);
+                let (_, decided) = insphere_filter_flags_static(&p[0], &p[1], &p[2], &p[3], &p[4], bound);
+                decided_on_corners += usize::from(decided);
+                let mut p = p;
+                let who = (r.next_u64() % 5) as usize;
+                nudge(&mut r, &mut p[who]);
+                by_static[0] += usize::from(check_static(&p, lo, hi));
+                let mut p: Vec<P3> = (0..5).map(|_| inside(&mut r)).collect();
+                by_static[1] += usize::from(check_static(&p, lo, hi));
+                // The last point a few ulps from another (moved inwards,
+                // so still in the box).
+                let from = (r.next_u64() % 4) as usize;
+                p[4] = p[from];
+                nudge(&mut r, &mut p[4]);
+                check_static(&p, lo, hi);
+                // A cluster 2^-40 of the box across.
+                let at = inside(&mut r);
+                let p: Vec<P3> = (0..5)
+                    .map(|_| {
+                        std::array::from_fn(|a| {
+                            (at[a] + unit(&mut r) * (hi[a] - lo[a]) * pow2(-40)).min(hi[a])
+                        })
+                    })
+                    .collect();
+                assert!(!check_static(&p, lo, hi), "{p:?}");
+            }
+        });
+        assert_eq!(decided_on_corners, 0);
+        // Random points spanning a box: mostly decided by the static stage.
+        assert!(by_static[1] > 125 * 40 * 8 / 10, "{by_static:?}");
+    }
+
+    /// Four integer points exactly on one plane, `o + s u + t v` with `u`,
+    /// `v` of `bits` bits and `s`, `t` of 10: coordinates of about `bits +
+    /// 11` bits, so that the orientation determinant's products are
+    /// rounded. `slab`: `u` and `v` short along one axis, so that the box
+    /// is thin along it.
+    fn plane_points(r: &mut SplitMix64, bits: u32, slab: bool) -> [[i64; 3]; 4] {
+        let mut g = |b: u32| (r.next_u64() % (2 << b)) as i64 - (1 << b);
+        let axis = (g(2).rem_euclid(3)) as usize;
+        let o: [i64; 3] = std::array::from_fn(|_| g(20));
+        let mut vec =
+            || -> [i64; 3] { std::array::from_fn(|a| if slab && a == axis { g(bits / 4) } else { g(bits) }) };
+        let (u, v) = (vec(), vec());
+        let mut coef = || (g(10), g(10));
+        std::array::from_fn(|_| {
+            let (s, t) = coef();
+            std::array::from_fn(|a| o[a] + s * u[a] + t * v[a])
+        })
+    }
+
+    /// The formula of [`orient3d_static_bound`] without its range check.
+    fn unchecked_orient3d_bound(lo: [f64; 3], hi: [f64; 3]) -> f64 {
+        let e = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
+        5.110_712_782_997_33e-15 * e[0] * e[1] * e[2] * (1.0 + 1e-6)
+    }
+
+    /// The orientation's static stage on exactly coplanar integer sets
+    /// (pure rounding error, never to be decided) and on the same sets
+    /// with one coordinate moved by a unit (whose exact sign it must give),
+    /// for the tightest box, boxes thin along an axis, at scales across
+    /// the range; outside it, where the products underflow or overflow,
+    /// the formula without its range check would certify wrong signs.
+    #[test]
+    fn static_orientation_on_exactly_and_nearly_coplanar_sets() {
+        let mut r = SplitMix64::new(54);
+        let (mut worst, mut nonzero, mut total) = (0f64, 0usize, 0usize);
+        let (mut by_static, mut tried) = ([0usize; 4], [0usize; 4]);
+        let (mut wrong_unchecked, mut finite_outside) = ([0usize; 2], 0usize);
+        for round in 0..8000 {
+            let size = round % 4;
+            let bits = [8, 20, 30, 40][size];
+            let q = plane_points(&mut r, bits, round % 8 >= 4);
+            if (0..3).any(|a| q.iter().all(|x| x[a] == q[0][a])) {
+                continue;
+            }
+            let top = bits as i32 + 12;
+            let p = place(&q, [0; 3], 0);
+            if round < 400 {
+                assert_eq!(exact_orient3d(&p[0], &p[1], &p[2], &p[3]), Sign::Zero);
+            }
+            let mut moved = q;
+            moved[(r.next_u64() % 4) as usize][(r.next_u64() % 3) as usize] += 1;
+            let pm = place(&moved, [0; 3], 0);
+            let exact = exact_orient3d(&pm[0], &pm[1], &pm[2], &pm[3]);
+            for _ in 0..4 {
+                let k = (r.next_u64() % 150) as i32 - 75 - top / 2;
+                let p = place(&q, [0; 3], k);
+                let (lo, hi) = bbox(&p);
+                let bound = orient3d_static_bound(lo, hi);
+                assert!(bound.is_finite());
+                let det = orient3d_det(&p[0], &p[1], &p[2], &p[3]);
+                total += 1;
+                nonzero += usize::from(det != 0.0);
+                worst = worst.max(det.abs() / bound);
+                assert_eq!(
+                    orient3d_static(&p[0], &p[1], &p[2], &p[3], bound),
+                    Sign::Zero,
+                    "{p:?}"
+                );
+                let p = place(&moved, [0; 3], k);
+                let (lo, hi) = bbox(&p);
+                let bound = orient3d_static_bound(lo, hi);
+                if exact != Sign::Zero {
+                    assert_eq!(orient3d_static(&p[0], &p[1], &p[2], &p[3], bound), exact, "{p:?}");
+                    by_static[size] += usize::from(orient3d_det(&p[0], &p[1], &p[2], &p[3]).abs() > bound);
+                    tried[size] += 1;
+                }
+            }
+            // Products of three differences subnormal, and overflowing.
+            for k in [-1060 / 3 - top, 1024 / 3 - top + 4] {
+                let p = place(&q, [0; 3], k);
+                let (lo, hi) = bbox(&p);
+                let bound = orient3d_static_bound(lo, hi);
+                assert_eq!(
+                    orient3d_static(&p[0], &p[1], &p[2], &p[3], bound),
+                    Sign::Zero,
+                    "{p:?} at 2^{k}"
+                );
+                finite_outside += usize::from(bound.is_finite());
+                let det = orient3d_det(&p[0], &p[1], &p[2], &p[3]);
+                if det.abs() > unchecked_orient3d_bound(lo, hi) {
+                    wrong_unchecked[usize::from(k > 0)] += 1;
+                }
+            }
+        }
+        assert!(nonzero > total / 2, "{nonzero} of {total}");
+        assert!(worst > 1.0 / 100.0, "worst |det| / bound {worst:e}");
+        assert!(
+            wrong_unchecked[0] > 0 && wrong_unchecked[1] > 0,
+            "{wrong_unchecked:?}"
+        );
+        assert_eq!(finite_outside, 0, "a static bound outside the range");
+    }
+
+    /// [`static_stage_agrees_with_exact_at_the_range_ends`] for the
+    /// orientation: four corners of the box (on a face or a diagonal
+    /// plane for many choices), the same moved by a few ulps, random
+    /// points, a point a few ulps from another and a tight cluster, in
+    /// boxes mixing the extreme extents; always the exact sign.
+    #[test]
+    fn static_orientation_is_exact_at_the_range_ends() {
+        let mut r = SplitMix64::new(55);
+        let (mut coplanar_corners, mut by_static) = (0usize, 0usize);
+        range_end_boxes(|lo, hi| {
+            let bound = orient3d_static_bound(lo, hi);
+            assert!(bound.is_finite() && bound > 0.0, "{lo:?}");
+            let check = |p: &[P3]| -> bool {
+                let exact = exact_orient3d(&p[0], &p[1], &p[2], &p[3]);
+                assert_eq!(
+                    orient3d_static(&p[0], &p[1], &p[2], &p[3], bound),
+                    exact,
+                    "{p:?} in {lo:?} {hi:?}"
+                );
+                orient3d_det(&p[0], &p[1], &p[2], &p[3]).abs() > bound
+            };
+            let corner =
+                |m: usize| -> P3 { std::array::from_fn(|a| if m & (1 << a) == 0 { lo[a] } else { hi[a] }) };
+            let inside =
+                |r: &mut SplitMix64| -> P3 { std::array::from_fn(|a| lo[a] + unit(r) * (hi[a] - lo[a])) };
+            let nudge = |r: &mut SplitMix64, p: &mut P3| {
+                for _ in 0..1 + r.next_u64() % 3 {
+                    let a = (r.next_u64() % 3) as usize;
+                    p[a] = if p[a] == hi[a] {
+                        p[a].next_down()
+                    } else {
+                        p[a].next_up()
+                    };
+                }
+            };
+            for _ in 0..40 {
+                let mut p: Vec<P3> = (0..4).map(|_| corner((r.next_u64() % 8) as usize)).collect();
+                coplanar_corners += usize::from(exact_orient3d(&p[0], &p[1], &p[2], &p[3]) == Sign::Zero);
+                check(&p);
+                let who = (r.next_u64() % 4) as usize;
+                nudge(&mut r, &mut p[who]);
+                check(&p);
+                let mut p: Vec<P3> = (0..4).map(|_| inside(&mut r)).collect();
+                by_static += usize::from(check(&p));
+                let from = (r.next_u64() % 3) as usize;
+                p[3] = p[from];
+                nudge(&mut r, &mut p[3]);
+                check(&p);
+                let at = inside(&mut r);
+                let p: Vec<P3> = (0..4)
+                    .map(|_| {
+                        std::array::from_fn(|a| {
+                            (at[a] + unit(&mut r) * (hi[a] - lo[a]) * pow2(-40)).min(hi[a])
+                        })
+                    })
+                    .collect();
+                assert!(!check(&p), "{p:?}");
+            }
+        });
+        assert!(coplanar_corners > 1000, "{coplanar_corners}");
+        assert!(by_static > 125 * 40 * 8 / 10, "{by_static}");
     }
 }

@@ -318,3 +318,65 @@ fn extent_holds_every_point() {
     let (lo, hi) = TetMesh::new().extent();
     assert!(lo.x > hi.x, "an empty mesh has an empty box");
 }
+
+/// The extent through the other ways points enter a mesh (`from_tets`,
+/// `Default`, `clone`, `compact`), with infinite coordinates and signed
+/// zeros, and over a random sequence of pushes, pops and moves: it holds
+/// every current point (NaN coordinates aside) after each step.
+#[test]
+fn extent_holds_every_point_through_every_entry() {
+    use cvdt_tetmesh::VertKind;
+    use glam::DVec3;
+    let holds = |m: &TetMesh| {
+        let (lo, hi) = m.extent();
+        m.points()
+            .iter()
+            .all(|p| (0..3).all(|a| p[a].is_nan() || (lo[a] <= p[a] && p[a] <= hi[a])))
+    };
+    let pts = vec![
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::new(1.0, 0.0, 0.0),
+        DVec3::new(0.0, 2.0, 0.0),
+        DVec3::new(0.0, 0.0, -3.0),
+    ];
+    let mut m = TetMesh::from_tets(pts, &[[VertId(0), VertId(1), VertId(2), VertId(3)]], &[1]);
+    assert_eq!(
+        m.extent(),
+        (DVec3::new(0.0, 0.0, -3.0), DVec3::new(1.0, 2.0, 0.0))
+    );
+    m.compact();
+    assert_eq!(m.clone().extent(), m.extent());
+    let (lo, hi) = TetMesh::default().extent();
+    assert!(lo.x > hi.x && lo.y > hi.y && lo.z > hi.z);
+    // Signed zeros compare equal: -0.0 is held by a box ending at 0.0.
+    let mut z = TetMesh::with_points(vec![DVec3::new(-0.0, 0.0, -0.0)]);
+    z.push_point(DVec3::new(0.0, -0.0, 0.0), VertKind::Interior);
+    assert!(holds(&z));
+    // An infinite coordinate makes the box infinite (no static bound).
+    z.push_point(DVec3::new(f64::INFINITY, 0.0, 0.0), VertKind::Interior);
+    assert!(holds(&z) && z.extent().1.x == f64::INFINITY);
+    let mut state = 71u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let mut m = TetMesh::new();
+    for _ in 0..2000 {
+        let mut unit = || (next() >> 11) as f64 / (1u64 << 53) as f64;
+        let p = DVec3::new(2e3 * unit() - 1e3, 2.0 * unit() - 1.0, 1e-3 * unit());
+        match next() % 3 {
+            0 => {
+                m.push_point(p, VertKind::Interior);
+            }
+            1 if m.num_points() > 0 => m.pop_point(),
+            _ if m.num_points() > 0 => {
+                let v = VertId((next() % m.num_points() as u64) as u32);
+                m.set_point(v, p);
+            }
+            _ => {}
+        }
+        assert!(holds(&m));
+    }
+}

@@ -481,3 +481,119 @@ fn insert_unless_cut_defers_the_points_a_constraint_cuts() {
     assert!(cvdt_delaunay3d::is_fully_delaunay(d.mesh()));
     d.mesh().check(CheckOptions::delaunay()).unwrap();
 }
+
+/// `locate`'s answer holds under the exact predicates: `Inside(t)`, no face
+/// of the finite `t` has `p` strictly beyond it; `Outside(t)`, `p` is
+/// strictly beyond the finite face of the hull tetrahedron `t`.
+fn assert_location_is_exact(mesh: &TetMesh, p: DVec3, loc: cvdt_delaunay3d::Location) {
+    use cvdt_tetmesh::FACE_VERTS;
+    let pa = p.to_array();
+    let v = mesh.tet(loc.tet());
+    match loc {
+        cvdt_delaunay3d::Location::Inside(t) => {
+            assert!(!mesh.is_hull(t), "{p:?}");
+            for f in FACE_VERTS {
+                let s = orient3d(mesh.p(v[f[0]]), mesh.p(v[f[1]]), mesh.p(v[f[2]]), &pa);
+                assert_ne!(s, Sign::Negative, "{p:?} beyond a face of {t:?}");
+            }
+        }
+        cvdt_delaunay3d::Location::Outside(t) => {
+            let k = mesh.local_index(t, VertId::INFINITE).expect("a hull tetrahedron");
+            let f = FACE_VERTS[k];
+            let s = orient3d(mesh.p(v[f[0]]), mesh.p(v[f[1]]), mesh.p(v[f[2]]), &pa);
+            assert_eq!(
+                s,
+                Sign::Positive,
+                "{p:?} not strictly beyond the hull face of {t:?}"
+            );
+        }
+    }
+}
+
+/// Points far outside the box of the mesh's points (which the static
+/// orientation bound of `locate` must be widened to), exactly on the plane
+/// of a face: hull faces, from their hull tetrahedron (where a certified
+/// Positive of that zero orientation would answer Outside) and from
+/// anywhere; and faces of finite tetrahedra. Coordinates of about 2^40
+/// against a box 2^10 across, so that the orientations are rounded far
+/// beyond the bound of the mesh's box alone.
+#[test]
+fn locate_far_points_on_face_planes_is_exact() {
+    let mut r = cvdt_test_support::SplitMix64::new(61);
+    let mut g = |b: u64| (r.next_u64() % (2 * b + 1)) as i64 - b as i64;
+    let ints: Vec<[i64; 3]> = (0..80).map(|_| [g(512), g(512), g(512)]).collect();
+    let pts: Vec<DVec3> = ints
+        .iter()
+        .map(|q| DVec3::new(q[0] as f64, q[1] as f64, q[2] as f64))
+        .collect();
+    let (mesh, _) = Delaunay::from_points(&pts).expect("mesh");
+    let faces: Vec<(cvdt_tetmesh::TetId, [VertId; 3])> = mesh
+        .live_tets()
+        .map(|t| {
+            let v = mesh.tet(t);
+            let k = v.iter().position(|w| w.is_infinite()).unwrap_or(0);
+            (t, mesh.face_verts(t, k))
+        })
+        .filter(|(_, f)| f.iter().all(|w| !w.is_infinite()))
+        .collect();
+    let mut hull_tries = 0;
+    for (t, f) in faces {
+        let [a, b, c] = f.map(|w| ints[w.idx()]);
+        for _ in 0..4 {
+            let (s, u) = (g(1 << 30), g(1 << 30));
+            let q: [i64; 3] = std::array::from_fn(|i| a[i] + s * (b[i] - a[i]) + u * (c[i] - a[i]));
+            let p = DVec3::new(q[0] as f64, q[1] as f64, q[2] as f64);
+            assert_eq!(
+                orient3d(
+                    &a.map(|x| x as f64),
+                    &b.map(|x| x as f64),
+                    &c.map(|x| x as f64),
+                    &p.to_array()
+                ),
+                Sign::Zero
+            );
+            hull_tries += usize::from(mesh.is_hull(t));
+            for hint in [t, cvdt_tetmesh::TetId::NONE] {
+                assert_location_is_exact(&mesh, p, cvdt_delaunay3d::locate(&mesh, p, hint));
+            }
+        }
+    }
+    assert!(hull_tries > 100, "{hull_tries}");
+}
+
+/// Exactly cospherical points with generic coordinates of up to 49 bits
+/// (every conflict test among them exactly zero, left to the perturbation,
+/// while the floating-point determinants are rounded), at power-of-two
+/// scales from the smallest coordinates the predicates take to the largest:
+/// an exactly Delaunay mesh every time (a conflict test certified by a
+/// filter with the wrong sign breaks the perturbed Delaunay property that
+/// `check` verifies). All of them with the centre, and many sets of eight,
+/// whose tetrahedra span the box of the mesh, so that the rounding errors
+/// come nearest to the static bound of that box.
+#[test]
+fn exactly_cospherical_points_with_long_coordinates_at_every_scale() {
+    let mut r = cvdt_test_support::SplitMix64::new(62);
+    for bits in [4, 12, 20] {
+        let ints = cvdt_test_support::cospherical_integer_points(&mut r, bits);
+        let top = ints.iter().flatten().map(|x| x.unsigned_abs()).max().unwrap();
+        let top = 64 - top.leading_zeros() as i32;
+        let at = |q: &[i64; 3], k: i32| DVec3::new(q[0] as f64, q[1] as f64, q[2] as f64) * 2f64.powi(k);
+        for k in [-131, -64, 0, 131 - top] {
+            let mut pts: Vec<DVec3> = ints.iter().map(|q| at(q, k)).collect();
+            pts.push(DVec3::ZERO);
+            build_and_check(&pts);
+        }
+        for j in 0..300 {
+            let mut pick: Vec<usize> = Vec::new();
+            while pick.len() < 8 {
+                let i = (r.next_u64() % ints.len() as u64) as usize;
+                if !pick.contains(&i) {
+                    pick.push(i);
+                }
+            }
+            let k = [-131, -64, 0, 131 - top][j % 4];
+            let pts: Vec<DVec3> = pick.iter().map(|&i| at(&ints[i], k)).collect();
+            build_and_check(&pts);
+        }
+    }
+}

@@ -1109,7 +1109,7 @@ pub(crate) fn brute_force_cell_moments(
 /// with `n` random interior points (seed `seed`, at least `margin` from the
 /// faces) inserted, and those points' vertices.
 #[cfg(test)]
-fn unit_cube_mesh(n: usize, seed: u64, margin: f64) -> (TetMesh, Vec<VertId>) {
+pub(crate) fn unit_cube_mesh(n: usize, seed: u64, margin: f64) -> (TetMesh, Vec<VertId>) {
     let (points, _) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 3);
     let (mut mesh, _) = cvdt_delaunay3d::Delaunay::from_points(&points).unwrap();
     let tets: Vec<TetId> = mesh.live_tets().collect();

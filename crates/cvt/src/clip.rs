@@ -171,6 +171,26 @@ pub(crate) fn integrate_clipped(
         {
             continue;
         }
+        if k > 1 && !region.holds(mesh.region(t)) {
+            // Outside the region, `t` only leads to region tetrahedra
+            // beyond it: cross every face `s` reaches past, without
+            // clipping `s` to find whether it meets `t` at all (crossing
+            // more faces than needed only visits more tetrahedra; the box
+            // test above keeps the fill near `s`).
+            for i in 0..4 {
+                let (n, off) = face_plane(mesh, t, i);
+                if sp.iter().any(|&p| n.dot(p) + off < 0.0) {
+                    let n = mesh.adj(t, i).tet();
+                    if !scratch.seen(n) {
+                        if scratch.visited.len() >= MAX_FLOOD {
+                            return false;
+                        }
+                        scratch.visited.push(n);
+                    }
+                }
+            }
+            continue;
+        }
         scratch.soup.clear();
         scratch.soup.push(s);
         let mut beyond = [false; 4];
@@ -223,9 +243,89 @@ pub(crate) fn integrate_clipped(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use cvdt_sizing::SizingField;
 
     fn vol(t: &RhoTet) -> f64 {
         volume(t)
+    }
+
+    /// The flood fill reaches every region tetrahedron a sub-tetrahedron
+    /// meets, also those it reaches only across tetrahedra of another
+    /// region (crossed without clipping): in a unit cube whose slab
+    /// `0.4 < x < 0.6` is a second region, large sub-tetrahedra started in
+    /// the first region on one side and reaching past the slab get the
+    /// volume and first moment of their clipping against every tetrahedron
+    /// of the first region, brute force.
+    #[test]
+    fn flood_fill_crosses_other_regions() {
+        let (mut mesh, _) = crate::cell::unit_cube_mesh(400, 21, 0.01);
+        let tets: Vec<TetId> = mesh.finite_tets().collect();
+        for &t in &tets {
+            let c = mesh.tet(t).map(|v| mesh.point(v)).iter().sum::<DVec3>() / 4.0;
+            mesh.set_region(t, if (0.4..0.6).contains(&c.x) { 2 } else { 1 });
+        }
+        let sizing = SizingField::Constant(1.0);
+        let mut rng = cvdt_test_support::SplitMix64::new(5);
+        let mut u = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let (mut sc, mut soup, mut next) = (ClipScratch::default(), Vec::new(), Vec::new());
+        let mut crossing = 0;
+        for _ in 0..60 {
+            // A first-region tetrahedron left of the slab, and a
+            // sub-tetrahedron from its centroid reaching past the slab.
+            let start = tets[(u() * tets.len() as f64) as usize % tets.len()];
+            let p = mesh.tet(start).map(|v| mesh.point(v));
+            let c = p.iter().sum::<DVec3>() / 4.0;
+            if mesh.region(start) != 1 || c.x > 0.35 {
+                continue;
+            }
+            let far = |u: &mut dyn FnMut() -> f64| DVec3::new(0.65 + 0.3 * u(), u(), u());
+            let s: RhoTet =
+                [c, far(&mut u), far(&mut u), DVec3::new(c.x + 0.1 * u(), u(), u())].map(|q| q.extend(1.0));
+            if volume(&s) < 1e-4 {
+                continue;
+            }
+            let mut f = Integrand {
+                sizing: &sizing,
+                exponent: 5.0,
+                z: c,
+                hint: TetId::NONE,
+            };
+            let mut got = Moments::default();
+            let star: Vec<TetId> = vec![start];
+            assert!(integrate_clipped(
+                &mesh,
+                s,
+                1.0,
+                start,
+                &star,
+                RegionSel::One(1),
+                &mut f,
+                &mut got,
+                &mut sc
+            ));
+            let (mut want, mut beyond) = (Moments::default(), 0.0);
+            for &t in tets.iter().filter(|&&t| mesh.region(t) == 1) {
+                soup.clear();
+                soup.push(s);
+                for i in 0..4 {
+                    let (n, off) = face_plane(&mesh, t, i);
+                    clip_soup(&soup, n, off, &mut next);
+                    std::mem::swap(&mut soup, &mut next);
+                }
+                let right = mesh.tet(t).iter().all(|&w| mesh.point(w).x > 0.5);
+                for piece in &soup {
+                    let (q, r) = split(piece);
+                    f.add_linear(q, r, 1.0, &mut want);
+                    beyond += if right { volume(piece) } else { 0.0 };
+                }
+            }
+            let v = volume(&s);
+            assert!((got.volume - want.volume).abs() < 1e-9 * v, "{got:?} {want:?}");
+            assert!((got.first - want.first).length() < 1e-9 * v, "{got:?} {want:?}");
+            // The fill had to cross the slab: part of the result is beyond.
+            crossing += usize::from(beyond > 0.01 * v);
+        }
+        assert!(crossing > 10, "{crossing}");
     }
 
     #[test]

@@ -13,7 +13,7 @@ use glam::DVec3;
 
 use clap::Args;
 
-use crate::error::CliError;
+use crate::error::{count, CliError};
 
 /// Arguments of `cvdt delaunay`.
 #[derive(Debug, Clone, Args)]
@@ -79,11 +79,10 @@ pub fn run(args: &DelaunayArgs) -> Result<(), CliError> {
     }
     let duplicates = report.duplicates.len();
     crate::error::print(&format!(
-        "{} points ({duplicates} duplicate{} merged), {} tetrahedra, {:.3} s\n",
-        report.inserted,
-        if duplicates == 1 { "" } else { "s" },
-        tets.len(),
-        seconds
+        "{} ({} merged), {}, {seconds:.3} s\n",
+        count(report.inserted, "point", "points"),
+        count(duplicates, "duplicate", "duplicates"),
+        count(tets.len(), "tetrahedron", "tetrahedra"),
     ))
 }
 

@@ -14,7 +14,7 @@ use cvdt_quality::Table;
 use cvdt_sizing::SizingSpec;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::error::CliError;
+use crate::error::{count, CliError};
 
 /// The last stage to run (`--until`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -97,7 +97,8 @@ pub struct MeshArgs {
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub threads: Option<u32>,
-    /// No progress output on stderr (the result table still goes to stdout).
+    /// No progress display on stderr, and no `wrote OUT` line; warnings and
+    /// errors are still printed on stderr, the result table on stdout.
     #[arg(short = 'q', long)]
     pub quiet: bool,
 }
@@ -272,6 +273,13 @@ struct Source<'a> {
     surface: Option<PathBuf>,
 }
 
+impl Source<'_> {
+    /// The file the surface was read from.
+    fn surface_file(&self) -> &Path {
+        self.surface.as_deref().unwrap_or(self.input)
+    }
+}
+
 /// A case that failed to load, as bad input: its own defects already name
 /// the case file; a defect of a file it names says which case named it.
 pub fn case_error(case_path: &Path, e: case::CaseError) -> CliError {
@@ -425,65 +433,7 @@ fn mesh(source: &Source<'_>, input: &Input, config: &Config, args: &MeshArgs) ->
         pipeline_error(source, input.faces.as_ref(), e)
     })?;
     bar.finish_and_clear();
-    if let Some(&t) = outcome.initial.stats.extra().get("surface_refine_failed") {
-        if !args.quiet {
-            let t = match &input.faces {
-                Some(faces) => faces.name(t as usize),
-                None => format!("surface triangle {t}"),
-            };
-            match outcome.initial.stats.extra().get("surface_refine_kept_patches") {
-                Some(&n) => eprintln!(
-                    "cvdt: warning: the flat patch of {t} cannot be retriangulated in its plane \
-                     (nearly degenerate) and keeps its triangles ({n} such patch{}); the rest of the \
-                     surface is refined to the size",
-                    if n == 1.0 { "" } else { "es" }
-                ),
-                None => eprintln!(
-                    "cvdt: warning: the flat patch of {t} cannot be retriangulated in its plane \
-                     (nearly degenerate); the surface is meshed as it is, not refined to the size"
-                ),
-            }
-        }
-    }
-    if outcome
-        .initial
-        .stats
-        .extra()
-        .contains_key("surface_refine_rejected")
-        && !args.quiet
-    {
-        eprintln!(
-            "cvdt: warning: the surface refined to the size could not be recovered (rounding on a nearly \
-             degenerate patch); the surface is meshed as it is, not refined to the size"
-        );
-    }
-    let coarse = outcome.surface_coarseness();
-    if coarse > 2.0 && !args.quiet {
-        eprintln!(
-            "cvdt: warning: the surface edges are on average {coarse:.1} times longer than the sizing field asks \
-             and are kept (--keep-surface, or the case's surface_refine: None), so elements at the boundary \
-             follow the surface, not the size"
-        );
-    }
-    // Generators the Lloyd rebuild could not insert (next to constrained
-    // faces much larger than H, whose huge circumspheres block the
-    // cavities) are lost for good: say so when they are many.
-    if let Some((_, ccvdt)) = outcome.stages.iter().find(|(k, _)| *k == "ccvdt") {
-        let refused = ccvdt
-            .stats
-            .extra()
-            .get("lloyd_dropped_rejected")
-            .copied()
-            .unwrap_or(0.0);
-        let before = outcome.initial.stats.vertices() as f64;
-        if refused > 0.05 * before && !args.quiet {
-            eprintln!(
-                "cvdt: warning: Lloyd's iteration lost {refused:.0} of {before:.0} vertices that the constrained \
-                 rebuild could not insert, next to surface triangles much larger than the size; a surface mesh \
-                 with edges near the size avoids this"
-            );
-        }
-    }
+    warn(source, input, &outcome);
     let mut json = serde_json::Map::new();
     json.insert(
         "initial".into(),
@@ -502,6 +452,7 @@ fn mesh(source: &Source<'_>, input: &Input, config: &Config, args: &MeshArgs) ->
         }
         None => None,
     };
+    let mut wrote = None;
     if let Some(out) = &args.output {
         let (_, last) = outcome.final_stage();
         let vm = to_volume_mesh(&last.mesh, last.face_refs(&outcome));
@@ -518,13 +469,142 @@ fn mesh(source: &Source<'_>, input: &Input, config: &Config, args: &MeshArgs) ->
                 points: &[],
             },
         )?;
+        wrote = Some((out, vm.tets.len()));
     }
     if let Some(s) = staged {
         s.commit()?;
     }
+    if let Some((out, tets)) = wrote.filter(|_| !args.quiet) {
+        eprintln!("cvdt: {}", wrote_message(out, tets));
+    }
     Ok(outcome)
 }
 
+/// `wrote OUT (N tetrahedra)`, naming the `.ele` and `.face` files a
+/// `.node` output writes beside it.
+fn wrote_message(out: &Path, tets: usize) -> String {
+    let mut files = out.display().to_string();
+    if out.extension().is_some_and(|e| e.eq_ignore_ascii_case("node")) {
+        for ext in ["ele", "face"] {
+            files += &format!(", {}", out.with_extension(ext).display());
+        }
+    }
+    format!("wrote {files} ({})", count(tets, "tetrahedron", "tetrahedra"))
+}
+
+/// Print a warning on stderr. Warnings are printed with `--quiet` too,
+/// which hides only the progress display and the `wrote OUT` line.
+fn warning(text: &str) {
+    eprintln!("cvdt: warning: {text}");
+}
+
+/// The warnings about a finished run, on stderr: surface patches that could
+/// not be refined, a surface much coarser than the sizing field, generators
+/// Lloyd lost, and the input points on no triangle (which were meshed as
+/// interior points and which were dropped).
+fn warn(source: &Source<'_>, input: &Input, outcome: &Outcome) {
+    let extra = outcome.initial.stats.extra();
+    if let Some(&t) = extra.get("surface_refine_failed") {
+        let t = match &input.faces {
+            Some(faces) => faces.name(t as usize),
+            None => format!("surface triangle {t}"),
+        };
+        match extra.get("surface_refine_kept_patches") {
+            Some(&n) => warning(&format!(
+                "the flat patch of {t} cannot be retriangulated in its plane (nearly degenerate) and keeps \
+                 its triangles ({n} such patch{}); the rest of the surface is refined to the size",
+                if n == 1.0 { "" } else { "es" }
+            )),
+            None => warning(&format!(
+                "the flat patch of {t} cannot be retriangulated in its plane (nearly degenerate); the surface \
+                 is meshed as it is, not refined to the size"
+            )),
+        }
+    }
+    if extra.contains_key("surface_refine_rejected") {
+        warning(
+            "the surface refined to the size could not be recovered (rounding on a nearly degenerate patch); \
+             the surface is meshed as it is, not refined to the size",
+        );
+    }
+    let coarse = outcome.surface_coarseness();
+    if coarse > 2.0 {
+        warning(&format!(
+            "the surface edges are on average {coarse:.1} times longer than the sizing field asks and are kept \
+             (--keep-surface, or the case's surface_refine: None), so elements at the boundary follow the \
+             surface, not the size"
+        ));
+    }
+    // Generators the Lloyd rebuild could not insert (next to constrained
+    // faces much larger than H, whose huge circumspheres block the
+    // cavities) are lost for good: say so when they are many.
+    if let Some((_, ccvdt)) = outcome.stages.iter().find(|(k, _)| *k == "ccvdt") {
+        let refused = ccvdt
+            .stats
+            .extra()
+            .get("lloyd_dropped_rejected")
+            .copied()
+            .unwrap_or(0.0);
+        let before = outcome.initial.stats.vertices() as f64;
+        if refused > 0.05 * before {
+            warning(&format!(
+                "Lloyd's iteration lost {refused:.0} of {before:.0} vertices that the constrained rebuild could \
+                 not insert, next to surface triangles much larger than the size; a surface mesh with edges \
+                 near the size avoids this"
+            ));
+        }
+    }
+    let loose = loose_vertices(input);
+    if !loose.is_empty() {
+        let kept = loose.iter().filter(|&&v| outcome.point_in_domain(v)).count();
+        warning(&loose_message(
+            source.surface_file(),
+            input.points.len(),
+            loose.len(),
+            kept,
+        ));
+    }
+}
+
+/// The warning about `loose` of `total` input points on no triangle, of
+/// which `kept` are inside the domain (meshed as interior points) and the
+/// others outside the surface or in a cavity (dropped).
+fn loose_message(file: &Path, total: usize, loose: usize, kept: usize) -> String {
+    let dropped = loose - kept;
+    let head = format!(
+        "{}: {loose} of {total} vertices are on no triangle (a volume mesh?)",
+        file.display()
+    );
+    // "1 ... is kept as an interior point, so the mesh inside follows it".
+    let kept_part = |n: usize| match n {
+        1 => "is kept as an interior point, so the mesh inside follows it, not only the size",
+        _ => "are kept as interior points, so the mesh inside follows them, not only the size",
+    };
+    let dropped_part = |n: usize| match n {
+        1 => "is dropped",
+        _ => "are dropped",
+    };
+    match (kept, dropped) {
+        (1, 0) => format!(
+            "{head}; it is inside the domain and kept as an interior point, so the mesh inside follows it, \
+             not only the size"
+        ),
+        (_, 0) => format!(
+            "{head}; they are inside the domain and kept as interior points, so the mesh inside follows \
+             them, not only the size"
+        ),
+        (0, _) => format!(
+            "{head}; outside the surface or in a cavity, {} {}",
+            if loose == 1 { "it" } else { "they" },
+            dropped_part(loose)
+        ),
+        _ => format!(
+            "{head}: {kept} inside the domain {}; {dropped} outside the surface or in a cavity {}",
+            kept_part(kept),
+            dropped_part(dropped)
+        ),
+    }
+}
 fn internal(e: impl std::fmt::Display) -> CliError {
     CliError::Internal(e.to_string())
 }
@@ -554,15 +634,6 @@ pub fn run(args: &MeshArgs) -> Result<(), CliError> {
     check_destinations(args.output.as_deref(), args.stats_json.as_deref())?;
     with_threads(args.threads, || {
         let (input, config) = load(args)?;
-        let loose = loose_vertices(&input);
-        if loose > 0 && !args.quiet {
-            eprintln!(
-                "cvdt: warning: {}: {loose} of {} vertices are on no triangle (a volume mesh?); cvdt \
-                 keeps them as interior points, so the mesh inside follows them, not only the size",
-                args.input.display(),
-                input.points.len()
-            );
-        }
         let is_case = args
             .input
             .extension()
@@ -571,22 +642,33 @@ pub fn run(args: &MeshArgs) -> Result<(), CliError> {
             input: &args.input,
             surface: if is_case { case_surface(&args.input) } else { None },
         };
-        let outcome = mesh(&source, &input, &config, args)?;
+        let outcome = mesh(&source, &input, &config, args).inspect_err(|_| {
+            // The run failed: no domain to say which of them it keeps, but
+            // they may explain the failure (a volume mesh given as a surface).
+            let loose = loose_vertices(&input).len();
+            if loose > 0 {
+                warning(&format!(
+                    "{}: {loose} of {} vertices are on no triangle (a volume mesh?)",
+                    source.surface_file().display(),
+                    input.points.len()
+                ));
+            }
+        })?;
         crate::error::print(&table(&outcome, None))?;
         Ok(())
     })
 }
 
-/// How many input points no triangle uses: a volume mesh's interior
-/// vertices, or stray points of an OBJ or OFF file.
-fn loose_vertices(input: &Input) -> usize {
+/// The input points no triangle uses: a volume mesh's interior vertices,
+/// or stray points of an OBJ or OFF file.
+fn loose_vertices(input: &Input) -> Vec<usize> {
     let mut used = vec![false; input.points.len()];
     for &v in input.triangles.iter().flatten() {
         if let Some(u) = used.get_mut(v as usize) {
             *u = true;
         }
     }
-    used.iter().filter(|&&u| !u).count()
+    (0..used.len()).filter(|&v| !used[v]).collect()
 }
 
 /// Run `f` in a rayon pool of `threads` threads (default: all cores).

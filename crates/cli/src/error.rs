@@ -64,6 +64,11 @@ pub fn print(text: &str) -> Result<(), CliError> {
     }
 }
 
+/// `n` things, singular or plural: `1 tetrahedron`, `2 tetrahedra`.
+pub fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 impl From<cvdt_io::Error> for CliError {
     /// Reader and writer errors already name the file and the place. A
     /// writer refusing inconsistent data is our bug; everything else

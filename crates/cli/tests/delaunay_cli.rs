@@ -89,3 +89,28 @@ fn duplicates_are_counted_but_not_written() {
     // tetrahedralization), so the indices point at the right coordinates.
     assert_eq!(tets_by_coordinates(&merged), tets_by_coordinates(&plain));
 }
+
+/// The summary line counts in the singular too: four points used to make
+/// "1 tetrahedra".
+#[test]
+fn the_summary_says_one_tetrahedron() {
+    let dir = tempfile::tempdir().unwrap();
+    let xyz = dir.path().join("t.xyz");
+    write_xyz(
+        &xyz,
+        &[
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, 1.0],
+        ],
+    );
+    let o = cvdt(&["delaunay", s(&xyz)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        out.starts_with("4 points (1 duplicate merged), 1 tetrahedron, "),
+        "{out}"
+    );
+}

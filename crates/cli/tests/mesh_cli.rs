@@ -312,24 +312,132 @@ fn loose_cube(dir: &Path) -> std::path::PathBuf {
 
 /// Vertices on no triangle (a volume mesh given as the surface, stray OBJ
 /// points) are kept as interior points, so `--size` no longer decides the
-/// interior: say so on stderr instead of silently (not with --quiet).
+/// interior: say so on stderr instead of silently, with `--quiet` too
+/// (which used to hide every warning, although it only removes progress).
 #[test]
 fn vertices_on_no_triangle_are_warned_about() {
     let dir = tempfile::tempdir().unwrap();
     let cube = loose_cube(dir.path());
-    let o = cvdt(&["mesh", s(&cube), "--size", "0.5"]);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(0), "{err}");
-    assert!(
-        err.contains(&format!("{}: 1 of 9 vertices are on no triangle", cube.display())),
-        "{err}"
+    let want = format!(
+        "cvdt: warning: {}: 1 of 9 vertices are on no triangle (a volume mesh?); it is inside the domain and \
+         kept as an interior point",
+        cube.display()
     );
-    let o = cvdt(&["mesh", s(&cube), "--size", "0.5", "--quiet"]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(stderr(&o).is_empty(), "{}", stderr(&o));
+    for quiet in [false, true] {
+        let mut args = vec!["mesh", s(&cube), "--size", "0.5"];
+        if quiet {
+            args.push("--quiet");
+        }
+        let o = cvdt(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(0), "{err}");
+        assert!(err.contains(&want), "quiet {quiet}: {err}");
+        assert_eq!(err.lines().count(), 1, "quiet {quiet}: {err}");
+    }
     let (plain, _) = write_cubes(dir.path());
     let o = cvdt(&["mesh", s(&plain), "--size", "0.5"]);
     assert!(!stderr(&o).contains("on no triangle"), "{}", stderr(&o));
+}
+
+/// A vertex on no triangle outside the surface is dropped, not kept as an
+/// interior point as the warning used to say of every such vertex: it now
+/// says which are kept and which dropped, as the written mesh shows.
+#[test]
+fn stray_vertices_outside_the_domain_are_said_to_be_dropped() {
+    let dir = tempfile::tempdir().unwrap();
+    let cube = dir.path().join("stray.mesh");
+    std::fs::write(
+        &cube,
+        CUBE.replace("Vertices\n8\n", "Vertices\n10\n")
+            .replace("0 1 1 0\n", "0 1 1 0\n0.5 0.5 0.5 0\n5 5 5 0\n"),
+    )
+    .unwrap();
+    let out = dir.path().join("out.mesh");
+    let o = cvdt(&[
+        "mesh",
+        s(&cube),
+        "--size",
+        "0.3",
+        "--until",
+        "initial",
+        "-q",
+        "-o",
+        s(&out),
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains(&format!(
+            "{}: 2 of 10 vertices are on no triangle (a volume mesh?): 1 inside the domain is kept as an \
+             interior point, so the mesh inside follows it, not only the size; 1 outside the surface or in a \
+             cavity is dropped",
+            cube.display()
+        )),
+        "{err}"
+    );
+    let m = cvdt_io::read_volume(&out).unwrap();
+    let has = |p: [f64; 3]| m.points.iter().any(|q| q.to_array() == p);
+    assert!(has([0.5, 0.5, 0.5]) && !has([5.0, 5.0, 5.0]));
+    // Only that stray vertex: "they lie outside ... and are dropped".
+    std::fs::write(
+        &cube,
+        CUBE.replace("Vertices\n8\n", "Vertices\n9\n")
+            .replace("0 1 1 0\n", "0 1 1 0\n5 5 5 0\n"),
+    )
+    .unwrap();
+    let o = cvdt(&["mesh", s(&cube), "--size", "0.3", "--until", "initial", "-q"]);
+    let err = stderr(&o);
+    assert!(
+        err.contains("1 of 9 vertices are on no triangle (a volume mesh?); outside the surface or in a cavity, it is dropped")
+            && !err.contains("kept"),
+        "{err}"
+    );
+}
+
+/// After `-o` the file written and its size are named on stderr (not with
+/// `--quiet`), once the whole run succeeded.
+#[test]
+fn the_output_written_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let (cube, _) = write_cubes(dir.path());
+    for ext in ["mesh", "node"] {
+        let out = dir.path().join(format!("out.{ext}"));
+        let o = cvdt(&[
+            "mesh",
+            s(&cube),
+            "--size",
+            "0.3",
+            "--until",
+            "initial",
+            "-o",
+            s(&out),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let tets = cvdt_io::read_volume(&out).unwrap().tets.len();
+        let files = match ext {
+            "node" => format!(
+                "{}, {}, {}",
+                out.display(),
+                out.with_extension("ele").display(),
+                out.with_extension("face").display()
+            ),
+            _ => out.display().to_string(),
+        };
+        assert_eq!(stderr(&o), format!("cvdt: wrote {files} ({tets} tetrahedra)\n"));
+        let o = cvdt(&[
+            "mesh",
+            s(&cube),
+            "--size",
+            "0.3",
+            "--until",
+            "initial",
+            "-q",
+            "-o",
+            s(&out),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        assert_eq!(stderr(&o), "");
+    }
 }
 
 /// Two nested unit-ish cubes as one ASCII STL (the inner one an inclusion).
@@ -450,7 +558,8 @@ fn lost_generators_next_to_coarse_faces_are_warned_about() {
         err.contains("times longer than the sizing field asks and are kept"),
         "{err}"
     );
-    // The same case with --quiet says nothing.
+    // The same case with --quiet warns the same (it used to say nothing:
+    // --quiet removes progress only).
     let q = cvdt(&[
         "mesh",
         s(&stl),
@@ -461,7 +570,7 @@ fn lost_generators_next_to_coarse_faces_are_warned_about() {
         "ccvdt",
         "--quiet",
     ]);
-    assert!(!stderr(&q).contains("could not insert"));
+    assert_eq!(stderr(&q), err);
     // A surface whose edges follow the size loses none.
     let torus = fixture("torus.mesh");
     let t = cvdt(&["mesh", s(&torus), "--size", "0.15", "--until", "ccvdt"]);

@@ -469,6 +469,22 @@ impl Outcome {
         }
     }
 
+    /// Whether input point `v` (an index into [`Input::points`]) is a vertex
+    /// of the domain: of a tetrahedron of some region in the boundary
+    /// tetrahedralization. For a point no triangle uses (a volume mesh's
+    /// interior vertex, a stray OBJ point) this is decided combinatorially
+    /// by the region flood fill: `true` inside the matrix or an inclusion,
+    /// where it is meshed as an interior point; `false` outside the surface
+    /// or in a cavity, where it is dropped (as is an exact duplicate of
+    /// another point, which is no vertex at all).
+    pub fn point_in_domain(&self, v: usize) -> bool {
+        if v >= self.boundary.num_points() {
+            return false;
+        }
+        let t = self.boundary.vert_tet(VertId(v as u32));
+        t != TetId::NONE && self.boundary.is_live(t) && self.boundary.region(t) != cvdt_tetmesh::EXTERIOR
+    }
+
     /// The last mesh produced.
     pub fn final_stage(&self) -> (&'static str, &StageResult) {
         match self.stages.iter().rev().find(|(k, _)| *k != "local") {

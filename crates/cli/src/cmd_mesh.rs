@@ -492,6 +492,21 @@ fn wrote_message(out: &Path, tets: usize) -> String {
     format!("wrote {files} ({})", count(tets, "tetrahedron", "tetrahedra"))
 }
 
+/// `x` to `digits` significant digits, in scientific notation outside
+/// [1e-4, 1e6).
+fn significant(x: f64, digits: usize) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return x.to_string();
+    }
+    let magnitude = x.abs().log10().floor() as i32;
+    if (-4..6).contains(&magnitude) {
+        let decimals = (digits as i32 - 1 - magnitude).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.prec$e}", prec = digits.saturating_sub(1))
+    }
+}
+
 /// Print a warning on stderr. Warnings are printed with `--quiet` too,
 /// which hides only the progress display and the `wrote OUT` line.
 fn warning(text: &str) {
@@ -533,6 +548,37 @@ fn warn(source: &Source<'_>, input: &Input, outcome: &Outcome) {
             "the surface edges are on average {coarse:.1} times longer than the sizing field asks and are kept \
              (--keep-surface, or the case's surface_refine: None), so elements at the boundary follow the \
              surface, not the size"
+        ));
+    }
+    // The opposite: a size much larger than the surface's edges (which are
+    // never coarsened). The elements between the fine surface and the
+    // coarse interior are then badly shaped; `cvdt mesh fixtures/torus.mesh
+    // --size H` (surface edges 0.088), mean Q of the default output at
+    // surface edges / H = 0.98 (H 0.09): 0.794, 0.74: 0.764, 0.59: 0.692,
+    // 0.49: 0.626, 0.44: 0.578, 0.33: 0.444, 0.25: 0.318, 0.18 (H 0.5):
+    // 0.124 with 30% of the elements below Q 0.1. Below 1/2 (the mirror of
+    // the 2 above) a fifth of the mean quality is lost: warn. H is capped at
+    // the domain's smallest extent (`SurfaceEdges::ratio`): a 12-triangle
+    // unit cube meshes the same at any H above 1.
+    let fine = outcome.surface_edges();
+    if fine.ratio > 0.0 && fine.ratio < 0.5 {
+        let ratio = fine.ratio;
+        let (edge, h) = (significant(fine.mean_length, 3), significant(fine.mean_size, 3));
+        let cap = if fine.mean_size > fine.thickness {
+            format!(
+                ", where the domain's smallest extent, {}, caps what a size can change",
+                significant(fine.thickness, 3)
+            )
+        } else {
+            String::new()
+        };
+        warning(&format!(
+            "the surface edges are on average {ratio:.2} times the size the sizing field asks (mean edge \
+             length {edge}, H {h} on average at them{cap}): the surface is kept as it is, and the elements \
+             between it and the coarser interior are badly shaped. Use a size near the surface's edges (about \
+             {edge}; without a size cvdt sizes by the surface's own edges), or a sizing field that fine at \
+             the surface and coarser inside (e.g. an analytic Ramp in a case file, its growth limited by \
+             --gradation G)"
         ));
     }
     // Generators the Lloyd rebuild could not insert (next to constrained

@@ -686,3 +686,28 @@ fn meshing_an_output_again_keeps_its_inclusions() {
         }
     }
 }
+
+/// A constant size far above the surface's edges (the torus's are 0.088:
+/// at `--size 0.5` the default output had mean Q 0.124 and 30% of its
+/// elements below Q 0.1, silently) is warned about, naming the ratio, the
+/// mean edge length and what to do; a size near the edges is not.
+#[test]
+fn a_size_far_above_the_surface_edges_is_warned_about() {
+    let torus = fixture("torus.mesh");
+    let o = cvdt(&["mesh", s(&torus), "--size", "0.5", "--until", "initial", "-q"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains(
+            "cvdt: warning: the surface edges are on average 0.18 times the size the sizing field asks \
+             (mean edge length 0.0884, H 0.500 on average at them)"
+        ) && err.contains("Use a size near the surface's edges (about 0.0884")
+            && err.contains("--gradation"),
+        "{err}"
+    );
+    for h in ["0.09", "0.15"] {
+        let o = cvdt(&["mesh", s(&torus), "--size", h, "--until", "initial", "-q"]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        assert_eq!(stderr(&o), "", "--size {h}");
+    }
+}

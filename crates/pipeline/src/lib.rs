@@ -419,6 +419,24 @@ impl StageResult {
     }
 }
 
+/// The meshed surface's edges against the sizing field
+/// ([`Outcome::surface_edges`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceEdges {
+    /// Mean length of the edges.
+    pub mean_length: f64,
+    /// Mean of H at their midpoints.
+    pub mean_size: f64,
+    /// Mean of (edge length / H at its midpoint), H capped at the smallest
+    /// side of the surface's bounding box: a larger size changes nothing,
+    /// no interior point fitting in the domain (a unit cube of 12
+    /// triangles meshes the same at H = 1 and H = 5). Well below 1, the
+    /// surface is much finer than the interior it bounds.
+    pub ratio: f64,
+    /// The smallest side of the surface's bounding box.
+    pub thickness: f64,
+}
+
 /// Everything a run produced.
 #[derive(Debug)]
 pub struct Outcome {
@@ -466,6 +484,39 @@ impl Outcome {
             0.0
         } else {
             sum / n as f64
+        }
+    }
+
+    /// How the meshed surface's edges compare with the sizing field where
+    /// the field is finer than the surface's own edges could show: see
+    /// [`SurfaceEdges`].
+    pub fn surface_edges(&self) -> SurfaceEdges {
+        let pts = self.surface.points();
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for &v in self.surface.triangles().iter().flatten() {
+            lo = lo.min(pts[v as usize]);
+            hi = hi.max(pts[v as usize]);
+        }
+        let thickness = (hi - lo).min_element();
+        let (mut len, mut h, mut ratio, mut n) = (0.0, 0.0, 0.0, 0usize);
+        for t in self.surface.triangles() {
+            for k in 0..3 {
+                let (a, b) = (pts[t[k] as usize], pts[t[(k + 1) % 3] as usize]);
+                let (l, size) = ((b - a).length(), self.sizing.eval((a + b) * 0.5));
+                if size > 0.0 && size.is_finite() {
+                    len += l;
+                    h += size;
+                    ratio += l / size.min(thickness);
+                    n += 1;
+                }
+            }
+        }
+        let n = n.max(1) as f64;
+        SurfaceEdges {
+            mean_length: len / n,
+            mean_size: h / n,
+            ratio: ratio / n,
+            thickness,
         }
     }
 

@@ -75,7 +75,10 @@ pub struct MeshArgs {
     #[arg(long, value_name = "W", value_parser = relaxation_f64, allow_hyphen_values = true)]
     pub over_relaxation: Option<f64>,
     /// Limit the growth of the sizing field to G per unit length (e.g. 0.3):
-    /// finer elements only where the given size rises faster.
+    /// finer elements only where the given size rises faster. A constant or
+    /// analytic sizing whose slope is at most G already (a ramp's slope, a
+    /// linear field's gradient, the steepest part of a min or max, times any
+    /// scale) is used as it is: the same mesh as without --gradation.
     #[arg(long, value_name = "G", value_parser = positive_f64, allow_hyphen_values = true)]
     pub gradation: Option<f64>,
     /// L-BFGS acceleration of Lloyd: secant pairs kept, e.g. 5 (default 0:

@@ -10,7 +10,6 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use cvdt_quality::{tets_stats, Stats, Table};
 use cvdt_sizing::SizingField;
-use glam::DVec3;
 
 use crate::error::CliError;
 use crate::input::read_tets;
@@ -70,16 +69,9 @@ fn sizing(args: &QualityArgs) -> Result<Option<SizingField>, CliError> {
         })?,
     };
     // With a gradation limit, the field cvdt mesh uses for this case.
-    let Some(g) = config.gradation else {
-        return Ok(Some(field));
-    };
-    let (lo, hi) = input.points.iter().fold(
-        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        |(lo, hi), &p| (lo.min(p), hi.max(p)),
-    );
-    let graded = cvdt_sizing::Graded::new(field, g, lo, hi, &input.points)
-        .map_err(|e| CliError::bad_input(path, e))?;
-    Ok(Some(SizingField::Graded(Box::new(graded))))
+    cvdt_pipeline::graded_sizing(field, config.gradation, &input.points)
+        .map(Some)
+        .map_err(|e| CliError::bad_input(path, e))
 }
 
 /// Run `cvdt quality`: print the table (or JSON) on stdout.

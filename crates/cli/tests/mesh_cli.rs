@@ -711,3 +711,50 @@ fn a_size_far_above_the_surface_edges_is_warned_about() {
         assert_eq!(stderr(&o), "", "--size {h}");
     }
 }
+
+/// `--gradation G` at or above an analytic field's own slope changes
+/// nothing: paper case 1 (a ramp of slope 0.19) at `--gradation 0.3` used
+/// to be meshed on the graded grid's interpolation of the same field, a
+/// different mesh in twice the time; it is now the very mesh of the run
+/// without `--gradation`. Below the slope the field is still graded (finer:
+/// more elements).
+#[test]
+fn a_gradation_above_the_fields_slope_changes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = fixture("paper1_cube.ron");
+    let run = |name: &str, extra: &[&str]| -> (Vec<u8>, serde_json::Value) {
+        let out = dir.path().join(format!("{name}.mesh"));
+        let json = dir.path().join(format!("{name}.json"));
+        let mut args = vec![
+            "mesh",
+            s(&case),
+            "-q",
+            "--threads",
+            "2",
+            "-o",
+            s(&out),
+            "--stats-json",
+            s(&json),
+        ];
+        args.extend_from_slice(extra);
+        let o = cvdt(&args);
+        assert_eq!(o.status.code(), Some(0), "{extra:?}: {}", stderr(&o));
+        let stats = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+        (std::fs::read(&out).unwrap(), stats)
+    };
+    let (plain, _) = run("plain", &[]);
+    for g in ["0.19", "0.3"] {
+        let (graded, _) = run(g, &["--gradation", g]);
+        assert!(graded == plain, "--gradation {g} changed the mesh");
+    }
+    let (_, plain_initial) = run("plain-initial", &["--until", "initial"]);
+    let (graded, stats) = run("g0.1", &["--until", "initial", "--gradation", "0.1"]);
+    assert!(graded != plain, "--gradation 0.1");
+    let elements = |s: &serde_json::Value| s["initial"]["elements"].as_u64().unwrap();
+    assert!(
+        elements(&stats) > elements(&plain_initial) * 11 / 10,
+        "{} against {}",
+        elements(&stats),
+        elements(&plain_initial)
+    );
+}

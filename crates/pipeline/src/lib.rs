@@ -65,7 +65,11 @@ pub struct Config {
     /// Limit the growth of the sizing field to this much per unit length
     /// (`cvdt_sizing::Graded`: the size is lowered only where it rises
     /// faster, in cones of this slope around the fine places; 0.2-0.5 is
-    /// usual). `None` (the default): the field as given.
+    /// usual). `None` (the default): the field as given. A constant or
+    /// analytic field whose slope is at most this already (its
+    /// `lipschitz_bound`: a ramp's slope, a linear field's gradient, the
+    /// steepest part of a min or max, times any scale) is used as it is,
+    /// the same mesh as without the limit ([`graded_sizing`]).
     pub gradation: Option<f64>,
     /// Last stage to run (default: `local`).
     pub until: Stage,
@@ -643,7 +647,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             // than the size given where that rises fast: refine to it (the
             // field built on the input surface), not to the raw size.
             let size = |t: usize, p: DVec3| -> f64 {
-                if config.gradation.is_some() {
+                if matches!(built.sizing, SizingField::Graded(_)) {
                     return built.sizing.eval(p);
                 }
                 match (&closed, &surface_sizes) {
@@ -1006,22 +1010,7 @@ fn build_boundary(
         }
     };
 
-    let sizing = match config.gradation {
-        Some(g) => {
-            let (lo, hi) = input.points.iter().fold(
-                (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-                |(lo, hi), &p| (lo.min(p), hi.max(p)),
-            );
-            SizingField::Graded(Box::new(cvdt_sizing::Graded::new(
-                sizing,
-                g,
-                lo,
-                hi,
-                &input.points,
-            )?))
-        }
-        None => sizing,
-    };
+    let sizing = graded_sizing(sizing, config.gradation, &input.points)?;
     let estimated = estimated_elements(&boundary, &sizing);
     if estimated.is_nan() || estimated > config.max_elements as f64 {
         return Err(Error::TooLarge {
@@ -1037,6 +1026,35 @@ fn build_boundary(
         folds,
         face_patch,
     })
+}
+
+/// The sizing field meshed for a [`Config::gradation`] limit `g`:
+/// `sizing` with its growth limited to `g` per unit length
+/// ([`cvdt_sizing::Graded`] over the bounding box of `points`, which enter
+/// exactly), or `sizing` itself when there is no limit or when it is in
+/// closed form and grows no faster already ([`SizingField::lipschitz_bound`]
+/// at most `g`): the limit would change nothing but for the rounding of
+/// the grid `Graded` interpolates on, and cost its construction (the
+/// paper's Example 1, slope 0.19, at `--gradation 0.3` took twice the time
+/// for a different mesh of the same quality).
+pub fn graded_sizing(
+    sizing: SizingField,
+    gradation: Option<f64>,
+    points: &[DVec3],
+) -> Result<SizingField, SizingError> {
+    let Some(g) = gradation else {
+        return Ok(sizing);
+    };
+    if sizing.lipschitz_bound().is_some_and(|l| l <= g) {
+        return Ok(sizing);
+    }
+    let (lo, hi) = points.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    );
+    Ok(SizingField::Graded(Box::new(cvdt_sizing::Graded::new(
+        sizing, g, lo, hi, points,
+    )?)))
 }
 
 /// Mean length of the surface edges at each point. A point on no triangle

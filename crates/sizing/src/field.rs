@@ -451,6 +451,38 @@ impl Field {
     pub fn gradient(&self, p: DVec3) -> DVec3 {
         self.eval_with_gradient(p).1
     }
+
+    /// An upper bound of the field's Lipschitz constant: `|H(x) - H(y)| <=
+    /// L |x - y|` for all `x`, `y`, computed from the expression alone.
+    /// Every [`Primitive`] distance is 1-Lipschitz (a minimum of distances
+    /// for [`Primitive::Union`] and inside a [`Primitive::Box`]), so a
+    /// [`Field::Ramp`] is `slope`-Lipschitz, and constant when `d_max` is 0
+    /// or `h_max <= h_min`; [`Field::Linear`] is `|gradient|`-Lipschitz; a
+    /// minimum or maximum is bounded by its steepest part, and scaling
+    /// multiplies the bound. A gradation limit `g >= L` leaves the field
+    /// as it is (`cvdt_pipeline` then does not wrap it in a [`crate::Graded`]).
+    pub fn lipschitz_bound(&self) -> f64 {
+        match self {
+            Field::Constant(_) => 0.0,
+            Field::Ramp {
+                h_min,
+                slope,
+                h_max,
+                d_max,
+                ..
+            } => {
+                if *d_max == 0.0 || h_max <= h_min {
+                    0.0
+                } else {
+                    *slope
+                }
+            }
+            Field::Linear { gradient, .. } => v(*gradient).length(),
+            Field::Min(fs) | Field::Max(fs) => fs.iter().map(Field::lipschitz_bound).fold(0.0, f64::max),
+            Field::Scale(k, f) => k * f.lipschitz_bound(),
+            Field::Affine { scale, field, .. } => scale * field.lipschitz_bound(),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -635,6 +667,74 @@ mod tests {
                 assert!((d0 - d1).abs() <= r.length() * (1.0 + 1e-12), "{prim:?}");
             }
         }
+    }
+
+    /// The bound holds on random pairs of points for each kind of node
+    /// (ramps on every primitive, capped and stopped ramps, linear fields,
+    /// min, max, scale, affine), is reached by a ramp along its slope, and
+    /// is zero where the field is constant.
+    #[test]
+    fn lipschitz_bound_bounds_the_growth() {
+        let mut rng = Rng(11);
+        let mut fields: Vec<Field> = primitives()
+            .into_iter()
+            .map(|(q, _)| ramp(q, 0.02, 0.3, 0.4))
+            .collect();
+        fields.push(Field::Linear {
+            at: [0.0; 3],
+            value: 1.0,
+            gradient: [0.1, -0.2, 0.05],
+        });
+        fields.push(Field::Ramp {
+            from: Primitive::Point([0.0; 3]),
+            h_min: 0.05,
+            slope: 0.7,
+            h_max: f64::INFINITY,
+            d_max: 0.5,
+        });
+        let (a, b) = (fields[0].clone(), fields[1].clone());
+        fields.push(Field::Min(vec![
+            a.clone(),
+            Field::Scale(2.0, Box::new(b.clone())),
+        ]));
+        fields.push(Field::Max(vec![a.clone(), Field::Constant(0.1)]));
+        fields.push(Field::Affine {
+            scale: 3.0,
+            offset: -0.01,
+            field: Box::new(b),
+        });
+        for f in &fields {
+            let l = f.lipschitz_bound();
+            let mut steepest: f64 = 0.0;
+            for _ in 0..2000 {
+                let p = rng.point(-2.0, 2.0);
+                let q = p + rng.point(-0.05, 0.05);
+                let slope = (f.eval(p) - f.eval(q)).abs() / (p - q).length();
+                assert!(slope <= l * (1.0 + 1e-9) + 1e-12, "{f:?}: {slope} > {l}");
+                steepest = steepest.max(slope);
+            }
+            // A bound, not a loose one: the sampled slopes come near it.
+            assert!(steepest > 0.5 * l, "{f:?}: {steepest} for {l}");
+        }
+        assert_eq!(fields[0].lipschitz_bound(), 0.3);
+        assert_eq!(fields[fields.len() - 3].lipschitz_bound(), 0.6);
+        assert_eq!(fields[fields.len() - 1].lipschitz_bound(), 3.0 * 0.3);
+        let stopped = Field::Ramp {
+            from: Primitive::Point([0.0; 3]),
+            h_min: 0.05,
+            slope: 0.7,
+            h_max: f64::INFINITY,
+            d_max: 0.0,
+        };
+        let capped = ramp(Primitive::Point([0.0; 3]), 0.2, 0.7, 0.1);
+        for f in [Field::Constant(0.3), stopped, capped] {
+            assert_eq!(f.lipschitz_bound(), 0.0, "{f:?}");
+        }
+        // The paper's three fields: their slopes 0.19, 0.3 * 0.082, 0.9.
+        let paper = |ron: &str| Field::from_ron(ron).unwrap().lipschitz_bound();
+        assert_eq!(paper(crate::examples::PAPER1_CUBE), 0.19);
+        assert!((paper(crate::examples::PAPER2_CYLINDERS) - 0.0246).abs() < 1e-15);
+        assert_eq!(paper(crate::examples::PAPER3_INCLUSIONS), 0.9);
     }
 
     fn check_gradient(f: &Field, p: DVec3) {

@@ -248,6 +248,18 @@ impl SizingField {
         let mut hint = TetId::NONE;
         self.eval_with_gradient(p, &mut hint).1
     }
+
+    /// An upper bound of the field's Lipschitz constant for the closed
+    /// forms (0 for a constant, [`Field::lipschitz_bound`] for an analytic
+    /// field); `None` for the others, which it would cost a pass over their
+    /// values to bound.
+    pub fn lipschitz_bound(&self) -> Option<f64> {
+        match self {
+            SizingField::Constant(_) => Some(0.0),
+            SizingField::Analytic(f) => Some(f.lipschitz_bound()),
+            SizingField::Control(_) | SizingField::Graded(_) => None,
+        }
+    }
 }
 
 /// How a case file gives the sizes (serde, e.g. RON

@@ -44,6 +44,15 @@ fn stats_of(path: &Path, input: &crate::input::Tets) -> Result<Stats, CliError> 
     tets_stats(&input.points, &input.tets).map_err(|e| CliError::bad_input(path, e))
 }
 
+/// Why a case whose sizing is `what` (per-vertex sizes) is refused.
+fn per_vertex_refused(what: &str) -> String {
+    format!(
+        "the case's sizing is {what}, not in closed form (constant or analytic): cvdt mesh interpolates such \
+         sizes over the boundary tetrahedralization of the case's surface, which cvdt quality does not build: \
+         use --size"
+    )
+}
+
 /// The sizing field asked for by `--size` or `--case`, if any.
 fn sizing(args: &QualityArgs) -> Result<Option<SizingField>, CliError> {
     if let Some(h) = args.size {
@@ -54,19 +63,30 @@ fn sizing(args: &QualityArgs) -> Result<Option<SizingField>, CliError> {
     };
     let (input, config) =
         cvdt_pipeline::case::load(path).map_err(|e| crate::cmd_mesh::case_error(path, e))?;
+    // `case::load` turns `PerVertex(FILE.sol)` into the input's point sizes
+    // and leaves no `sizing`: that case does give a field, not in closed form.
+    if input.point_sizes.is_some() {
+        let sol = std::fs::read_to_string(path)
+            .ok()
+            .and_then(|text| cvdt_pipeline::case::parse(&text, path).ok())
+            .and_then(|case| match case.config.sizing {
+                Some(cvdt_sizing::SizingSpec::PerVertex(sol)) => Some(format!(" ({})", sol.display())),
+                _ => None,
+            })
+            .unwrap_or_default();
+        return Err(CliError::bad_input(
+            path,
+            per_vertex_refused(&format!("per-vertex sizes{sol}")),
+        ));
+    }
     let field = match config.sizing.as_ref() {
-        None => {
-            return Err(CliError::bad_input(
-                path,
-                "the case gives no sizing field (cvdt mesh would size by the surface's own edges): use --size",
-            ))
-        }
-        Some(spec) => spec.closed_form().ok_or_else(|| {
-            CliError::bad_input(
-                path,
-                "the case has no closed-form sizing (constant or analytic): per-vertex sizes need the surface's boundary mesh: use --size",
-            )
-        })?,
+        None => return Err(CliError::bad_input(
+            path,
+            "the case gives no sizing field (cvdt mesh would size by the surface's own edges): use --size",
+        )),
+        Some(spec) => spec
+            .closed_form()
+            .ok_or_else(|| CliError::bad_input(path, per_vertex_refused("per-vertex sizes (Values)")))?,
     };
     // With a gradation limit, the field cvdt mesh uses for this case.
     cvdt_pipeline::graded_sizing(field, config.gradation, &input.points)

@@ -406,7 +406,33 @@ fn quality_with_a_size_measures_edges_over_h() {
         case.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("closed-form sizing"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("the case's sizing is per-vertex sizes (Values), not in closed form"),
+        "{}",
+        stderr(&o)
+    );
+    // Nor a `.sol` file's: that case does give sizes (it used to be told
+    // "the case gives no sizing field", the message of `sizing: None`).
+    let pv = dir.path().join("pv.ron");
+    for f in ["paper1_cube.mesh", "paper1_cube.sol"] {
+        std::fs::copy(fixture(f), dir.path().join(f)).unwrap();
+    }
+    std::fs::write(
+        &pv,
+        r#"Case(surface: "paper1_cube.mesh", config: (sizing: Some(PerVertex("paper1_cube.sol"))))"#,
+    )
+    .unwrap();
+    let o = cvdt(&["quality", path.to_str().unwrap(), "--case", s(&pv)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!(
+            "{}: the case's sizing is per-vertex sizes (paper1_cube.sol), not in closed form",
+            pv.display()
+        )) && err.contains("use --size")
+            && !err.contains("gives no sizing"),
+        "{err}"
+    );
 }
 
 /// `--case` measures against the field `cvdt mesh` used for the case, its

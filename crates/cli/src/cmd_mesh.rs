@@ -32,7 +32,8 @@ pub enum Until {
 pub struct MeshArgs {
     /// Closed surface (.stl .obj .off .mesh, .msh in Gmsh 4.1 ASCII, TetGen .poly .smesh), or a
     /// .ron case file (surface, sizing and options; see fixtures/*.ron, or start one with `cvdt
-    /// config`).
+    /// config`). Polygons (OBJ, OFF, .poly facets, Medit Quadrilaterals) are split into triangles
+    /// on their own corners.
     #[arg(value_name = "INPUT")]
     pub input: PathBuf,
     /// Output mesh; its extension picks the format (.mesh .msh .vtu .node;

@@ -166,3 +166,57 @@ fn a_reversed_medit_triangle_is_named_by_number_and_line() {
         )
     );
 }
+
+/// The cube as a Medit surface of quadrilaterals, `flip` reversing the
+/// fifth, and without the final `End` (which many writers leave out).
+fn medit_quads(flip: bool) -> String {
+    let mut text = String::from("MeshVersionFormatted 2\nDimension 3\nVertices\n8\n");
+    for c in CORNERS {
+        text += &format!("{c} 0\n");
+    }
+    text += "Quadrilaterals\n6\n";
+    for (k, q) in quads(flip).iter().enumerate() {
+        text += &format!("{} {} {} {} {}\n", q[0] + 1, q[1] + 1, q[2] + 1, q[3] + 1, k + 1);
+    }
+    text
+}
+
+/// A Medit `Quadrilaterals` section used to be skipped, and the cube of
+/// quadrilaterals refused as "the surface has no triangles" (and a file
+/// without `End` as cut short): each quadrilateral is now two triangles
+/// with its reference, meshed like the OBJ cube, and a defect is named by
+/// the quadrilateral and its line.
+#[test]
+fn medit_quadrilaterals_are_meshed_and_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("quads.mesh");
+    std::fs::write(&p, medit_quads(false)).unwrap();
+    let out = dir.path().join("out.mesh");
+    let o = cvdt(&["mesh", s(&p), "--size", "0.3", "--quiet", "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let m = cvdt_io::read_volume(&out).unwrap();
+    let volume: f64 = m
+        .tets
+        .iter()
+        .map(|t| {
+            let [a, b, c, d] = t.map(|v| m.points[v as usize]);
+            (b - a).dot((c - a).cross(d - a)) / 6.0
+        })
+        .sum();
+    assert!((volume - 1.0).abs() < 1e-12, "{volume}");
+    let mut refs = m.tri_refs.clone();
+    refs.sort_unstable();
+    refs.dedup();
+    assert_eq!(refs, [1, 2, 3, 4, 5, 6]);
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("flip.mesh");
+    std::fs::write(&p, medit_quads(true)).unwrap();
+    let err = mesh_error(dir.path(), &p);
+    assert!(
+        err.contains(
+            "invalid surface (triangles and quadrilaterals count from 1 in file order, vertices from 1 as Medit \
+             numbers them): quadrilateral 1 (line 15) and quadrilateral 5 (line 19) both traverse edge [4, 3]"
+        ),
+        "{err}"
+    );
+}

@@ -55,6 +55,9 @@ pub struct FaceMap {
     pub tri_face: Vec<u32>,
     /// The line each face starts on (1-based).
     pub face_line: Vec<usize>,
+    /// Faces from this one on (0-based) are of another kind, named so and counted from 1 among
+    /// themselves: a Medit file's quadrilaterals after its triangles.
+    pub second_kind: Option<(u32, &'static str)>,
 }
 
 impl FaceMap {
@@ -63,7 +66,12 @@ impl FaceMap {
     pub fn name(&self, t: usize) -> String {
         let face = self.tri_face.get(t).map(|&f| f as usize);
         match face.and_then(|f| Some((f, *self.face_line.get(f)?))) {
-            Some((f, line)) => format!("{} {} (line {line})", self.element, f + 1),
+            Some((f, line)) => match self.second_kind {
+                Some((first, kind)) if f >= first as usize => {
+                    format!("{kind} {} (line {line})", f - first as usize + 1)
+                }
+                _ => format!("{} {} (line {line})", self.element, f + 1),
+            },
             None => format!("triangle {t}"),
         }
     }
@@ -75,9 +83,13 @@ impl FaceMap {
 
     /// How [`FaceMap::name`] and [`FaceMap::vertex`] count, for messages.
     pub fn convention(&self) -> String {
+        let elements = match self.second_kind {
+            Some((_, kind)) => format!("{}s and {kind}s", self.element),
+            None => format!("{}s", self.element),
+        };
         format!(
-            "{}s count from 1 in file order, vertices from {} as {} numbers them",
-            self.element, self.vertex_base, self.format
+            "{elements} count from 1 in file order, vertices from {} as {} numbers them",
+            self.vertex_base, self.format
         )
     }
 
@@ -283,6 +295,36 @@ pub fn read_volume(path: &Path) -> Result<VolumeMesh> {
     }
 }
 
+/// Where the tetrahedra of a volume mesh read by [`read_volume_located`] are: the file that lists
+/// them (the `.ele` beside a `.node`, else the file itself) and the line each starts on.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct TetLines {
+    pub file: std::path::PathBuf,
+    /// The line of each tetrahedron, in order (1-based).
+    pub lines: Vec<usize>,
+}
+
+/// [`read_volume`], and where each tetrahedron is in its file, for messages.
+pub fn read_volume_located(path: &Path) -> Result<(VolumeMesh, TetLines)> {
+    check_input_file(path)?;
+    let (mesh, file, lines) = match extension(path).as_str() {
+        "mesh" => {
+            let p = medit::parse_located(&atomic::read_all(path)?, path)?;
+            (p.mesh, path.to_path_buf(), p.tet_lines)
+        }
+        "node" => {
+            let (m, lines) = tetgen::read_tetgen_located(path)?;
+            (m, path.with_extension("ele"), lines)
+        }
+        "msh" => {
+            let (m, lines) = msh::parse_msh_located(&atomic::read_all(path)?, path)?;
+            (m, path.to_path_buf(), lines)
+        }
+        _ => return read_volume(path).map(|m| (m, TetLines::default())),
+    };
+    Ok((mesh, TetLines { file, lines }))
+}
+
 /// Reads a triangulated surface: `.stl`, `.mesh` / `.msh` (their triangles), `.off`, `.obj`, or a
 /// TetGen `.poly` / `.smesh` piecewise linear complex (its facets triangulated, boundary markers as
 /// triangle refs; volume holes and regions are not kept, see [`poly`]).
@@ -368,6 +410,35 @@ mod tests {
             (m.points.len(), m.tets.len(), m.triangles.len())
         );
         assert_eq!(read_surface(&dir.path().join("m.mesh")).unwrap(), m.surface());
+    }
+
+    /// Each format's tetrahedra are located on their own lines: the entry's line of a `.mesh`
+    /// and of the `.ele` beside a `.node` (which names that file), the element's line of a
+    /// `.msh`.
+    #[test]
+    fn volume_tetrahedra_are_located_on_their_lines() {
+        let m = medit::tests::sample();
+        let dir = tempfile::tempdir().unwrap();
+        for ext in ["mesh", "node", "msh"] {
+            let p = dir.path().join(format!("m.{ext}"));
+            write_volume(&p, &m, &Fields::default()).unwrap();
+            let (read, at) = read_volume_located(&p).unwrap();
+            assert_eq!(read.tets.len(), m.tets.len(), "{ext}");
+            let file = if ext == "node" {
+                p.with_extension("ele")
+            } else {
+                p.clone()
+            };
+            assert_eq!(at.file, file);
+            let text = std::fs::read_to_string(&file).unwrap();
+            let lines: Vec<&str> = text.lines().collect();
+            for (t, &l) in read.tets.iter().zip(&at.lines) {
+                let words: Vec<&str> = lines[l - 1].split_whitespace().collect();
+                let want: Vec<String> = t.iter().map(|v| (v + 1).to_string()).collect();
+                let shift = usize::from(ext != "mesh");
+                assert_eq!(words[shift..shift + 4], want, "{ext}: line {l}");
+            }
+        }
     }
 
     /// A folder is refused as a folder, even without a known extension.

@@ -1,7 +1,10 @@
 //! Medit `.mesh` ASCII reader and writer (INRIA Medit / libMeshb format, MeshVersionFormatted
-//! 1–3, Dimension 3): Vertices, Triangles and Tetrahedra with references; other known sections
-//! (Edges, Corners, Ridges, Normals, ...) are skipped by their counts; keywords are
-//! case-insensitive and `#` starts a comment.
+//! 1–3, Dimension 3): Vertices, Triangles, Quadrilaterals (each read as two triangles on its
+//! corners with its reference, like the faces of OBJ and OFF files) and Tetrahedra with
+//! references; other known sections (Edges, Corners, Ridges, Normals, ...) are skipped by their
+//! counts; keywords are case-insensitive and `#` starts a comment. The file ends at `End`, or at
+//! its end after a complete section (many writers leave `End` out); a file cut inside a section is
+//! an error at that line, and so is an entry short of a number (reported on its own line).
 
 use std::io::{self, Write};
 use std::path::Path;
@@ -9,13 +12,12 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::error::{Error, Location, Result};
-use crate::text::{capacity, check_index, Lexer, F};
+use crate::text::{capacity, parse_f64, Lexer, Token, F};
 use crate::VolumeMesh;
 
 /// Sections skipped by count: keyword and numbers per entry (Dimension 3).
 const SKIPPED: &[(&str, usize)] = &[
     ("edges", 3),
-    ("quadrilaterals", 5),
     ("hexahedra", 9),
     ("prisms", 7),
     ("pyramids", 6),
@@ -40,6 +42,7 @@ const READ: &[&str] = &[
     "dimension",
     "vertices",
     "triangles",
+    "quadrilaterals",
     "tetrahedra",
     "end",
 ];
@@ -54,36 +57,162 @@ pub fn read_mesh(path: &Path) -> Result<VolumeMesh> {
     parse_mesh(&crate::atomic::read_all(path)?, path)
 }
 
-/// The triangles of a `.mesh` file as a surface, with the line of each triangle (Medit counts
-/// triangles and vertices from 1).
+/// The triangles of a `.mesh` file as a surface (each quadrilateral split in two), with the place
+/// of each in the file: its triangle or quadrilateral, counted from 1 in its section, and that
+/// entry's line (Medit counts vertices from 1).
 pub fn read_surface_with_faces(path: &Path) -> Result<(crate::SurfaceMesh, crate::FaceMap)> {
-    let (mesh, lines) = parse_mesh_lines(&crate::atomic::read_all(path)?, path)?;
-    let faces = crate::FaceMap {
-        format: "Medit",
-        element: "triangle",
-        vertex_base: 1,
-        tri_face: (0..lines.len() as u32).collect(),
-        face_line: lines,
-    };
-    Ok((mesh.surface(), faces))
+    let parsed = parse_located(&crate::atomic::read_all(path)?, path)?;
+    Ok((parsed.mesh.surface(), parsed.faces))
 }
 
-/// Largest vertex index of an element section and its line, checked once Vertices is known.
+/// A parsed `.mesh` file and where its elements are in it.
+pub(crate) struct Located {
+    pub mesh: VolumeMesh,
+    /// The entry of each triangle of `mesh`: triangles, then quadrilaterals (two triangles each).
+    pub faces: crate::FaceMap,
+    /// The line of each tetrahedron.
+    pub tet_lines: Vec<usize>,
+}
+
+/// The vertex indices of the element sections, checked once Vertices is known (it may come
+/// after them): the first index below 1 and the largest one, with their lines.
 #[derive(Default)]
-struct MaxIndex {
-    index: i64,
-    line: usize,
+struct Indices {
+    low: Option<(i64, usize)>,
+    max: (i64, usize),
+}
+
+impl Indices {
+    fn note(&mut self, i: i64, line: usize) {
+        if i < 1 && self.low.is_none() {
+            self.low = Some((i, line));
+        }
+        if i > self.max.0 {
+            self.max = (i, line);
+        }
+    }
+
+    /// The index out of `1..=n` seen first, if any.
+    fn check(&self, n: usize, seen_vertices: bool, path: &Path) -> Result<()> {
+        let high = (self.max.0 > n as i64).then_some(self.max);
+        let bad = match (self.low, high) {
+            (Some(l), Some(h)) => Some(if l.1 <= h.1 { l } else { h }),
+            (l, h) => l.or(h),
+        };
+        let Some((index, line)) = bad else {
+            return Ok(());
+        };
+        if !seen_vertices {
+            return Err(Error::Count {
+                path: path.to_path_buf(),
+                at: Location::Line(line),
+                what: "elements given but no Vertices section".into(),
+            });
+        }
+        Err(Error::IndexOutOfRange {
+            path: path.to_path_buf(),
+            at: Location::Line(line),
+            index,
+            min: 1,
+            max: n as i64,
+        })
+    }
 }
 
 /// Parses Medit `.mesh` text; `path` only names the file in errors.
 pub fn parse_mesh(src: &[u8], path: &Path) -> Result<VolumeMesh> {
-    parse_mesh_lines(src, path).map(|(mesh, _)| mesh)
+    parse_located(src, path).map(|p| p.mesh)
 }
 
-/// [`parse_mesh`], and the line of each triangle.
-fn parse_mesh_lines(src: &[u8], path: &Path) -> Result<(VolumeMesh, Vec<usize>)> {
+/// The most numbers an entry of a section has (a hexahedron: 8 vertices and a reference).
+const MAX_PER_ENTRY: usize = 9;
+
+/// Entry `i` of the `n` of `section`: its `need` numbers (`layout` says what they are, for
+/// messages) and the line it starts on. A keyword where it should start means the count was
+/// wrong; a record cut short (its numbers run onto the next line, which then does not end with
+/// them, or into the next keyword) is reported on its own line, not where the shifted numbers
+/// stop making sense.
+fn entry<'a>(
+    lx: &mut Lexer<'a>,
+    section: &str,
+    n: usize,
+    i: usize,
+    need: usize,
+    layout: &str,
+) -> Result<([Token<'a>; MAX_PER_ENTRY], usize)> {
+    let blank = Token { text: "", line: 0 };
+    let mut toks = [blank; MAX_PER_ENTRY];
+    let first = match lx.peek()? {
+        Some(t) if is_keyword(t.text) => {
+            return Err(Error::Count {
+                path: lx.path.to_path_buf(),
+                at: Location::Line(t.line),
+                what: format!(
+                    "section {section} declares {n} entries but `{}` follows entry {i}",
+                    t.text
+                ),
+            })
+        }
+        Some(t) => t.line,
+        None => {
+            return Err(Error::Truncated {
+                path: lx.path.to_path_buf(),
+                at: lx.at(),
+                expected: format!("entry {} of {n} of section {section}", i + 1),
+            })
+        }
+    };
+    let short = |lx: &Lexer<'_>, got: usize| Error::Count {
+        path: lx.path.to_path_buf(),
+        at: Location::Line(first),
+        what: format!(
+            "entry {} of section {section} has {got} number{} on its line, expected {need} ({layout})",
+            i + 1,
+            if got == 1 { "" } else { "s" }
+        ),
+    };
+    for k in 0..need {
+        match lx.next()? {
+            Some(t) if t.line != first && is_keyword(t.text) => return Err(short(lx, k)),
+            Some(t) => toks[k] = t,
+            None => {
+                return Err(Error::Truncated {
+                    path: lx.path.to_path_buf(),
+                    at: Location::Line(first),
+                    expected: format!(
+                        "{need} numbers in entry {} of section {section} ({layout}), found {k}",
+                        i + 1
+                    ),
+                })
+            }
+        }
+    }
+    if toks[need - 1].line != first && lx.rest_of_line()? > 0 {
+        let got = toks[..need].iter().filter(|t| t.line == first).count();
+        return Err(short(lx, got));
+    }
+    Ok((toks, first))
+}
+
+/// A 1-based vertex index; the range is checked at the end ([`Indices`]).
+fn index(lx: &Lexer<'_>, t: Token<'_>, seen: &mut Indices) -> Result<u32> {
+    let i = t
+        .text
+        .parse::<i64>()
+        .map_err(|_| lx.syntax(t, "a vertex index"))?;
+    seen.note(i, t.line);
+    // Out of range: any value, the error comes from `Indices::check`.
+    Ok(u32::try_from(i - 1).unwrap_or(u32::MAX))
+}
+
+/// A reference (`i32`).
+fn reference(lx: &Lexer<'_>, t: Token<'_>, what: &str) -> Result<i32> {
+    t.text.parse::<i32>().map_err(|_| lx.syntax(t, what))
+}
+
+/// [`parse_mesh`], and where each element is in the file.
+pub(crate) fn parse_located(src: &[u8], path: &Path) -> Result<Located> {
     let mut lx = Lexer::new(src, path);
-    let mut tri_lines = Vec::new();
     let err_path = || path.to_path_buf();
     let first = match lx.peek()? {
         Some(t) => t,
@@ -105,12 +234,17 @@ fn parse_mesh_lines(src: &[u8], path: &Path) -> Result<(VolumeMesh, Vec<usize>)>
         });
     }
     let mut mesh = VolumeMesh::default();
+    let mut tri_lines = Vec::new();
+    let mut tet_lines = Vec::new();
+    // Quadrilaterals: corners, reference and line, split once the points are known.
+    let mut quads: Vec<([u32; 4], i32, usize)> = Vec::new();
     let mut seen_vertices = false;
     let mut seen_dimension = false;
-    let mut max_index = MaxIndex { index: 0, line: 0 };
+    let mut indices = Indices::default();
     let mut seen = Vec::<String>::new();
-    loop {
-        let t = lx.expect("a section keyword or End")?;
+    // Sections until `End`, or the end of the file after a complete section (many writers
+    // leave `End` out).
+    while let Some(t) = lx.next()? {
         if t.text.parse::<f64>().is_ok() {
             let what = match seen.last() {
                 Some(s) => format!("more data than the count of section {s} announces"),
@@ -157,10 +291,10 @@ fn parse_mesh_lines(src: &[u8], path: &Path) -> Result<(VolumeMesh, Vec<usize>)>
                 mesh.points.reserve(capacity(n, src.len()));
                 mesh.point_refs.reserve(capacity(n, src.len()));
                 for i in 0..n {
-                    entry_start(&mut lx, "Vertices", n, i)?;
-                    let p = DVec3::new(lx.f64("x")?, lx.f64("y")?, lx.f64("z")?);
-                    mesh.points.push(p);
-                    mesh.point_refs.push(lx.i32("a vertex reference")?);
+                    let (e, _) = entry(&mut lx, "Vertices", n, i, 4, "x y z and a reference")?;
+                    let [x, y, z] = [0, 1, 2].map(|k| parse_f64(e[k], path, ["x", "y", "z"][k]));
+                    mesh.points.push(DVec3::new(x?, y?, z?));
+                    mesh.point_refs.push(reference(&lx, e[3], "a vertex reference")?);
                 }
                 seen_vertices = true;
             }
@@ -168,38 +302,66 @@ fn parse_mesh_lines(src: &[u8], path: &Path) -> Result<(VolumeMesh, Vec<usize>)>
                 let n = lx.count("the number of triangles")?;
                 mesh.triangles.reserve(capacity(n, src.len()));
                 for i in 0..n {
-                    entry_start(&mut lx, "Triangles", n, i)?;
-                    tri_lines.push(lx.peek()?.map_or(0, |t| t.line));
-                    mesh.triangles.push([
-                        index(&mut lx, &mut max_index)?,
-                        index(&mut lx, &mut max_index)?,
-                        index(&mut lx, &mut max_index)?,
-                    ]);
-                    mesh.tri_refs.push(lx.i32("a triangle reference")?);
+                    let (e, line) = entry(&mut lx, "Triangles", n, i, 4, "3 vertex indices and a reference")?;
+                    tri_lines.push(line);
+                    let mut v = [0u32; 3];
+                    for k in 0..3 {
+                        v[k] = index(&lx, e[k], &mut indices)?;
+                    }
+                    mesh.triangles.push(v);
+                    mesh.tri_refs.push(reference(&lx, e[3], "a triangle reference")?);
+                }
+            }
+            "quadrilaterals" => {
+                let n = lx.count("the number of quadrilaterals")?;
+                quads.reserve(capacity(n, src.len()));
+                for i in 0..n {
+                    let (e, line) = entry(
+                        &mut lx,
+                        "Quadrilaterals",
+                        n,
+                        i,
+                        5,
+                        "4 vertex indices and a reference",
+                    )?;
+                    let mut v = [0u32; 4];
+                    for k in 0..4 {
+                        v[k] = index(&lx, e[k], &mut indices)?;
+                    }
+                    quads.push((v, reference(&lx, e[4], "a quadrilateral reference")?, line));
                 }
             }
             "tetrahedra" => {
                 let n = lx.count("the number of tetrahedra")?;
                 mesh.tets.reserve(capacity(n, src.len()));
                 for i in 0..n {
-                    entry_start(&mut lx, "Tetrahedra", n, i)?;
-                    mesh.tets.push([
-                        index(&mut lx, &mut max_index)?,
-                        index(&mut lx, &mut max_index)?,
-                        index(&mut lx, &mut max_index)?,
-                        index(&mut lx, &mut max_index)?,
-                    ]);
-                    mesh.tet_refs.push(lx.i32("a tetrahedron reference")?);
+                    let (e, line) =
+                        entry(&mut lx, "Tetrahedra", n, i, 5, "4 vertex indices and a reference")?;
+                    tet_lines.push(line);
+                    let mut v = [0u32; 4];
+                    for k in 0..4 {
+                        v[k] = index(&lx, e[k], &mut indices)?;
+                    }
+                    mesh.tets.push(v);
+                    mesh.tet_refs
+                        .push(reference(&lx, e[4], "a tetrahedron reference")?);
                 }
             }
-            "end" => break,
+            "end" => {
+                if let Some(t) = lx.next()? {
+                    return Err(lx.syntax(t, "nothing after End"));
+                }
+                break;
+            }
             _ => match SKIPPED.iter().find(|(k, _)| *k == kw) {
                 Some(&(_, per)) => {
                     let n = lx.count("an entry count")?;
                     for i in 0..n {
-                        entry_start(&mut lx, t.text, n, i)?;
-                        for _ in 0..per {
-                            lx.expect("a number")?;
+                        let (e, _) = entry(&mut lx, t.text, n, i, per, "numbers")?;
+                        for tok in &e[..per] {
+                            if tok.text.parse::<f64>().is_err() {
+                                return Err(lx.syntax(*tok, "a number"));
+                            }
                         }
                     }
                 }
@@ -213,53 +375,32 @@ fn parse_mesh_lines(src: &[u8], path: &Path) -> Result<(VolumeMesh, Vec<usize>)>
             },
         }
     }
-    if let Some(t) = lx.next()? {
-        return Err(lx.syntax(t, "nothing after End"));
+    indices.check(mesh.points.len(), seen_vertices, path)?;
+    // Each quadrilateral as two triangles on its corners with its reference (a fan when valid,
+    // else ear clipping in its plane, as for OBJ and OFF faces), after the triangles.
+    let mut faces = crate::FaceMap {
+        format: "Medit",
+        element: "triangle",
+        vertex_base: 1,
+        ..crate::FaceMap::default()
+    };
+    for &line in &tri_lines {
+        faces.push_face(line, 1);
     }
-    let n = mesh.points.len();
-    if max_index.index > n as i64 {
-        if !seen_vertices {
-            return Err(Error::Count {
-                path: err_path(),
-                at: Location::Line(max_index.line),
-                what: "elements given but no Vertices section".into(),
-            });
-        }
-        check_index(max_index.index, 1, n, path, Location::Line(max_index.line))?;
+    if !quads.is_empty() {
+        faces.second_kind = Some((tri_lines.len() as u32, "quadrilateral"));
     }
-    Ok((mesh, tri_lines))
-}
-
-/// A keyword where entry `i` of `n` should start means the count was wrong.
-fn entry_start(lx: &mut Lexer<'_>, section: &str, n: usize, i: usize) -> Result<()> {
-    match lx.peek()? {
-        Some(t) if is_keyword(t.text) => Err(Error::Count {
-            path: lx.path.to_path_buf(),
-            at: Location::Line(t.line),
-            what: format!(
-                "section {section} declares {n} entries but `{}` follows entry {i}",
-                t.text
-            ),
-        }),
-        _ => Ok(()),
+    for (corners, r, line) in quads {
+        let tris = crate::polygon::triangles(&mesh.points, &corners, path, "Medit .mesh", line, 1)?;
+        faces.push_face(line, tris.len());
+        mesh.tri_refs.extend(std::iter::repeat_n(r, tris.len()));
+        mesh.triangles.extend(tris);
     }
-}
-
-/// A 1-based index; the upper bound is checked at the end (Vertices may come later).
-fn index(lx: &mut Lexer<'_>, max: &mut MaxIndex) -> Result<u32> {
-    let t = lx.expect("a vertex index")?;
-    let i = t
-        .text
-        .parse::<i64>()
-        .map_err(|_| lx.syntax(t, "a vertex index"))?;
-    let v = check_index(i, 1, u32::MAX as usize, lx.path, Location::Line(t.line))?;
-    if i > max.index {
-        *max = MaxIndex {
-            index: i,
-            line: t.line,
-        };
-    }
-    Ok(v)
+    Ok(Located {
+        mesh,
+        faces,
+        tet_lines,
+    })
 }
 
 /// Writes a Medit `.mesh` file (MeshVersionFormatted 2) atomically.
@@ -403,9 +544,129 @@ pub(crate) mod tests {
                 }
             )
         });
-        check_err(&format!("{HEAD}Vertices 1\n0 0 0 0\n"), |e| {
+        check_err(&format!("{HEAD}Vertices 2\n0 0 0 0\n"), |e| {
             matches!(e, Error::Truncated { .. })
         });
+        check_err(&format!("{HEAD}Vertices"), |e| {
+            matches!(e, Error::Truncated { .. })
+        });
+    }
+
+    /// The end of the file after a complete section is `End` (many writers leave it out); a
+    /// file cut inside a section is still an error, at the line where the cut entry starts.
+    #[test]
+    fn end_of_file_ends_the_mesh_after_complete_sections() {
+        let body = "Vertices\n4\n0 0 0 0\n1 0 0 0\n0 1 0 0\n0 0 1 0\nTetrahedra\n1\n1 2 3 4 7\n";
+        let with_end = parse_mesh(format!("{HEAD}{body}End\n").as_bytes(), Path::new("a.mesh")).unwrap();
+        for text in [format!("{HEAD}{body}"), format!("{HEAD}{body}\n# no End\n")] {
+            assert_eq!(
+                parse_mesh(text.as_bytes(), Path::new("a.mesh")).unwrap(),
+                with_end
+            );
+        }
+        let cut = format!("{HEAD}{}", &body[..body.len() - 5]);
+        let e = parse_mesh(cut.as_bytes(), Path::new("cut.mesh")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "cut.mesh: line 11: file ends early, expected 5 numbers in entry 1 of section Tetrahedra \
+             (4 vertex indices and a reference), found 3"
+        );
+        let cut = format!("{HEAD}{}", &body[..body.len() - 10]);
+        let e = parse_mesh(cut.as_bytes(), Path::new("cut.mesh")).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                Error::Truncated {
+                    at: Location::Line(10),
+                    ..
+                }
+            ),
+            "{e}"
+        );
+    }
+
+    /// A record short of a number is reported on its own line: a Tetrahedra line without its
+    /// reference was reported at `End` thousands of lines later, every number after it shifted.
+    #[test]
+    fn a_short_record_is_reported_on_its_line() {
+        let mut text = format!("{HEAD}Vertices\n4\n0 0 0 0\n1 0 0 0\n0 1 0 0\n0 0 1 0\nTetrahedra\n1000\n");
+        for k in 0..1000 {
+            text += if k == 3 { "1 2 3 4\n" } else { "1 2 3 4 1\n" };
+        }
+        text += "End\n";
+        let e = parse_mesh(text.as_bytes(), Path::new("t.mesh")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.mesh: line 14: wrong count: entry 4 of section Tetrahedra has 4 numbers on its line, \
+             expected 5 (4 vertex indices and a reference)"
+        );
+        // The last entry short of its reference, with End after it.
+        let text = format!("{HEAD}Vertices\n2\n0 0 0 0\n1 0 0\nEnd\n");
+        let e = parse_mesh(text.as_bytes(), Path::new("t.mesh")).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("t.mesh: line 6: wrong count: entry 2 of section Vertices has 3 numbers"),
+            "{e}"
+        );
+        // Entries wrapped over lines, or several on a line, are still read.
+        let text = format!("{HEAD}Vertices 2 0 0 0 0 1 0 0 0\nEdges\n1\n1\n2 0\nEnd\n");
+        let m = parse_mesh(text.as_bytes(), Path::new("t.mesh")).unwrap();
+        assert_eq!(m.points.len(), 2);
+    }
+
+    /// A Quadrilaterals section (skipped before, so that a quad-only surface "had no
+    /// triangles") is read as two triangles per quadrilateral on its corners, with its
+    /// reference, named in messages as the file's quadrilateral and line.
+    #[test]
+    fn quadrilaterals_are_split_into_triangles() {
+        let text = format!(
+            "{HEAD}Vertices\n8\n0 0 0 0\n1 0 0 0\n1 1 0 0\n0 1 0 0\n0 0 1 0\n1 0 1 0\n1 1 1 0\n0 1 1 0\n\
+             Quadrilaterals\n5\n1 4 3 2 1\n5 6 7 8 2\n1 2 6 5 3\n2 3 7 6 4\n3 4 8 7 5\n\
+             Triangles\n2\n4 1 5 6\n4 5 8 6\nEnd\n"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("q.mesh");
+        std::fs::write(&p, &text).unwrap();
+        let (s, faces) = read_surface_with_faces(&p).unwrap();
+        assert_eq!(s.triangles.len(), 12);
+        assert_eq!(s.tri_refs, [6, 6, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5]);
+        // Each quadrilateral's two triangles tile it, turning like it.
+        let area = |t: [u32; 3]| {
+            let [a, b, c] = t.map(|v| s.points[v as usize]);
+            (b - a).cross(c - a) / 2.0
+        };
+        for q in 0..5 {
+            let (t0, t1) = (s.triangles[2 + 2 * q], s.triangles[3 + 2 * q]);
+            let sum = area(t0) + area(t1);
+            assert!(
+                (sum.length() - 1.0).abs() < 1e-15 && area(t0).dot(area(t1)) > 0.0,
+                "{q}"
+            );
+        }
+        assert_eq!(faces.name(0), "triangle 1 (line 22)");
+        assert_eq!(faces.name(5), "quadrilateral 2 (line 16)");
+        assert_eq!(
+            faces.convention(),
+            "triangles and quadrilaterals count from 1 in file order, vertices from 1 as Medit numbers them"
+        );
+        assert_eq!(read_mesh(&p).unwrap().triangles, s.triangles);
+    }
+
+    /// A vertex index 0 is out of the real range, 1 to the number of vertices (it was said to be
+    /// out of `1..=4294967295`), wherever the Vertices section is.
+    #[test]
+    fn index_zero_names_the_real_range() {
+        let v = "Vertices 3\n0 0 0 0\n1 0 0 0\n0 1 0 0\n";
+        for text in [
+            format!("{HEAD}{v}Triangles 1\n1 0 2 0\nEnd"),
+            format!("{HEAD}Triangles 1\n1 0 2 0\n{v}End"),
+        ] {
+            let e = parse_mesh(text.as_bytes(), Path::new("z.mesh")).unwrap_err();
+            assert!(
+                e.to_string().contains(": vertex index 0 out of range 1..=3"),
+                "{e}"
+            );
+        }
     }
 
     #[test]

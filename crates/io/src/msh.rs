@@ -158,6 +158,11 @@ pub fn read_msh(path: &Path) -> Result<VolumeMesh> {
 
 /// Parses `.msh` 4.1 ASCII text; `path` only names the file in errors.
 pub fn parse_msh(src: &[u8], path: &Path) -> Result<VolumeMesh> {
+    parse_msh_located(src, path).map(|(mesh, _)| mesh)
+}
+
+/// [`parse_msh`], and the line of each tetrahedron.
+pub(crate) fn parse_msh_located(src: &[u8], path: &Path) -> Result<(VolumeMesh, Vec<usize>)> {
     let mut lx = Lexer::new(src, path);
     let wrong = |why: String| Error::WrongFormat {
         path: path.to_path_buf(),
@@ -308,6 +313,7 @@ pub fn parse_msh(src: &[u8], path: &Path) -> Result<VolumeMesh> {
             return Err(lx.syntax(end, &format!("$End{name}")));
         }
     }
+    let mut tet_lines = Vec::new();
     for (line, nodes, ty, reference) in pending {
         let mut v = [0u32; 4];
         for (slot, tag) in v.iter_mut().zip(&nodes) {
@@ -325,10 +331,11 @@ pub fn parse_msh(src: &[u8], path: &Path) -> Result<VolumeMesh> {
         } else {
             mesh.tets.push(v);
             mesh.tet_refs.push(reference);
+            tet_lines.push(line);
         }
     }
     mesh.point_refs = vec![0; mesh.points.len()];
-    Ok(mesh)
+    Ok((mesh, tet_lines))
 }
 
 fn boxed(lo: DVec3, hi: DVec3) -> String {

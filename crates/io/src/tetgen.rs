@@ -135,6 +135,13 @@ fn trailing(lx: &Lexer<'_>, t: Token<'_>, n: usize) -> Error {
 
 /// Parses `.ele` text against `n_points` points numbered from `base`: tets and region ids.
 pub fn parse_ele(src: &[u8], path: &Path, n_points: usize, base: i64) -> Result<(Vec<[u32; 4]>, Vec<i32>)> {
+    parse_ele_lines(src, path, n_points, base).map(|(tets, refs, _)| (tets, refs))
+}
+
+/// [`parse_ele`], and the line of each tetrahedron.
+type EleLines = (Vec<[u32; 4]>, Vec<i32>, Vec<usize>);
+
+fn parse_ele_lines(src: &[u8], path: &Path, n_points: usize, base: i64) -> Result<EleLines> {
     let mut lx = Lexer::new(src, path);
     if lx.peek()?.is_none() {
         return Err(Error::Empty {
@@ -161,7 +168,9 @@ pub fn parse_ele(src: &[u8], path: &Path, n_points: usize, base: i64) -> Result<
     let mut tets = Vec::with_capacity(capacity(n, src.len()));
     let mut refs = Vec::with_capacity(capacity(n, src.len()));
     let mut numbering = Numbering::default();
+    let mut lines = Vec::with_capacity(capacity(n, src.len()));
     for _ in 0..n {
+        lines.push(lx.peek()?.map_or(0, |t| t.line));
         numbering.read(&mut lx)?;
         let mut t = [0u32; 4];
         for v in t.iter_mut() {
@@ -185,7 +194,7 @@ pub fn parse_ele(src: &[u8], path: &Path, n_points: usize, base: i64) -> Result<
         refs.push(region);
     }
     no_trailing(&mut lx, n)?;
-    Ok((tets, refs))
+    Ok((tets, refs, lines))
 }
 
 /// Parses `.face` text: triangles and boundary markers (0 without markers).
@@ -221,6 +230,11 @@ fn sibling(path: &Path, ext: &str) -> PathBuf {
 
 /// Reads `NAME.node` and, when present beside it, `NAME.ele` and `NAME.face`.
 pub fn read_tetgen(node_path: &Path) -> Result<VolumeMesh> {
+    read_tetgen_located(node_path).map(|(mesh, _)| mesh)
+}
+
+/// [`read_tetgen`], and the line of each tetrahedron in `NAME.ele`.
+pub(crate) fn read_tetgen_located(node_path: &Path) -> Result<(VolumeMesh, Vec<usize>)> {
     let (set, base) = parse_node(&crate::atomic::read_all(node_path)?, node_path)?;
     let n = set.points.len();
     let mut mesh = VolumeMesh {
@@ -229,14 +243,15 @@ pub fn read_tetgen(node_path: &Path) -> Result<VolumeMesh> {
         ..Default::default()
     };
     let ele = sibling(node_path, "ele");
+    let mut lines = Vec::new();
     if ele.exists() {
-        (mesh.tets, mesh.tet_refs) = parse_ele(&crate::atomic::read_all(&ele)?, &ele, n, base)?;
+        (mesh.tets, mesh.tet_refs, lines) = parse_ele_lines(&crate::atomic::read_all(&ele)?, &ele, n, base)?;
     }
     let face = sibling(node_path, "face");
     if face.exists() {
         (mesh.triangles, mesh.tri_refs) = parse_face(&crate::atomic::read_all(&face)?, &face, n, base)?;
     }
-    Ok(mesh)
+    Ok((mesh, lines))
 }
 
 /// Writes `NAME.node`, `NAME.ele` and `NAME.face` (1-based, markers = refs, region attribute);

@@ -313,6 +313,53 @@ fn quality_rejects_inverted_and_degenerate_elements() {
     let out = cvdt(&["quality", flat.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(stderr(&out).contains("degenerate"), "{}", stderr(&out));
+    // Tetrahedron 1 of a 7131-element mesh inverted: it is named, with its
+    // line, not tetrahedron 2 "against tetrahedron 1's" orientation; in
+    // TetGen files, with its line in the .ele.
+    let text = std::fs::read_to_string(fixture("paper1_cube_gmsh_volume.mesh")).unwrap();
+    let text = text.replacen("\n1324 1176 882 1383 1\n", "\n1176 1324 882 1383 1\n", 1);
+    let one = dir.path().join("one.mesh");
+    std::fs::write(&one, &text).unwrap();
+    let out = cvdt(&["quality", s(&one)]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert_eq!(
+        stderr(&out),
+        format!(
+            "cvdt: error: {}: 1 tetrahedron is inverted: oriented against the other 7130 tetrahedra (an \
+             inverted or overlapping element): tetrahedron 1 (line 1824, vertices [1176, 1324, 882, 1383], \
+             1-based)\n",
+            one.display()
+        )
+    );
+    let node = dir.path().join("one.node");
+    let m = cvdt_io::read_volume(&one).unwrap();
+    cvdt_io::write_volume(&node, &m, &cvdt_io::Fields::default()).unwrap();
+    let out = cvdt(&["quality", s(&node)]);
+    assert!(
+        stderr(&out).contains(&format!(
+            "tetrahedron 1 (line 3 of {}, vertices",
+            node.with_extension("ele").display()
+        )),
+        "{}",
+        stderr(&out)
+    );
+    // Seven of them: the count, the first five and how many more.
+    let original = std::fs::read_to_string(fixture("paper1_cube_gmsh_volume.mesh")).unwrap();
+    let mut lines: Vec<String> = original.lines().map(str::to_owned).collect();
+    let first = lines.iter().position(|l| l == "Tetrahedra").unwrap() + 2;
+    for k in [0, 10, 20, 30, 40, 50, 60] {
+        let v: Vec<&str> = lines[first + k].split(' ').collect();
+        lines[first + k] = format!("{} {} {} {} {}", v[1], v[0], v[2], v[3], v[4]);
+    }
+    std::fs::write(&one, lines.join("\n")).unwrap();
+    let err = stderr(&cvdt(&["quality", s(&one)]));
+    assert!(
+        err.contains("7 tetrahedra are inverted: oriented against the other 7124 tetrahedra")
+            && err.contains("tetrahedron 41 (line 1864,")
+            && !err.contains("tetrahedron 51 (")
+            && err.ends_with(" and 2 more\n"),
+        "{err}"
+    );
     // Consistently negative orientation (another tool's convention) is fine.
     let neg = dir.path().join("negative.mesh");
     std::fs::write(&neg, format!("{head}2\n1 3 2 4 1\n2 3 5 4 1\nEnd\n")).unwrap();

@@ -153,6 +153,49 @@ fn open_cube() {
     );
 }
 
+/// A cube whose triangles use two copies of one corner, 1e-12 apart (an
+/// STL seam with rounding noise: exact welding leaves it open): the open
+/// edge is reported with that pair as the likely cause. A cube opened by a
+/// missing triangle, whose vertices are all far apart, is only open.
+#[test]
+fn open_cube_with_nearly_coincident_vertices_names_them() {
+    let mut c = cube();
+    let corner = c.1[0][0];
+    let copy = c.0.len() as u32;
+    c.0.push(c.0[corner as usize] + DVec3::new(1e-12, 0.0, 0.0));
+    let t = c.1.iter().rposition(|t| t.contains(&corner)).unwrap();
+    for v in &mut c.1[t] {
+        if *v == corner {
+            *v = copy;
+        }
+    }
+    let e = validate(&c).unwrap_err();
+    let SurfaceError::NearDuplicateVertices {
+        defect,
+        first,
+        second,
+        distance,
+        pairs,
+        ..
+    } = &e
+    else {
+        panic!("{e}")
+    };
+    assert!(matches!(**defect, SurfaceError::OpenEdge { .. }), "{defect}");
+    assert_eq!((*first, *second, *pairs), (corner, copy, 1));
+    assert!((distance - 1e-12).abs() < 1e-15, "{distance}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("the surface is open; vertices ")
+            && msg.contains("are only 1.0e-12 apart: copies of one vertex")
+            && msg.contains("merge vertices closer than 1.7e-6"),
+        "{msg}"
+    );
+    // Farther than the tolerance (1e-6 of the diagonal): only open.
+    c.0[copy as usize] = c.0[corner as usize] + DVec3::new(1e-5, 0.0, 0.0);
+    assert!(matches!(validate(&c), Err(SurfaceError::OpenEdge { .. })));
+}
+
 #[test]
 fn flipped_triangle() {
     let mut c = cube();

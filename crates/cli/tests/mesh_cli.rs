@@ -758,3 +758,33 @@ fn a_gradation_above_the_fields_slope_changes_nothing() {
         elements(&plain_initial)
     );
 }
+
+/// An STL whose copies of one corner differ by 1e-12 in one facet is open
+/// once exact duplicates are welded: the message says so and names the
+/// nearly coincident pair as the likely cause (it said only "the surface
+/// is open"); exact welding is kept.
+#[test]
+fn an_stl_open_at_nearly_equal_vertices_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = nested_cubes_stl();
+    // The outer cube alone, the first copy of corner (1, 1, 1) moved by 1e-12.
+    let end = text
+        .find(" facet normal 0 0 0\n  outer loop\n   vertex 0.25")
+        .unwrap();
+    let outer = format!("{}endsolid nested\n", &text[..end]).replacen(
+        "vertex 1 1 1\n",
+        "vertex 1.000000000001 1 1\n",
+        1,
+    );
+    let stl = dir.path().join("seam.stl");
+    std::fs::write(&stl, outer).unwrap();
+    let o = cvdt(&["mesh", s(&stl), "--size", "0.5", "-q"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("the surface is open; vertices ")
+            && err.contains("[1.000000000001, 1.0, 1.0]")
+            && err.contains("apart: copies of one vertex that differ by rounding? cvdt welds only vertices at exactly the same point"),
+        "{err}"
+    );
+}

@@ -3,7 +3,9 @@
 //! with `solid`; otherwise a text file starting with `solid` is ASCII, and a binary file with
 //! bytes after its n triangles (padding some exporters write) is read without them. Vertices are
 //! welded by exact coordinate equality (hash on the bit patterns of the `f64` coordinates,
-//! `-0` = `0`).
+//! `-0` = `0`); copies that differ by rounding stay apart, and surface validation then names
+//! them when they leave the surface open (`SurfaceError::NearDuplicateVertices` in
+//! `cvdt-boundary-recovery`).
 
 use std::collections::HashMap;
 use std::io::{self, Write};

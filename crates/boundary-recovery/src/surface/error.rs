@@ -69,6 +69,29 @@ pub enum SurfaceError {
         /// A triangle using `second`.
         second_triangle: usize,
     },
+    /// The surface is open (`defect`, an open edge) and two of its vertices
+    /// are within a tiny fraction of its bounding box of each other: most
+    /// likely copies of one vertex that differ by rounding (an STL seam
+    /// exported with float noise), which only exact welding would have
+    /// closed.
+    NearDuplicateVertices {
+        /// The open edge found.
+        defect: Box<SurfaceError>,
+        /// The smaller vertex id of the closest such pair (preferring one at
+        /// the open edge).
+        first: u32,
+        /// The other one.
+        second: u32,
+        /// Their coordinates.
+        coords: [Xyz; 2],
+        /// Their distance.
+        distance: f64,
+        /// Pairs closer than the tolerance in all.
+        pairs: usize,
+        /// The tolerance: [`super::NEAR_DUPLICATE_TOLERANCE`] times the bounding
+        /// box diagonal.
+        tolerance: f64,
+    },
     /// Two triangles with the same vertex set.
     DuplicateTriangle {
         /// The earlier triangle.
@@ -275,6 +298,30 @@ impl SurfaceError {
                 n.vertex(*first),
                 n.vertex(*second),
                 n.pair(*first_triangle, *second_triangle)
+            ),
+            E::NearDuplicateVertices {
+                defect,
+                first,
+                second,
+                coords,
+                distance,
+                pairs,
+                tolerance,
+            } => format!(
+                "{}; vertices {} at {:?} and {} at {:?} are only {distance:.1e} apart{}: copies of one vertex \
+                 that differ by rounding? cvdt welds only vertices at exactly the same point: merge vertices \
+                 closer than {tolerance:.1e} (the exporting tool's tolerance, or a mesh tool's merge of close \
+                 vertices)",
+                defect.describe(n),
+                n.vertex(*first),
+                coords[0],
+                n.vertex(*second),
+                coords[1],
+                match pairs - 1 {
+                    0 => String::new(),
+                    1 => " (and 1 more pair that close)".into(),
+                    k => format!(" (and {k} more pairs that close)"),
+                }
             ),
             E::DuplicateTriangle {
                 first,

@@ -107,6 +107,95 @@ fn duplicate_vertices(raw: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<(), Su
     }
 }
 
+/// Two vertices closer than this times the diagonal of the surface's
+/// bounding box are reported as near duplicates when the surface is open
+/// ([`SurfaceError::NearDuplicateVertices`]): far below any feature a mesh
+/// resolves, far above the rounding of coordinates written with 7 digits
+/// (single-precision STL) relative to the model's size.
+pub const NEAR_DUPLICATE_TOLERANCE: f64 = 1e-6;
+
+/// `open` (an open edge) with the closest pair of distinct vertices used by
+/// triangles that lie within [`NEAR_DUPLICATE_TOLERANCE`] of each other
+/// relative to the bounding box (preferring a pair with a vertex of the open
+/// edge), or `open` itself when there is none. A hash grid of that cell
+/// size: each vertex is compared with those in its 27 neighbouring cells.
+fn near_duplicates(points: &[DVec3], triangles: &[[u32; 3]], open: SurfaceError) -> SurfaceError {
+    let SurfaceError::OpenEdge { edge, .. } = &open else {
+        return open;
+    };
+    let edge = *edge;
+    let mut used = vec![false; points.len()];
+    for &v in triangles.iter().flatten() {
+        used[v as usize] = true;
+    }
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for (v, p) in points.iter().enumerate() {
+        if used[v] {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+    }
+    let tol = NEAR_DUPLICATE_TOLERANCE * (hi - lo).length();
+    if !(tol > 0.0 && tol.is_finite()) {
+        return open;
+    }
+    let cell = |p: DVec3| ((p - lo) / tol).floor().as_i64vec3();
+    let mut grid: std::collections::HashMap<glam::I64Vec3, Vec<u32>> = std::collections::HashMap::new();
+    for (v, p) in points.iter().enumerate() {
+        if used[v] {
+            grid.entry(cell(*p)).or_default().push(v as u32);
+        }
+    }
+    // (0 at the open edge else 1, distance, first, second): the smallest.
+    let mut best: Option<(u8, f64, u32, u32)> = None;
+    let mut pairs = 0;
+    for (v, p) in points.iter().enumerate() {
+        if !used[v] {
+            continue;
+        }
+        let c = cell(*p);
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let Some(near) = grid.get(&(c + glam::I64Vec3::new(dx, dy, dz))) else {
+                        continue;
+                    };
+                    for &w in near {
+                        if w as usize <= v {
+                            continue;
+                        }
+                        let d = (points[w as usize] - *p).length();
+                        if d > tol {
+                            continue;
+                        }
+                        pairs += 1;
+                        let at_edge = edge.contains(&(v as u32)) || edge.contains(&w);
+                        let key = (u8::from(!at_edge), d, v as u32, w);
+                        if best.is_none_or(|b| key < b) {
+                            best = Some(key);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    match best {
+        Some((_, distance, first, second)) => SurfaceError::NearDuplicateVertices {
+            defect: Box::new(open),
+            first,
+            second,
+            coords: [
+                points[first as usize].to_array(),
+                points[second as usize].to_array(),
+            ],
+            distance,
+            pairs,
+            tolerance: tol,
+        },
+        None => open,
+    }
+}
+
 /// Validate and classify a triangulated surface. `triangles` index `points`
 /// (0-based); `tri_refs` holds one surface id per triangle. Each defect is
 /// reported as the [`SurfaceError`] naming the first place it occurs.
@@ -148,10 +237,12 @@ pub fn validate_surface(
     }
     // An open or non-manifold surface whose cause is an unwelded seam is
     // reported as the duplicate vertices (coincident vertices on a closed
-    // surface are left to the intersection test: shells touching there).
+    // surface are left to the intersection test: shells touching there);
+    // an open one with nearly coincident vertices says so too.
     let topo = topology::build(points, triangles).map_err(|e| match duplicate_vertices(&raw, triangles) {
         Err(dup) => dup,
-        Ok(()) => e,
+        // Open, and no vertex exactly doubled: name vertices nearly so.
+        Ok(()) => near_duplicates(points, triangles, e),
     })?;
     intersect::check(points, triangles, &topo.tri_shell)?;
     let shells = nesting::classify(points, triangles, &topo.shells)?;

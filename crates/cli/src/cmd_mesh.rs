@@ -309,7 +309,14 @@ fn load(args: &MeshArgs) -> Result<(Input, Config), CliError> {
     let (mut input, mut config) = if ext == "ron" {
         case::load(&args.input).map_err(|e| case_error(&args.input, e))?
     } else {
-        let (s, faces) = cvdt_io::read_surface_with_faces(&args.input)?;
+        let (s, faces) = cvdt_io::read_surface_with_faces(&args.input).map_err(|e| match e {
+            // cvdt mesh also reads cases, which the surface readers do not list.
+            cvdt_io::Error::UnsupportedExtension { path, supported } => CliError::BadInput(format!(
+                "{}: unsupported file extension, expected a surface ({supported}) or a case (.ron)",
+                path.display()
+            )),
+            e => CliError::from(e),
+        })?;
         (
             Input {
                 points: s.points,

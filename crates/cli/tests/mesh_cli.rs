@@ -788,3 +788,23 @@ fn an_stl_open_at_nearly_equal_vertices_says_so() {
         "{err}"
     );
 }
+
+/// An input of unknown extension is refused with the list of what
+/// `cvdt mesh` reads, `.ron` cases included (the surface readers' list left
+/// them out).
+#[test]
+fn an_unknown_input_extension_lists_cases_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let ply = dir.path().join("part.ply");
+    std::fs::write(&ply, "ply\n").unwrap();
+    let o = cvdt(&["mesh", s(&ply)]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o),
+        format!(
+            "cvdt: error: {}: unsupported file extension, expected a surface (.stl .mesh .msh .off .obj .poly \
+             .smesh) or a case (.ron)\n",
+            ply.display()
+        )
+    );
+}

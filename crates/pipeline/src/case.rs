@@ -85,12 +85,13 @@ pub fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
     ron::from_str(text).map_err(|e| CaseError::Parse {
         path: path.to_path_buf(),
         // "line L, column C: ..." like the mesh readers' "line L: ...", where RON
-        // says "L:C: ..."; and the space RON leaves out in "`sizng`in `Config`".
+        // says "L:C: ..."; and the space RON leaves out in "`sizng`in `Config`"
+        // and "`Rampp`in enum `Field`".
         message: format!(
             "line {}, column {}: {}",
             e.position.line,
             e.position.col,
-            e.code.to_string().replace("`in `", "` in `")
+            e.code.to_string().replace("`in ", "` in ")
         ),
     })
 }
@@ -149,6 +150,16 @@ mod tests {
             msg.contains("`sizng` in `Config`") && msg.contains("`sizing`"),
             "{msg}"
         );
+    }
+
+    /// A misspelt variant of an enum: the space RON leaves out ("`Rampp`in
+    /// enum `Field`") is put back.
+    #[test]
+    fn unknown_variant_message_has_its_space() {
+        let text = "Case(surface: \"s.mesh\", config: (sizing: Some(Analytic(Rampp(h_min: 0.1)))))";
+        let msg = parse(text, Path::new("t.ron")).unwrap_err().to_string();
+        assert!(msg.contains("variant named `Rampp` in enum `Field`"), "{msg}");
+        assert!(!msg.contains("`in "), "{msg}");
     }
 
     /// A folder named like a case is refused as a folder (the OS said "Is a directory").

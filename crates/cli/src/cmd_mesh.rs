@@ -23,7 +23,10 @@ pub enum Until {
     Initial,
     /// The constrained centroidal Voronoi–Delaunay triangulation (§3–4).
     Ccvdt,
-    /// CCVDT followed by local flips (§5).
+    /// CCVDT, then the local stage: the flips of §5, by default alternated
+    /// with Laplacian smoothing and followed by the dihedral-angle clean-up
+    /// (a case's `smooth_after_ccvdt: false` and `angles: None` leave the
+    /// paper's flips alone).
     Local,
 }
 
@@ -53,7 +56,10 @@ pub struct MeshArgs {
     /// Stop after this stage (default: the case's `until`, else local).
     #[arg(long, value_enum)]
     pub until: Option<Until>,
-    /// Also run the LOCAL baseline (Laplacian smoothing + flips) on INITIAL.
+    /// Also run the paper's LOCAL baseline (Laplacian smoothing + flips) on
+    /// the initial mesh: its column ("Local mesh") is printed and its stats
+    /// written (key local), but -o writes the last stage of the main run
+    /// (--until), never the baseline.
     #[arg(long)]
     pub baseline: bool,
     /// Maximum number of Lloyd iterations (default 200; 0 skips Lloyd).
@@ -62,7 +68,11 @@ pub struct MeshArgs {
     /// Lloyd stops when the relative displacement D falls below T (default 1e-5).
     #[arg(long, value_name = "T", value_parser = positive_f64, allow_hyphen_values = true)]
     pub lloyd_tol: Option<f64>,
-    /// Keep every surface vertex fixed during Lloyd (no §4.3 projection/merge).
+    /// Keep every surface vertex fixed during Lloyd. Without it surface
+    /// vertices move only by §4.3 projection/merge, when a Lloyd centre
+    /// comes within 0.25 H of the boundary (stats lloyd_projected,
+    /// lloyd_boundary_moved), which many inputs never trigger (the paper's
+    /// three cases: 0): the option then changes nothing.
     #[arg(long)]
     pub fixed_boundary: bool,
     /// Mesh the input surface triangles as they are. By default edges
@@ -387,6 +397,15 @@ fn apply_overrides(args: &MeshArgs, config: &mut Config) {
 fn pipeline_error(source: &Source<'_>, faces: Option<&cvdt_io::FaceMap>, e: PipelineError) -> CliError {
     match e {
         PipelineError::Invalid { .. } => CliError::Internal(e.to_string()),
+        // The limit as it is set here: the option, or the case's field.
+        PipelineError::TooLarge { estimated, limit } => {
+            let option = if source.surface.is_some() {
+                "--max-elements, or max_elements in the case"
+            } else {
+                "--max-elements"
+            };
+            CliError::bad_input(source.input, pipeline::too_large(estimated, limit, option))
+        }
         PipelineError::Surface(_) | PipelineError::Recovery(_) => {
             let e = e.describe(faces);
             match &source.surface {
@@ -666,11 +685,28 @@ fn internal(e: impl std::fmt::Display) -> CliError {
     CliError::Internal(e.to_string())
 }
 
+/// The heading of the local stage after CCVDT, saying what ran: the
+/// paper's "CCVDT + Local mesh" is the flips alone (§5); by default cvdt
+/// alternates them with Laplacian smoothing (`smooth_after_ccvdt`) and ends
+/// with the dihedral-angle clean-up (`angles`).
+pub fn local_label(config: &Config) -> &'static str {
+    match (config.smooth_after_ccvdt, config.angles.is_some()) {
+        (false, false) => "CCVDT + Local mesh",
+        (true, false) => "CCVDT + smoothing/flips",
+        (false, true) => "CCVDT + flips + angles",
+        (true, true) => "CCVDT + smoothing/flips + angles",
+    }
+}
+
 /// The table of every stage run, in the paper's layout.
-fn table(outcome: &Outcome, reference: Option<usize>) -> String {
+fn table(outcome: &Outcome, config: &Config, reference: Option<usize>) -> String {
     let mut t = Table::new().stage("Initial mesh", &outcome.initial.stats);
     for (k, s) in &outcome.stages {
-        t = t.stage(cvdt_quality::paper::stage_name(k).unwrap_or(k), &s.stats);
+        let name = match *k {
+            "ccvdt_local" => local_label(config),
+            k => cvdt_quality::paper::stage_name(k).unwrap_or(k),
+        };
+        t = t.stage(name, &s.stats);
     }
     if let Some(cols) = reference.and_then(cvdt_quality::paper::table) {
         for c in cols.iter() {
@@ -711,7 +747,7 @@ pub fn run(args: &MeshArgs) -> Result<(), CliError> {
                 ));
             }
         })?;
-        crate::error::print(&table(&outcome, None))?;
+        crate::error::print(&table(&outcome, &config, None))?;
         Ok(())
     })
 }
@@ -788,7 +824,7 @@ pub fn run_builtin() -> Result<(), CliError> {
         surface: None,
     };
     let outcome = mesh(&source, &input, &config, &args)?;
-    crate::error::print(&table(&outcome, Some(1)))?;
+    crate::error::print(&table(&outcome, &config, Some(1)))?;
     Ok(())
 }
 
@@ -812,6 +848,24 @@ mod tests {
             let e = check_outputs(out, stats).unwrap_err();
             assert_eq!(e.exit_status(), crate::error::EXIT_USAGE, "{e}");
         }
+    }
+
+    /// The local stage's heading says what ran: the paper's name only for
+    /// the paper's flips alone (`cvdt` with no arguments).
+    #[test]
+    fn the_local_column_is_labelled_by_what_ran() {
+        let with = |smooth: bool, angles: bool| Config {
+            smooth_after_ccvdt: smooth,
+            angles: if angles { Config::default().angles } else { None },
+            ..Config::default()
+        };
+        assert_eq!(
+            local_label(&Config::default()),
+            "CCVDT + smoothing/flips + angles"
+        );
+        assert_eq!(local_label(&with(false, false)), "CCVDT + Local mesh");
+        assert_eq!(local_label(&with(true, false)), "CCVDT + smoothing/flips");
+        assert_eq!(local_label(&with(false, true)), "CCVDT + flips + angles");
     }
 
     #[test]

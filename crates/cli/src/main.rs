@@ -34,6 +34,17 @@ const AFTER_HELP: &str = "Exit status: 0 success, 1 bad input (the message names
 the defect and where), 2 usage, 3 internal error. Nothing is written unless the whole run \
 succeeds.";
 
+/// What `cvdt mesh --help` and `cvdt quality --help` say after the
+/// options: the measures of the table.
+const TABLE_HELP: &str = "The table (Du & Wang 2003, Tables I-III): Q = 2*sqrt(6)*rho/h_max, rho the \
+inradius and h_max the longest edge of a tetrahedron (1 for the regular one, 0 for a flat one); the \
+elements in four bins of Q, Q_min, bad elements (Q < 0.1) and good ones (Q > 0.4) in percent (\"0.0+\": \
+some, but under 0.05%), the average Q; then vertices, dihedral angle extremes, seconds, iterations and \
+the stages' counters. cvdt mesh's columns: Initial mesh (§2), CCVDT (Lloyd's iteration, §3-4), \
+the local stage after it, labelled by what ran (\"CCVDT + Local mesh\" is the paper's: \
+flips only; cvdt's default is \"CCVDT + smoothing/flips + angles\"), and with --baseline the paper's \
+\"Local mesh\" (smoothing and flips on the initial mesh).";
+
 /// The command line (DESIGN.md's contract).
 #[derive(Debug, Parser)]
 #[command(name = "cvdt", version, about = ABOUT, after_help = AFTER_HELP)]
@@ -45,8 +56,10 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Mesh a closed surface (or a .ron case) through the Du–Wang pipeline.
+    #[command(after_help = TABLE_HELP)]
     Mesh(cmd_mesh::MeshArgs),
     /// Print the paper's table rows for an existing tetrahedral mesh.
+    #[command(after_help = TABLE_HELP)]
     Quality(cmd_quality::QualityArgs),
     /// Delaunay tetrahedralization of a point set.
     Delaunay(cmd_delaunay::DelaunayArgs),
@@ -118,6 +131,42 @@ mod tests {
             .to_string();
         for ext in [".msh", ".poly", ".smesh"] {
             assert!(mesh.contains(ext), "{ext}: {mesh}");
+        }
+    }
+
+    /// `cvdt mesh --help` defines Q, the bad and good thresholds and
+    /// "0.0+", says what `--until local` and `--baseline` run and write, and
+    /// when `--fixed-boundary` changes nothing; `cvdt quality --help`
+    /// defines the measures too.
+    #[test]
+    fn help_defines_the_table_and_what_the_stages_run() {
+        let help = |name: &str| {
+            Cli::command()
+                .find_subcommand_mut(name)
+                .expect(name)
+                .render_long_help()
+                .to_string()
+        };
+        let (mesh, quality) = (help("mesh"), help("quality"));
+        for text in [&mesh, &quality] {
+            for want in [
+                "Q = 2*sqrt(6)*rho/h_max",
+                "bad elements (Q < 0.1)",
+                "good ones (Q > 0.4)",
+                "\"0.0+\": some",
+            ] {
+                assert!(text.contains(want), "{want}: {text}");
+            }
+        }
+        for want in [
+            "local:   CCVDT, then the local stage: the flips of §5, by default alternated with Laplacian smoothing \
+             and followed by the dihedral-angle clean-up",
+            "-o writes the last stage of the main run (--until), never the baseline",
+            "surface vertices move only by §4.3 projection/merge",
+            "the option then changes nothing",
+            "\"CCVDT + Local mesh\" is the paper's: flips only",
+        ] {
+            assert!(mesh.contains(want), "{want}: {mesh}");
         }
     }
 

@@ -229,7 +229,19 @@ fn absurd_size_is_refused_at_once() {
     let o = cvdt(&["mesh", s(&cube), "--size", "1e-6", "--quiet", "-o", s(&out)]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(err.contains("8.49e18") && err.contains("max_elements"), "{err}");
+    assert!(
+        err.contains("about 8.49e18 tetrahedra, more than the limit of 50000000 (--max-elements)"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    // A size whose cube underflows: not "about inf tetrahedra".
+    let o = cvdt(&["mesh", s(&cube), "--size", "1e-300", "--quiet", "-o", s(&out)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("asks for more tetrahedra than can be counted (over 1e308") && !err.contains("inf"),
+        "{err}"
+    );
     assert!(!out.exists());
     // A limit below a small cube's needs is honoured too.
     let o = cvdt(&[
@@ -806,5 +818,39 @@ fn an_unknown_input_extension_lists_cases_too() {
              .smesh) or a case (.ron)\n",
             ply.display()
         )
+    );
+}
+
+/// The column of the local stage after CCVDT says what ran: cvdt's default
+/// smoothing, flips and angle clean-up were headed "CCVDT + Local mesh", the
+/// paper's name for its flips alone, which a case can still ask for.
+#[test]
+fn the_local_column_says_what_ran() {
+    let dir = tempfile::tempdir().unwrap();
+    let (cube, _) = write_cubes(dir.path());
+    let o = cvdt(&["mesh", s(&cube), "--size", "0.3", "-q"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let head = String::from_utf8(o.stdout).unwrap();
+    let head = head.lines().next().unwrap().to_owned();
+    assert!(
+        head.ends_with("CCVDT  CCVDT + smoothing/flips + angles") && !head.contains("Local mesh"),
+        "{head}"
+    );
+    let case = dir.path().join("paper.ron");
+    std::fs::write(
+        &case,
+        "Case(surface: \"cube.mesh\", config: (sizing: Some(Constant(0.3)), smooth_after_ccvdt: false, \
+         angles: None, baseline: true))",
+    )
+    .unwrap();
+    let o = cvdt(&["mesh", s(&case), "-q"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        text.lines()
+            .next()
+            .unwrap()
+            .ends_with("CCVDT  CCVDT + Local mesh  Local mesh"),
+        "{text}"
     );
 }

@@ -361,7 +361,7 @@ pub enum Error {
     #[error("invalid option: {0}")]
     Config(String),
     /// The sizing field asks for more elements than `Config::max_elements`.
-    #[error("the sizing field asks for about {estimated:.2e} tetrahedra, more than the limit of {limit} (max_elements): use a larger size, or raise the limit if the machine can hold it")]
+    #[error("{}", too_large(*estimated, *limit, "max_elements"))]
     TooLarge {
         /// The estimate.
         estimated: f64,
@@ -379,6 +379,27 @@ pub enum Error {
         /// The violated invariant.
         source: InvariantError,
     },
+}
+
+/// The message of [`Error::TooLarge`], naming the limit's option as
+/// `option` (`max_elements` in a case file, `--max-elements` on the
+/// command line). An estimate too large to represent (a size like 1e-300,
+/// whose cube underflows) is said to be so, not "about inf".
+pub fn too_large(estimated: f64, limit: u64, option: &str) -> String {
+    let asks = if estimated.is_finite() {
+        format!("about {estimated:.2e} tetrahedra")
+    } else if estimated.is_nan() {
+        "a number of tetrahedra that cannot be estimated (the size is not a positive number everywhere in the \
+         domain)"
+            .to_owned()
+    } else {
+        "more tetrahedra than can be counted (over 1e308: the size is far too small for the domain)"
+            .to_owned()
+    };
+    format!(
+        "the sizing field asks for {asks}, more than the limit of {limit} ({option}): use a larger size, or raise \
+         the limit if the machine can hold it"
+    )
 }
 
 /// Progress events.

@@ -36,7 +36,10 @@ pub struct MeshArgs {
     /// Closed surface (.stl .obj .off .mesh, .msh in Gmsh 4.1 ASCII, TetGen .poly .smesh), or a
     /// .ron case file (surface, sizing and options; see fixtures/*.ron, or start one with `cvdt
     /// config`). Polygons (OBJ, OFF, .poly facets, Medit Quadrilaterals) are split into triangles
-    /// on their own corners.
+    /// on their own corners. A shell oriented outwards bounds material, inwards a cavity; in a
+    /// TetGen file the facets may be listed in any order, and a shell is a cavity where a volume
+    /// hole point lies directly inside it (part 4's region attributes are ignored, with a
+    /// warning).
     #[arg(value_name = "INPUT")]
     pub input: PathBuf,
     /// Output mesh; its extension picks the format (.mesh .msh .vtu .node;
@@ -316,10 +319,10 @@ fn load(args: &MeshArgs) -> Result<(Input, Config), CliError> {
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
-    let (mut input, mut config) = if ext == "ron" {
-        case::load(&args.input).map_err(|e| case_error(&args.input, e))?
+    let (mut input, mut config, notes) = if ext == "ron" {
+        case::load_with_notes(&args.input).map_err(|e| case_error(&args.input, e))?
     } else {
-        let (s, faces) = cvdt_io::read_surface_with_faces(&args.input).map_err(|e| match e {
+        let (input, notes) = pipeline::read_surface(&args.input).map_err(|e| match e {
             // cvdt mesh also reads cases, which the surface readers do not list.
             cvdt_io::Error::UnsupportedExtension { path, supported } => CliError::BadInput(format!(
                 "{}: unsupported file extension, expected a surface ({supported}) or a case (.ron)",
@@ -327,17 +330,13 @@ fn load(args: &MeshArgs) -> Result<(Input, Config), CliError> {
             )),
             e => CliError::from(e),
         })?;
-        (
-            Input {
-                points: s.points,
-                triangles: s.triangles,
-                tri_refs: s.tri_refs,
-                point_sizes: None,
-                faces,
-            },
-            Config::default(),
-        )
+        (input, Config::default(), notes)
     };
+    // What of the surface file is not used (a TetGen file's regions, hole
+    // points outside it).
+    for note in &notes {
+        warning(note);
+    }
     if let Some(h) = args.size {
         config.sizing = Some(SizingSpec::Constant(h));
         input.point_sizes = None;

@@ -38,16 +38,16 @@ pub struct SurfaceMesh {
     pub tri_refs: Vec<i32>,
 }
 
-/// Where the triangles of a surface read from a polygon format (OBJ, OFF) or a Medit `.mesh`
-/// are in its file, so that messages name them as the file does: the face each triangle comes
+/// Where the triangles of a surface read from a polygon format (OBJ, OFF, TetGen `.poly` /
+/// `.smesh`) or a Medit `.mesh` are in its file, so that messages name them as the file does: the face each triangle comes
 /// from (faces of more than 3 corners are split into triangles, see `polygon.rs`; in Medit each
 /// triangle is its own), the line of each face, and the number the format gives its first
 /// vertex.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct FaceMap {
-    /// The format, as messages name it ("OBJ", "OFF", "Medit").
+    /// The format, as messages name it ("OBJ", "OFF", "Medit", "TetGen .poly").
     pub format: &'static str,
-    /// What the format calls an entry, as messages name it ("face", "triangle").
+    /// What the format calls an entry, as messages name it ("face", "triangle", "facet").
     pub element: &'static str,
     /// The number of the file's first vertex: 1 in OBJ, 0 in OFF.
     pub vertex_base: u32,
@@ -327,7 +327,8 @@ pub fn read_volume_located(path: &Path) -> Result<(VolumeMesh, TetLines)> {
 
 /// Reads a triangulated surface: `.stl`, `.mesh` / `.msh` (their triangles), `.off`, `.obj`, or a
 /// TetGen `.poly` / `.smesh` piecewise linear complex (its facets triangulated, boundary markers as
-/// triangle refs; volume holes and regions are not kept, see [`poly`]).
+/// triangle refs, facets as the file orders them; [`poly::read_poly`] also gives its volume holes
+/// and regions).
 pub fn read_surface(path: &Path) -> Result<SurfaceMesh> {
     check_input_file(path)?;
     match extension(path).as_str() {
@@ -345,14 +346,16 @@ pub fn read_surface(path: &Path) -> Result<SurfaceMesh> {
     }
 }
 
-/// [`read_surface`], and for OBJ, OFF and Medit where each triangle is in the file (`None` for
-/// the other formats, whose triangles are the file's own, in order).
+/// [`read_surface`], and for OBJ, OFF, Medit and TetGen `.poly`/`.smesh` where each triangle is in
+/// the file (`None` for the other formats, whose triangles are the file's own, in order).
 pub fn read_surface_with_faces(path: &Path) -> Result<(SurfaceMesh, Option<FaceMap>)> {
     check_input_file(path)?;
     match extension(path).as_str() {
         "off" => off::read_off_with_faces(path).map(|(m, f)| (m, Some(f))),
         "obj" => obj::read_obj_with_faces(path).map(|(m, f)| (m, Some(f))),
         "mesh" => medit::read_surface_with_faces(path).map(|(m, f)| (m, Some(f))),
+        "poly" => poly::read_poly(path).map(|p| (p.surface, Some(p.faces))),
+        "smesh" => poly::read_smesh(path).map(|p| (p.surface, Some(p.faces))),
         _ => read_surface(path).map(|m| (m, None)),
     }
 }

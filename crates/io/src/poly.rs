@@ -23,10 +23,12 @@
 //!
 //! Not read (a typed error, never a wrong surface): polygons of one or two corners (points and
 //! segments inside a facet) and polygons of one facet that touch or cross (a facet split by
-//! shared edges). The volume holes and regions of parts 3 and 4 are parsed and checked
-//! ([`Plc`]) but not used by cvdt yet: it tells cavities from material by shell orientation (an
-//! inward shell is a cavity, see `cvdt-boundary-recovery`) and numbers regions itself, so the
-//! facets must be ordered consistently, outwards, which TetGen does not require.
+//! shared edges). The volume holes and regions of parts 3 and 4 are parsed and checked and
+//! returned in the [`Plc`] (with each triangle's facet and line, [`Plc::faces`]). cvdt tells
+//! cavities from material by shell orientation, which TetGen ignores: `cvdt-pipeline` orients the
+//! facets by the hole points (`cvdt_boundary_recovery::surface::orient_plc`: each shell
+//! consistently, outwards, and inwards where a hole point lies directly inside it); it numbers the
+//! regions itself, so region attributes and volume bounds are not used (it says so).
 
 use std::path::Path;
 
@@ -34,7 +36,7 @@ use glam::DVec3;
 
 use crate::error::{Error, Location, Result};
 use crate::text::{capacity, check_index, lines, parse_f64, Token};
-use crate::SurfaceMesh;
+use crate::{FaceMap, SurfaceMesh};
 
 pub(crate) mod facet;
 
@@ -56,6 +58,8 @@ pub struct Region {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Plc {
     pub surface: SurfaceMesh,
+    /// The facet and line of each triangle of `surface`, for messages.
+    pub faces: FaceMap,
     pub holes: Vec<DVec3>,
     pub regions: Vec<Region>,
 }
@@ -435,6 +439,12 @@ fn parse(src: &[u8], path: &Path, kind: Kind) -> Result<Plc> {
             points,
             ..Default::default()
         },
+        faces: FaceMap {
+            format,
+            element: "facet",
+            vertex_base: base as u32,
+            ..FaceMap::default()
+        },
         ..Default::default()
     };
     let n = plc.surface.points.len();
@@ -464,6 +474,7 @@ fn parse(src: &[u8], path: &Path, kind: Kind) -> Result<Plc> {
                 why: format!("{tag}facet {f} (line {line}): {}", d.what),
             }
         })?;
+        plc.faces.push_face(facet.line, tris.len());
         plc.surface
             .tri_refs
             .extend(std::iter::repeat_n(facet.marker, tris.len()));
@@ -586,6 +597,11 @@ mod tests {
         assert_eq!(m.tri_refs, [1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6]);
     }
 
+    /// The same complex, whatever the lines its facets are on.
+    fn same(a: &Plc, b: &Plc) -> bool {
+        (&a.surface, &a.holes, &a.regions) == (&b.surface, &b.holes, &b.regions)
+    }
+
     #[test]
     fn cube_of_quads_in_both_formats_and_bases() {
         for base in [0, 1] {
@@ -593,7 +609,16 @@ mod tests {
             check_cube(&p.surface);
             assert!(p.holes.is_empty() && p.regions.is_empty());
             let s = smesh(&cube_smesh(base, true)).unwrap();
-            assert_eq!(s, p);
+            assert!(same(&s, &p));
+            // Each triangle named by its facet and the facet's line, vertices as numbered.
+            for f in 0..6 {
+                assert_eq!(
+                    p.faces.name(2 * f + 1),
+                    format!("facet {} (line {})", f + 1, 11 + 2 * f)
+                );
+                assert_eq!(s.faces.name(2 * f), format!("facet {} (line {})", f + 1, 11 + f));
+            }
+            assert_eq!(p.faces.vertex(0), base as u64);
         }
     }
 
@@ -628,10 +653,10 @@ mod tests {
                 .replace("4 1 4 3 2\n", "4 1 4 # corners go on\n\n  3 2\n")
                 .replace("2 1 0 0\n", "2 1 0 0 # a point\n")
         );
-        assert_eq!(poly(&noisy).unwrap(), clean);
+        assert!(same(&poly(&noisy).unwrap(), &clean));
         // .smesh: the marker follows the last corner on its line.
         let s = cube_smesh(1, true).replace("4 1 4 3 2 1\n", "4 1 4\n3 2 1\n");
-        assert_eq!(smesh(&s).unwrap(), clean);
+        assert!(same(&smesh(&s).unwrap(), &clean));
     }
 
     #[test]

@@ -22,7 +22,8 @@ use std::path::{Path, PathBuf};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Case {
-    /// The surface file (.mesh, .stl, .off, .obj), relative to the case file.
+    /// The surface file (.mesh, .stl, .off, .obj, .msh, .poly, .smesh; see
+    /// [`crate::read_surface`]), relative to the case file.
     pub surface: PathBuf,
     /// The pipeline options.
     #[serde(default)]
@@ -99,6 +100,13 @@ pub fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
 /// Load a case: parse it, read its surface and sizes (paths relative to
 /// the case file). Per-vertex sizes become [`Input::point_sizes`].
 pub fn load(path: &Path) -> Result<(Input, Config), CaseError> {
+    load_with_notes(path).map(|(input, config, _)| (input, config))
+}
+
+/// [`load`], and the notes of [`crate::read_surface`] on what of the
+/// surface file is not used (a TetGen file's regions, hole points outside
+/// it), for warnings.
+pub fn load_with_notes(path: &Path) -> Result<(Input, Config, Vec<String>), CaseError> {
     if std::fs::metadata(path).is_ok_and(|m| m.is_dir()) {
         return Err(CaseError::Read {
             path: path.to_path_buf(),
@@ -116,23 +124,13 @@ pub fn load(path: &Path) -> Result<(Input, Config), CaseError> {
     })?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let surface_path = dir.join(&case.surface);
-    let (s, faces) = cvdt_io::read_surface_with_faces(&surface_path)?;
+    let (mut input, notes) = crate::read_surface(&surface_path)?;
     let mut config = case.config;
-    let mut point_sizes = None;
     if let Some(SizingSpec::PerVertex(sol)) = &config.sizing {
-        point_sizes = Some(cvdt_io::sol::read_sizes_for(&dir.join(sol), s.points.len())?);
+        input.point_sizes = Some(cvdt_io::sol::read_sizes_for(&dir.join(sol), input.points.len())?);
         config.sizing = None;
     }
-    Ok((
-        Input {
-            points: s.points,
-            triangles: s.triangles,
-            tri_refs: s.tri_refs,
-            point_sizes,
-            faces,
-        },
-        config,
-    ))
+    Ok((input, config, notes))
 }
 
 #[cfg(test)]

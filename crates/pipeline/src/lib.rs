@@ -17,10 +17,12 @@ mod conformity;
 mod messages;
 mod output;
 pub mod refine;
+mod surface_file;
 
 pub use conformity::{conformity, sizing_conformity, Conformity};
 pub use output::{boundary_face_refs, to_volume_mesh};
 pub use refine::{refine_interior, RefineConfig, RefineReport};
+pub use surface_file::read_surface;
 
 use cvdt_boundary_recovery::surface::{validate_surface, Surface, SurfaceError, SurfaceOptions};
 use cvdt_boundary_recovery::{

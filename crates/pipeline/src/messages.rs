@@ -10,7 +10,7 @@ use cvdt_io::FaceMap;
 use crate::Error;
 
 /// The names of a file's faces and vertices.
-struct FileNames<'a>(&'a FaceMap);
+pub(crate) struct FileNames<'a>(pub(crate) &'a FaceMap);
 
 impl Names for FileNames<'_> {
     fn triangle(&self, t: usize) -> String {

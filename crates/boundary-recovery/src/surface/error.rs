@@ -185,6 +185,44 @@ pub enum SurfaceError {
         /// The enclosing cavity shell.
         parent: u32,
     },
+    /// A volume hole point of a PLC lies on the surface
+    /// ([`super::orient_plc`]).
+    HoleOnSurface {
+        /// The hole point (0-based, in the file's order).
+        hole: usize,
+        /// Its coordinates.
+        at: Xyz,
+        /// A triangle it lies in.
+        triangle: usize,
+    },
+    /// A volume hole point of a PLC lies inside an outermost shell and in no
+    /// shell within it: it would remove the whole region that shell bounds.
+    HoleInOuterRegion {
+        /// The hole point (0-based).
+        hole: usize,
+        /// Its coordinates.
+        at: Xyz,
+        /// The outermost shell.
+        shell: u32,
+        /// Its first triangle.
+        triangle: usize,
+    },
+    /// Two volume hole points of a PLC make a shell and the shell directly
+    /// around it both cavities.
+    NestedHoles {
+        /// The hole point in the inner shell (0-based).
+        hole: usize,
+        /// The hole point in the outer one.
+        outer_hole: usize,
+        /// The inner shell.
+        shell: u32,
+        /// The outer shell.
+        parent: u32,
+        /// The inner shell's first triangle.
+        triangle: usize,
+        /// The outer shell's first triangle.
+        parent_triangle: usize,
+    },
     /// Exact point-in-shell classification found no usable query point (every
     /// vertex of the inner shell was degenerate with respect to the outer one).
     UndecidedNesting {
@@ -421,6 +459,36 @@ impl SurfaceError {
                 "shell {shell} ({}) is inward-oriented (a cavity) but lies inside shell {parent}, which is also a \
                  cavity: reverse the orientation of one of them",
                 n.triangle(*triangle)
+            ),
+            E::HoleOnSurface { hole, at, triangle } => format!(
+                "volume hole {} at {at:?} lies on {}: a hole point must lie inside the region it removes",
+                hole + 1,
+                n.triangle(*triangle)
+            ),
+            E::HoleInOuterRegion {
+                hole, at, triangle, ..
+            } => format!(
+                "volume hole {} at {at:?} lies inside the outermost shell of {} and in no shell within it: it \
+                 would remove all that shell bounds, and cvdt meshes what the outermost shells enclose; leave \
+                 that shell out, or move the hole point into the shell it should remove",
+                hole + 1,
+                n.triangle(*triangle)
+            ),
+            E::NestedHoles {
+                hole,
+                outer_hole,
+                triangle,
+                parent_triangle,
+                ..
+            } => format!(
+                "volume holes {} and {} make the shell of {} and the shell of {} directly within it both holes, \
+                 with only the inner shell's facets between them: cvdt does not mesh that; leave out the inner \
+                 shell or volume hole {}",
+                outer_hole + 1,
+                hole + 1,
+                n.triangle(*parent_triangle),
+                n.triangle(*triangle),
+                hole + 1
             ),
             E::UndecidedNesting { inner, outer } => format!(
                 "could not decide whether shell {inner} lies inside shell {outer}: every vertex of it is degenerate"

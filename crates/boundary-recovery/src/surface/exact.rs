@@ -101,6 +101,16 @@ fn point_in_tri_2d(p: &P2, a: &P2, b: &P2, c: &P2, s: Sign) -> bool {
     orient2d(a, b, p) != o && orient2d(b, c, p) != o && orient2d(c, a, p) != o
 }
 
+/// Does `q` lie in the closed non-degenerate triangle `abc` (coplanar and
+/// inside or on its boundary)?
+pub fn point_on_tri(q: &P3, a: &P3, b: &P3, c: &P3) -> bool {
+    if !orient3d(a, b, c, q).is_zero() {
+        return false;
+    }
+    let (axis, s) = good_axis(a, b, c);
+    !s.is_zero() && point_in_tri_2d(&proj(q, axis), &proj(a, axis), &proj(b, axis), &proj(c, axis), s)
+}
+
 /// Closed 2D segment–triangle intersection.
 fn seg_tri_2d(p: &P2, q: &P2, a: &P2, b: &P2, c: &P2, s: Sign) -> bool {
     point_in_tri_2d(p, a, b, c, s)

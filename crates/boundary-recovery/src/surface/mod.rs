@@ -24,11 +24,13 @@ mod exact;
 mod features;
 mod intersect;
 mod nesting;
+mod plc;
 mod topology;
 
 pub use error::{Ids, Names, SurfaceError, TrianglePlace, Xyz};
 pub use exact::collinear;
 pub use nesting::{ShellInfo, ShellKind};
+pub use plc::{orient_plc, PlcOrientation};
 
 use cvdt_tetmesh::VertKind;
 use glam::DVec3;

@@ -122,17 +122,56 @@ pub(super) fn signed_volume(points: &[DVec3], triangles: &[[u32; 3]], tris: &[u3
     sum / 6.0
 }
 
-/// Nest the shells and classify the regions they bound.
-pub(super) fn classify(
+/// Where a point lies with respect to a closed shell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Side {
+    Inside,
+    Outside,
+    /// On the shell: in this closed triangle.
+    On(u32),
+}
+
+/// The exact side of any point `q` (a vertex of the shell or not) of the
+/// closed shell `tris`, by the parity of the perturbed ray's crossings. A
+/// crossing [`ray_hits`] cannot decide puts `q` in the plane of that
+/// triangle (on the line of one of its edges, or where the ray meets it):
+/// as the perturbed ray meets that plane at `q` only, it crosses the
+/// triangle exactly when `q` lies in it, on the shell.
+pub(super) fn point_side(points: &[DVec3], triangles: &[[u32; 3]], tris: &[u32], q: &P3) -> Side {
+    let mut inside = false;
+    for &t in tris {
+        let [a, b, c] = triangles[t as usize].map(|v| points[v as usize].as_ref());
+        let max_x = a[0].max(b[0]).max(c[0]);
+        if max_x < q[0] {
+            continue;
+        }
+        let (lo_y, hi_y) = (a[1].min(b[1]).min(c[1]), a[1].max(b[1]).max(c[1]));
+        let (lo_z, hi_z) = (a[2].min(b[2]).min(c[2]), a[2].max(b[2]).max(c[2]));
+        if q[1] < lo_y || q[1] > hi_y || q[2] < lo_z || q[2] > hi_z {
+            continue;
+        }
+        match ray_hits(q, a, b, c) {
+            Some(true) => inside = !inside,
+            Some(false) => {}
+            None if super::exact::point_on_tri(q, a, b, c) => return Side::On(t),
+            None => {}
+        }
+    }
+    if inside {
+        Side::Inside
+    } else {
+        Side::Outside
+    }
+}
+
+/// For each shell, the shells that contain it (decided at its first vertex
+/// that is not degenerate with respect to the other shell).
+pub(super) fn containers(
     points: &[DVec3],
     triangles: &[[u32; 3]],
     shells: &[Vec<u32>],
-) -> Result<Vec<ShellInfo>, SurfaceError> {
+) -> Result<Vec<Vec<u32>>, SurfaceError> {
     let n = shells.len();
-    let volumes: Vec<f64> = shells
-        .iter()
-        .map(|s| signed_volume(points, triangles, s))
-        .collect();
     let bbox: Vec<[DVec3; 2]> = shells
         .iter()
         .map(|s| {
@@ -169,6 +208,21 @@ pub(super) fn classify(
             }
         }
     }
+    Ok(containers)
+}
+
+/// Nest the shells and classify the regions they bound.
+pub(super) fn classify(
+    points: &[DVec3],
+    triangles: &[[u32; 3]],
+    shells: &[Vec<u32>],
+) -> Result<Vec<ShellInfo>, SurfaceError> {
+    let n = shells.len();
+    let volumes: Vec<f64> = shells
+        .iter()
+        .map(|s| signed_volume(points, triangles, s))
+        .collect();
+    let containers = containers(points, triangles, shells)?;
     let depth: Vec<u32> = containers.iter().map(|c| c.len() as u32).collect();
     let parent: Vec<Option<u32>> = containers
         .iter()

@@ -543,9 +543,9 @@ fn warning(text: &str) {
 }
 
 /// The warnings about a finished run, on stderr: surface patches that could
-/// not be refined, a surface much coarser than the sizing field, generators
-/// Lloyd lost, and the input points on no triangle (which were meshed as
-/// interior points and which were dropped).
+/// not be refined, a surface much coarser or much finer than the sizing
+/// field, generators Lloyd lost, and the input points on no triangle (which
+/// were meshed as interior points and which were dropped).
 fn warn(source: &Source<'_>, input: &Input, outcome: &Outcome) {
     let extra = outcome.initial.stats.extra();
     if let Some(&t) = extra.get("surface_refine_failed") {

@@ -135,22 +135,6 @@ pub fn insphere_filter(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<Sign> {
     }
 }
 
-/// [`insphere_filter`] as two flags, `(positive, decided)`: `decided` when
-/// the filter certifies a sign, `positive` when that sign is Positive. For
-/// a caller that branches only on `decided` (almost always true) and uses
-/// `positive` as a value, so that the sign, which is as likely one way as
-/// the other, costs no mispredicted branch.
-#[inline(always)]
-pub fn insphere_filter_flags(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> (bool, bool) {
-    match insphere_det(a, b, c, d, e) {
-        // |det| > eps is det > eps or det < -eps (negation is exact, eps
-        // is finite and non-negative, a NaN det fails both): one
-        // comparison, no short-circuit branch.
-        Some((det, eps)) => (det > eps, det.abs() > eps),
-        None => (false, false),
-    }
-}
-
 /// The error bound of the in-sphere filter over every set of points in the
 /// box `[lo, hi]`: a static filter (Devillers–Pion 2003), the semi-static
 /// bound of [`insphere_filter`] with each coordinate's largest difference
@@ -172,11 +156,16 @@ pub fn insphere_static_bound(lo: [f64; 3], hi: [f64; 3]) -> f64 {
     1.246_613_653_102_729_8e-13 * e[0] * e[1] * e[2] * (large * large) * (1.0 + 1e-6)
 }
 
-/// [`insphere_filter_flags`] with a static stage first: `bound` from
-/// [`insphere_static_bound`] of a box holding all five points. When the
-/// determinant clears it, the magnitudes of the differences (twelve
-/// absolute values and their maxima) are not needed; otherwise the
-/// semi-static bound is tried on the same determinant.
+/// [`insphere_filter`] as two flags, `(positive, decided)`, with a static
+/// stage first: `bound` from [`insphere_static_bound`] of a box holding all
+/// five points (`f64::INFINITY`: the semi-static filter alone). `decided`
+/// when a sign is certified, `positive` when it is Positive: for a caller
+/// that branches only on `decided` (almost always true) and uses
+/// `positive` as a value, so that the sign, as likely one way as the
+/// other, costs no mispredicted branch. When the determinant clears
+/// `bound`, the magnitudes of the differences (twelve absolute values and
+/// their maxima) are not needed; otherwise the semi-static bound is tried
+/// on the same determinant.
 #[inline(always)]
 pub fn insphere_filter_flags_static(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3, bound: f64) -> (bool, bool) {
     let diffs = insphere_diffs(a, b, c, d, e);
@@ -185,6 +174,9 @@ pub fn insphere_filter_flags_static(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3, boun
         return (det > bound, true);
     }
     match semi_static_bound(&diffs) {
+        // |det| > eps is det > eps or det < -eps (negation is exact, eps
+        // is finite and non-negative, a NaN det fails both): one
+        // comparison, no short-circuit branch.
         Some(eps) => (det > eps, det.abs() > eps),
         None => (false, false),
     }
@@ -574,7 +566,9 @@ mod tests {
                     .collect()
             };
             let f = insphere_filter(&p[0], &p[1], &p[2], &p[3], &p[4]);
-            let (pos, decided) = insphere_filter_flags(&p[0], &p[1], &p[2], &p[3], &p[4]);
+            // No static bound: the semi-static filter alone.
+            let (pos, decided) =
+                insphere_filter_flags_static(&p[0], &p[1], &p[2], &p[3], &p[4], f64::INFINITY);
             assert_eq!(decided, f.is_some());
             assert_eq!(pos, f == Some(Sign::Positive));
         }

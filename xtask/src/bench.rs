@@ -63,7 +63,7 @@ fn peak_rss() -> Option<u64> {
     Some(kb * 1024)
 }
 
-fn python_ratio(name: &str, pts: &[DVec3], ours: f64) -> Result<()> {
+fn python_ratio(name: &str, pts: &[DVec3], ours: f64, limit: std::time::Duration) -> Result<()> {
     let dir = std::env::temp_dir().join("cvdt-bench");
     std::fs::create_dir_all(&dir)?;
     let path = dir.join(format!("{name}.bin"));
@@ -84,27 +84,68 @@ try:
 except Exception as e:
     print("qhull none", e)
 "#;
-    let out = std::process::Command::new("python3")
+    let child = std::process::Command::new("python3")
         .arg("-c")
         .arg(script)
         .arg(&path)
-        .output();
-    let _ = std::fs::remove_file(&path);
-    match out {
-        Ok(o) if o.status.success() => {
-            for line in String::from_utf8_lossy(&o.stdout).lines() {
-                let mut w = line.split_whitespace();
-                match (w.next(), w.next()) {
-                    (Some(tool), Some("none")) => println!("    {tool}: not available"),
-                    (Some(tool), Some(secs)) => {
-                        let s: f64 = secs.parse().unwrap_or(f64::NAN);
-                        println!("    {tool}: {s:.3} s  -> cvdt is {:.2}x faster", s / ours);
-                    }
-                    _ => {}
-                }
-            }
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn();
+    let mut child = match child {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = std::fs::remove_file(&path);
+            println!("    qhull: cannot run python3 ({e}): no comparison");
+            return Ok(());
         }
-        _ => println!("    python3 with numpy/scipy not available: no comparison"),
+    };
+    // Qhull takes many minutes on the sphere and the lattice: stopped after
+    // `limit`, the ratio is then a lower bound.
+    let start = Instant::now();
+    let finished = loop {
+        if child.try_wait()?.is_some() {
+            break true;
+        }
+        if start.elapsed() >= limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            break false;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    let _ = std::fs::remove_file(&path);
+    if !finished {
+        let s = limit.as_secs_f64();
+        println!(
+            "    qhull: stopped after {s:.1} s  -> cvdt is > {:.1}x faster",
+            s / ours
+        );
+        return Ok(());
+    }
+    // The status is kept by the `try_wait` above; this reads the pipes.
+    let out = child.wait_with_output()?;
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    if !out.status.success() {
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let last = stderr.lines().last().unwrap_or("").trim();
+        println!(
+            "    qhull: python3 failed ({}: {last}): no comparison",
+            out.status
+        );
+        return Ok(());
+    }
+    for line in stdout.lines() {
+        let mut w = line.split_whitespace();
+        match (w.next(), w.next()) {
+            (Some(tool), Some("none")) => {
+                println!("    {tool}: not available ({})", w.collect::<Vec<_>>().join(" "))
+            }
+            (Some(tool), Some(secs)) => {
+                let s: f64 = secs.parse().unwrap_or(f64::NAN);
+                println!("    {tool}: {s:.3} s  -> cvdt is {:.2}x faster", s / ours);
+            }
+            _ => {}
+        }
     }
     Ok(())
 }
@@ -176,6 +217,8 @@ fn tetgen_ratio(program: &std::path::Path, name: &str, pts: &[DVec3], ours: f64)
 struct Compare {
     qhull: bool,
     tetgen: bool,
+    /// Qhull is stopped after this long.
+    qhull_limit: std::time::Duration,
 }
 
 fn run_case(name: &str, pts: Vec<DVec3>, compare: Compare) -> Result<()> {
@@ -195,7 +238,7 @@ fn run_case(name: &str, pts: Vec<DVec3>, compare: Compare) -> Result<()> {
         peak_rss().unwrap_or(0) as f64 / 1e6
     );
     if compare.qhull {
-        python_ratio(name, &pts, secs)?;
+        python_ratio(name, &pts, secs, compare.qhull_limit)?;
     }
     if compare.tetgen {
         match tetgen_program() {
@@ -209,7 +252,9 @@ fn run_case(name: &str, pts: Vec<DVec3>, compare: Compare) -> Result<()> {
 }
 
 /// Entry point: `cargo xtask bench delaunay [--quick] [--no-compare]
-/// [--no-qhull]` (Qhull takes minutes on the sphere and lattice cases).
+/// [--no-qhull] [--qhull-timeout SECONDS]` (Qhull takes many minutes on the
+/// sphere and lattice cases: it is stopped after SECONDS, default 600, and
+/// the ratio printed as a lower bound).
 pub fn run(args: &[String]) -> Result<()> {
     match args.first().map(String::as_str) {
         Some("delaunay") | None => {}
@@ -217,13 +262,25 @@ pub fn run(args: &[String]) -> Result<()> {
     }
     let quick = args.iter().any(|a| a == "--quick");
     let has = |flag: &str| args.iter().any(|a| a == flag);
+    let qhull_limit = match args.iter().position(|a| a == "--qhull-timeout") {
+        Some(k) => {
+            let v = args.get(k + 1).map(String::as_str).unwrap_or("");
+            match v.parse::<f64>() {
+                Ok(s) if s > 0.0 && s.is_finite() => std::time::Duration::from_secs_f64(s),
+                _ => bail!("--qhull-timeout needs a number of seconds > 0, got `{v}`"),
+            }
+        }
+        None => std::time::Duration::from_secs(600),
+    };
     let compare = Compare {
         qhull: !has("--no-compare") && !has("--no-qhull"),
         tetgen: !has("--no-compare"),
+        qhull_limit,
     };
     let none = Compare {
         qhull: false,
         tetgen: false,
+        qhull_limit,
     };
     println!("Delaunay kernel, single thread (cargo xtask bench delaunay):");
     run_case("cube 1e5", cube(100_000, 1), compare)?;

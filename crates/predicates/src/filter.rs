@@ -83,12 +83,18 @@ pub fn orient3d_filter(a: &P3, b: &P3, c: &P3, d: &P3) -> Option<Sign> {
 /// in the box `[lo, hi]` (see [`insphere_static_bound`], whose argument
 /// and range it shares): `f64::INFINITY` outside that range.
 pub fn orient3d_static_bound(lo: [f64; 3], hi: [f64; 3]) -> f64 {
+    match static_extents(lo, hi) {
+        Some(e) => 5.110_712_782_997_33e-15 * e[0] * e[1] * e[2] * (1.0 + 1e-6),
+        None => f64::INFINITY,
+    }
+}
+
+/// The extents of the box `[lo, hi]` when each lies in `[1e-30, 1e30]`,
+/// the range of the static bounds ([`insphere_static_bound`]).
+fn static_extents(lo: [f64; 3], hi: [f64; 3]) -> Option<[f64; 3]> {
     let e = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
     // Written so that a NaN fails.
-    if !e.iter().all(|x| (1e-30..=1e30).contains(x)) {
-        return f64::INFINITY;
-    }
-    5.110_712_782_997_33e-15 * e[0] * e[1] * e[2] * (1.0 + 1e-6)
+    e.iter().all(|x| (1e-30..=1e30).contains(x)).then_some(e)
 }
 
 /// [`orient3d`] with a static stage first: `bound` from
@@ -147,11 +153,9 @@ pub fn insphere_filter(a: &P3, b: &P3, c: &P3, d: &P3, e: &P3) -> Option<Sign> {
 /// magnitude below the bound; the bound is still raised by `1e-6`
 /// relative, for the rounding of its own product.
 pub fn insphere_static_bound(lo: [f64; 3], hi: [f64; 3]) -> f64 {
-    let e = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
-    // Written so that a NaN fails.
-    if !e.iter().all(|x| (1e-30..=1e30).contains(x)) {
+    let Some(e) = static_extents(lo, hi) else {
         return f64::INFINITY;
-    }
+    };
     let large = e[0].max(e[1]).max(e[2]);
     1.246_613_653_102_729_8e-13 * e[0] * e[1] * e[2] * (large * large) * (1.0 + 1e-6)
 }

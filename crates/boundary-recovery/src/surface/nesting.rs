@@ -87,26 +87,14 @@ fn ray_hits(q: &P3, a: &P3, b: &P3, c: &P3) -> Option<bool> {
     }
 }
 
-/// Is `q` inside the closed shell given by `tris`? `None` when degenerate.
+/// Is `q` inside the closed shell given by `tris`? `None` when `q` lies on
+/// it ([`point_side`], exact).
 fn point_in_shell(points: &[DVec3], triangles: &[[u32; 3]], tris: &[u32], q: &P3) -> Option<bool> {
-    let mut inside = false;
-    for &t in tris {
-        let [a, b, c] = triangles[t as usize].map(|v| points[v as usize].as_ref());
-        // Cheap rejection: the ray goes towards +x and stays (up to ε) at q's y, z.
-        let max_x = a[0].max(b[0]).max(c[0]);
-        if max_x < q[0] {
-            continue;
-        }
-        let (lo_y, hi_y) = (a[1].min(b[1]).min(c[1]), a[1].max(b[1]).max(c[1]));
-        let (lo_z, hi_z) = (a[2].min(b[2]).min(c[2]), a[2].max(b[2]).max(c[2]));
-        if q[1] < lo_y || q[1] > hi_y || q[2] < lo_z || q[2] > hi_z {
-            continue;
-        }
-        if ray_hits(q, a, b, c)? {
-            inside = !inside;
-        }
+    match point_side(points, triangles, tris, q) {
+        Side::Inside => Some(true),
+        Side::Outside => Some(false),
+        Side::On(_) => None,
     }
-    Some(inside)
 }
 
 /// Signed volume enclosed by a shell (floating point, relative to its first

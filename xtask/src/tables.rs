@@ -47,7 +47,7 @@ pub fn run_tables(args: &[String]) -> Result<()> {
     )?;
     let total = Instant::now();
     for (name, example) in CASES {
-        section(&mut md, &root, name, example, quick, None)?;
+        section(&mut md, &root, name, example, quick, Variant::Case)?;
     }
     let dense = cvdt_pipeline::RefineConfig::default().filter;
     writeln!(
@@ -64,8 +64,26 @@ pub fn run_tables(args: &[String]) -> Result<()> {
          which stretches the tetrahedra on both sides of every sphere.\n"
     )?;
     for (name, example) in &CASES[..2] {
-        section(&mut md, &root, name, *example, quick, Some(dense))?;
+        section(&mut md, &root, name, *example, quick, Variant::Filter(dense))?;
     }
+    writeln!(
+        md,
+        "## Example 3 with its sizing graded\n\n\
+         The same case with the sizing's growth limited to {GRADED} per unit length (`cvdt mesh \
+         fixtures/paper3_inclusions.ron --gradation {GRADED}`): every size is at most the size a \
+         distance d away plus {GRADED} d, so H grows from 0.02 on a sphere to 0.044 at its centre \
+         (0.092 as given) and reaches 0.1 at 0.27 from it (0.089 as given). The paper gives only the \
+         range of its sizes (0.02-0.1, \"not large\"); graded, the tetrahedra on both sides of the \
+         spheres are no longer stretched, at about three times the element count.\n"
+    )?;
+    section(
+        &mut md,
+        &root,
+        CASES[2].0,
+        CASES[2].1,
+        quick,
+        Variant::Graded(GRADED),
+    )?;
     writeln!(
         md,
         "Total wall time of `cargo xtask tables`: {:.1} s.",
@@ -78,21 +96,36 @@ pub fn run_tables(args: &[String]) -> Result<()> {
     Ok(())
 }
 
-/// Mesh one paper case (with `refine.filter` replaced when given) and append
-/// its table to `md`.
+/// The sizing growth limit of the graded Example 3 section.
+const GRADED: f64 = 0.3;
+
+/// What a section changes in its case file.
+#[derive(Clone, Copy)]
+enum Variant {
+    /// The case as it is.
+    Case,
+    /// `refine.filter` replaced.
+    Filter(f64),
+    /// The sizing's growth limited (`gradation`).
+    Graded(f64),
+}
+
+/// Mesh one paper case (changed by `variant`) and append its table to `md`.
 fn section(
     md: &mut String,
     root: &Path,
     name: &str,
     example: usize,
     quick: bool,
-    filter: Option<f64>,
+    variant: Variant,
 ) -> Result<()> {
     let path = root.join("fixtures").join(format!("{name}.ron"));
     let (input, mut config) = case::load(&path).with_context(|| format!("loading {}", path.display()))?;
     config.baseline = true;
-    if let Some(f) = filter {
-        config.refine.filter = f;
+    match variant {
+        Variant::Case => {}
+        Variant::Filter(f) => config.refine.filter = f,
+        Variant::Graded(g) => config.gradation = Some(g),
     }
     // The paper's CCVDT + Local column is flips only; cvdt's default
     // (smoothing alternated with the flips) is added as a fifth column.
@@ -134,9 +167,10 @@ fn section(
             table = table.reference(&format!("paper: {}", c.name), c);
         }
     }
-    match filter {
-        None => writeln!(md, "## Example {example}: `{name}`\n")?,
-        Some(f) => writeln!(md, "### Example {example}: `{name}`, `refine.filter: {f}`\n")?,
+    match variant {
+        Variant::Case => writeln!(md, "## Example {example}: `{name}`\n")?,
+        Variant::Filter(f) => writeln!(md, "### Example {example}: `{name}`, `refine.filter: {f}`\n")?,
+        Variant::Graded(g) => writeln!(md, "### Example {example}: `{name}`, `gradation: {g}`\n")?,
     }
     writeln!(
         md,

@@ -63,7 +63,7 @@ fn spheres() -> SizingField {
             }
         }
     }
-    SizingField::Analytic(Field::Ramp {
+    SizingField::from(Field::Ramp {
         from: Primitive::Union(parts),
         h_min: 0.02,
         slope: 0.9,

@@ -478,7 +478,7 @@ mod tests {
         let duals = tet_duals(&mesh, false);
         let index = BoundaryIndex::new(&mesh);
         // A graded density, so that the interpolated density matters.
-        let sizing = SizingField::Analytic(cvdt_sizing::Field::Linear {
+        let sizing = SizingField::from(cvdt_sizing::Field::Linear {
             at: [0.0; 3],
             value: 0.3,
             gradient: [0.05, 0.02, -0.03],
@@ -571,7 +571,7 @@ mod tests {
         let (mesh, nb) = mesh_with(shell, points);
         let duals = tet_duals(&mesh, false);
         let index = BoundaryIndex::new(&mesh);
-        let sizing = SizingField::Analytic(cvdt_sizing::Field::Linear {
+        let sizing = SizingField::from(cvdt_sizing::Field::Linear {
             at: [0.0; 3],
             value: 0.3,
             gradient: [0.05, 0.02, -0.03],

@@ -338,7 +338,7 @@ mod tests {
     }
 
     fn paper3_graded(g: f64) -> (SizingField, Graded) {
-        let base = SizingField::Analytic(Field::from_ron(examples::PAPER3_INCLUSIONS).unwrap());
+        let base = SizingField::from(Field::from_ron(examples::PAPER3_INCLUSIONS).unwrap());
         let graded = Graded::new(base.clone(), g, DVec3::ZERO, DVec3::ONE, &sphere_samples()).unwrap();
         (base, graded)
     }
@@ -353,7 +353,7 @@ mod tests {
             assert!(graded.eval_hinted(p, &mut hint) <= base.eval(p));
         }
         // A field growing at 0.2 is left alone by a bound of 0.3.
-        let slow = SizingField::Analytic(Field::Linear {
+        let slow = SizingField::from(Field::Linear {
             at: [0.0; 3],
             value: 0.05,
             gradient: [0.2, 0.0, 0.0],
@@ -414,7 +414,7 @@ mod tests {
     /// box (a linear ramp, negative at one corner) is graded, not refused.
     #[test]
     fn a_field_negative_outside_the_domain_is_graded() {
-        let base = SizingField::Analytic(Field::Linear {
+        let base = SizingField::from(Field::Linear {
             at: [0.0; 3],
             value: 0.14,
             gradient: [0.05, 0.05, 0.05],

@@ -79,6 +79,7 @@
 
 mod control;
 pub mod examples;
+mod fast;
 mod field;
 mod gradation;
 mod graded;
@@ -193,7 +194,7 @@ pub enum SizingField {
     /// The same size everywhere.
     Constant(f64),
     /// A closed-form field.
-    Analytic(Field),
+    Analytic(Analytic),
     /// Linear interpolation of per-vertex sizes over a tetrahedral mesh.
     Control(ControlSpace),
     /// Another field with its growth limited ([`Graded`]).
@@ -202,7 +203,37 @@ pub enum SizingField {
 
 impl From<Field> for SizingField {
     fn from(f: Field) -> Self {
-        SizingField::Analytic(f)
+        SizingField::Analytic(Analytic::new(f))
+    }
+}
+
+/// A closed-form [`Field`] prepared for evaluation at many points:
+/// [`Analytic::eval`] is [`Field::eval`] bit for bit, faster on ramps by
+/// the distance to a union of many spheres or points (a grid lists the few
+/// parts that can change `H` near each point).
+#[derive(Clone, Debug)]
+pub struct Analytic {
+    field: Field,
+    fast: fast::Compiled,
+}
+
+impl Analytic {
+    /// Prepare `field` (cost: a grid of at most 48^3 cells per large
+    /// union, each cell testing every part once).
+    pub fn new(field: Field) -> Analytic {
+        let fast = fast::Compiled::new(&field);
+        Analytic { field, fast }
+    }
+
+    /// The field.
+    pub fn field(&self) -> &Field {
+        &self.field
+    }
+
+    /// `H(p)`: [`Field::eval`], bit for bit.
+    #[inline]
+    pub fn eval(&self, p: DVec3) -> f64 {
+        self.fast.eval(p)
     }
 }
 
@@ -237,7 +268,7 @@ impl SizingField {
     pub fn eval_with_gradient(&self, p: DVec3, hint: &mut TetId) -> (f64, DVec3) {
         match self {
             SizingField::Constant(h) => (*h, DVec3::ZERO),
-            SizingField::Analytic(f) => f.eval_with_gradient(p),
+            SizingField::Analytic(f) => f.field.eval_with_gradient(p),
             SizingField::Control(c) => c.eval_with_gradient(p, hint),
             SizingField::Graded(g) => g.eval_with_gradient(p, hint),
         }
@@ -256,7 +287,7 @@ impl SizingField {
     pub fn lipschitz_bound(&self) -> Option<f64> {
         match self {
             SizingField::Constant(_) => Some(0.0),
-            SizingField::Analytic(f) => Some(f.lipschitz_bound()),
+            SizingField::Analytic(f) => Some(f.field.lipschitz_bound()),
             SizingField::Control(_) | SizingField::Graded(_) => None,
         }
     }
@@ -301,7 +332,7 @@ impl SizingSpec {
     pub fn closed_form(&self) -> Option<SizingField> {
         match self {
             SizingSpec::Constant(h) => Some(SizingField::Constant(*h)),
-            SizingSpec::Analytic(f) => Some(SizingField::Analytic(f.clone())),
+            SizingSpec::Analytic(f) => Some(SizingField::from(f.clone())),
             SizingSpec::PerVertex(_) | SizingSpec::Values(_) => None,
         }
     }

@@ -67,8 +67,7 @@ pub fn angle_score(p: &[glam::DVec3; 4]) -> f64 {
 
 /// [`angle_score`] and Q of four corner points, computed together.
 pub fn angle_score_and_quality(p: &[glam::DVec3; 4]) -> (f64, f64) {
-    let q = cvdt_quality::quality(p);
-    let (lo, hi) = cvdt_quality::dihedral_range(p);
+    let (q, lo, hi) = cvdt_quality::quality_and_dihedral_range(p);
     let pi = std::f64::consts::PI;
     let score = q
         .min(lo / REGULAR_DIHEDRAL)

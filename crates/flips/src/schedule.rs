@@ -355,8 +355,29 @@ pub fn optimise(mesh: &mut TetMesh, cfg: &FlipConfig) -> FlipReport {
         }
         std::mem::swap(&mut work, &mut queue.items);
     }
-    let (bad, q_min) = scan(mesh, cfg.bad_quality, cfg.measure);
+    // The cached measures are those of the live tetrahedra: every
+    // tetrahedron made was measured, and no vertex moves here.
+    debug_assert_eq!(
+        cached_scan(mesh, &queue.q, cfg.bad_quality),
+        scan(mesh, cfg.bad_quality, cfg.measure)
+    );
+    let (bad, q_min) = cached_scan(mesh, &queue.q, cfg.bad_quality);
     report.bad_after = bad;
     report.min_q_after = q_min;
     report
+}
+
+/// [`scan`] from the measures cached per slot (NaN: not a domain
+/// tetrahedron).
+fn cached_scan(mesh: &TetMesh, q: &[f64], bad: f64) -> (usize, f64) {
+    let mut n = 0;
+    let mut q_min: f64 = 1.0;
+    for t in mesh.live_tets() {
+        let q = q[t.idx()];
+        if !q.is_nan() {
+            q_min = q_min.min(q);
+            n += usize::from(q < bad);
+        }
+    }
+    (n, q_min)
 }

@@ -20,6 +20,6 @@ pub use stats::{
     bin_index, measure_tet, mesh_stats, tets_qualities, tets_stats, Bins, QualityError, Stats, StatsBuilder,
 };
 pub use tet::{
-    circumradius, dihedral_angles, dihedral_range, inradius, longest_edge, measure, quality, radius_ratio,
-    signed_volume, TetMeasures,
+    circumradius, dihedral_angles, dihedral_range, inradius, longest_edge, measure, quality,
+    quality_and_dihedral_range, radius_ratio, signed_volume, TetMeasures,
 };

@@ -65,9 +65,14 @@ pub fn edge_lengths(p: &[DVec3; 4]) -> [f64; 6] {
     EDGES.map(|[i, j]| p[i].distance(p[j]))
 }
 
-/// Longest edge h_max.
+/// Longest edge h_max: the largest of [`edge_lengths`], bit for bit, with
+/// one square root (the rounded square root is monotone).
 pub fn longest_edge(p: &[DVec3; 4]) -> f64 {
-    edge_lengths(p).into_iter().fold(0.0, f64::max)
+    EDGES
+        .iter()
+        .map(|&[i, j]| p[i].distance_squared(p[j]))
+        .fold(0.0, f64::max)
+        .sqrt()
 }
 
 /// Outward-or-inward normals of the four faces (face `i` opposite vertex
@@ -87,7 +92,12 @@ pub fn face_areas(p: &[DVec3; 4]) -> [f64; 4] {
 
 /// Inradius ρ = 3|V| / (total face area); 0 if every face is degenerate.
 pub fn inradius(p: &[DVec3; 4]) -> f64 {
-    let area: f64 = face_areas(p).iter().sum();
+    inradius_from(p, &face_normals(p).map(|n| n.length()))
+}
+
+/// [`inradius`] from the lengths of the [`face_normals`].
+fn inradius_from(p: &[DVec3; 4], normal_lengths: &[f64; 4]) -> f64 {
+    let area: f64 = normal_lengths.map(|l| 0.5 * l).iter().sum();
     if area > 0.0 {
         3.0 * signed_volume(p).abs() / area
     } else {
@@ -158,11 +168,32 @@ pub fn dihedral_angles(p: &[DVec3; 4]) -> [f64; 6] {
 /// angle falls as its cosine rises).
 pub fn dihedral_range(p: &[DVec3; 4]) -> (f64, f64) {
     let n = face_normals(p);
+    dihedral_range_from(&n, &n.map(|x| x.length()))
+}
+
+/// Q ([`quality`]) and the dihedral range ([`dihedral_range`]) together,
+/// bit for bit the values of the two, from one computation of the face
+/// normals and their lengths.
+pub fn quality_and_dihedral_range(p: &[DVec3; 4]) -> (f64, f64, f64) {
+    let n = face_normals(p);
+    let len = n.map(|x| x.length());
+    let h = longest_edge(p);
+    let q = if h > 0.0 {
+        Q_SCALE * inradius_from(p, &len) / h
+    } else {
+        0.0
+    };
+    let (lo, hi) = dihedral_range_from(&n, &len);
+    (q, lo, hi)
+}
+
+/// [`dihedral_range`] from the [`face_normals`] and their lengths.
+fn dihedral_range_from(n: &[DVec3; 4], normal_lengths: &[f64; 4]) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut degenerate = false;
     for [k, l] in EDGE_OPPOSITE {
         let (nk, nl) = (n[k], n[l]);
-        let len = nk.length() * nl.length();
+        let len = normal_lengths[k] * normal_lengths[l];
         if len > 0.0 {
             let cos = (-nk.dot(nl) / len).clamp(-1.0, 1.0);
             lo = lo.min(cos);
@@ -209,6 +240,51 @@ pub fn measure(p: &[DVec3; 4]) -> TetMeasures {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The shared-normal and one-root forms give the plain ones' values bit
+    /// for bit: random, sliver, needle, flat and coincident tetrahedra.
+    #[test]
+    fn combined_measures_equal_the_separate_ones_bit_for_bit() {
+        let mut s = 0x1234_5678_9abc_def0u64;
+        let mut r = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut cases: Vec<[DVec3; 4]> = (0..20_000)
+            .map(|_| std::array::from_fn(|_| DVec3::new(r(), r(), r())))
+            .collect();
+        for k in 0..2000 {
+            let e = 10f64.powi(-(k % 16));
+            let [a, b, c, d] = std::array::from_fn(|_| DVec3::new(r(), r(), r()));
+            // Nearly flat (d lifted off the plane abc by e), needles, and
+            // repeated corners.
+            cases.push([a, b, c, (a + b + c) / 3.0 + (b - a).cross(c - a) * e]);
+            cases.push([a, a + (b - a) * e, c, d]);
+            cases.push([a, a, c, d]);
+            cases.push([a, a, a, a]);
+        }
+        let bits = |x: f64| x.to_bits();
+        for p in cases {
+            let max_len = edge_lengths(&p).into_iter().fold(0.0, f64::max);
+            assert_eq!(bits(longest_edge(&p)), bits(max_len), "{p:?}");
+            let (q, lo, hi) = quality_and_dihedral_range(&p);
+            let (lo2, hi2) = dihedral_range(&p);
+            assert_eq!(
+                (bits(q), bits(lo), bits(hi)),
+                (bits(quality(&p)), bits(lo2), bits(hi2)),
+                "{p:?}"
+            );
+            let area: f64 = face_areas(&p).iter().sum();
+            let rho = if area > 0.0 {
+                3.0 * signed_volume(&p).abs() / area
+            } else {
+                0.0
+            };
+            assert_eq!(bits(inradius(&p)), bits(rho), "{p:?}");
+        }
+    }
 
     #[test]
     fn circumcentre_is_equidistant_and_none_when_flat() {

@@ -240,7 +240,7 @@ fn sizing_conformity_is_the_mean_edge_over_h_and_the_default_follows_h() {
     let stats = &out.initial.stats;
     let vm = to_volume_mesh(&out.initial.mesh, &out.face_refs);
     for (key, on_surface) in [("edge_h_volume", false), ("edge_h_surface", true)] {
-        let got = *stats.extra().get(key).unwrap_or_else(|| panic!("{key} missing"));
+        let got = stats.measure(key).unwrap_or_else(|| panic!("{key} missing"));
         let want = mean_edge_over_h(&vm.points, &vm.tets, &vm.triangles, h, on_surface);
         assert!(
             (got - want).abs() < 1e-12 * want,
@@ -249,7 +249,7 @@ fn sizing_conformity_is_the_mean_edge_over_h_and_the_default_follows_h() {
     }
     // The default refinement follows H: volume edges neither much shorter
     // nor much longer than H (with filter 0.9 they are ~1.3 H).
-    let volume = stats.extra()["edge_h_volume"];
+    let volume = stats.measure("edge_h_volume").unwrap();
     assert!((0.85..1.2).contains(&volume), "volume edges {volume} H");
 }
 

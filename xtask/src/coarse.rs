@@ -63,7 +63,7 @@ fn row(
     name: &str,
     how: &str,
     s: &StageStats,
-    folds: Option<(f64, f64)>,
+    folds: Option<(u64, u64)>,
     secs: f64,
 ) -> Result<()> {
     let folds = folds.map_or("-".to_string(), |(o, l)| format!("{o} / {l}"));
@@ -113,10 +113,10 @@ pub fn run_coarse() -> Result<()> {
             let out = run(&input, &config, &mut |_| {}).with_context(|| format!("meshing {name} ({how})"))?;
             let secs = t.elapsed().as_secs_f64();
             let last = &out.stages.last().context("no stage")?.1.stats;
-            let extra = out.initial.stats.extra();
-            let folds = extra
-                .get("surface_folds_opened")
-                .map(|&o| (o, extra.get("surface_folds_left").copied().unwrap_or(0.0)));
+            let initial = &out.initial.stats;
+            let folds = initial
+                .count("surface_folds_opened")
+                .map(|o| (o, initial.count("surface_folds_left").unwrap_or(0)));
             row(&mut md, &name, how, last, folds, secs)?;
             eprintln!("{name} ({how}): {secs:.1} s");
         }

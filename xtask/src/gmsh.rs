@@ -61,7 +61,7 @@ pub fn run_gmsh() -> Result<()> {
         let cvdt_secs = t.elapsed().as_secs_f64();
         let (_, last) = outcome.final_stage();
         let edge_h = |s: &Stats| -> (f64, f64) {
-            let get = |k: &str| s.extra().get(k).copied().unwrap_or(f64::NAN);
+            let get = |k: &str| s.measure(k).unwrap_or(f64::NAN);
             (get("edge_h_volume"), get("edge_h_surface"))
         };
         let mut rows: Vec<(String, Stats, f64, (f64, f64))> = vec![(

@@ -547,17 +547,17 @@ fn warning(text: &str) {
 /// field, generators Lloyd lost, and the input points on no triangle (which
 /// were meshed as interior points and which were dropped).
 fn warn(source: &Source<'_>, input: &Input, outcome: &Outcome) {
-    let extra = outcome.initial.stats.extra();
-    if let Some(&t) = extra.get("surface_refine_failed") {
+    let initial = &outcome.initial.stats;
+    if let Some(t) = initial.count("surface_refine_failed") {
         let t = match &input.faces {
             Some(faces) => faces.name(t as usize),
             None => format!("surface triangle {t}"),
         };
-        match extra.get("surface_refine_kept_patches") {
-            Some(&n) => warning(&format!(
+        match initial.count("surface_refine_kept_patches") {
+            Some(n) => warning(&format!(
                 "the flat patch of {t} cannot be retriangulated in its plane (nearly degenerate) and keeps \
                  its triangles ({n} such patch{}); the rest of the surface is refined to the size",
-                if n == 1.0 { "" } else { "es" }
+                if n == 1 { "" } else { "es" }
             )),
             None => warning(&format!(
                 "the flat patch of {t} cannot be retriangulated in its plane (nearly degenerate); the surface \
@@ -565,7 +565,7 @@ fn warn(source: &Source<'_>, input: &Input, outcome: &Outcome) {
             )),
         }
     }
-    if extra.contains_key("surface_refine_rejected") {
+    if initial.extra().contains_key("surface_refine_rejected") {
         warning(
             "the surface refined to the size could not be recovered (rounding on a nearly degenerate patch); \
              the surface is meshed as it is, not refined to the size",
@@ -614,16 +614,11 @@ fn warn(source: &Source<'_>, input: &Input, outcome: &Outcome) {
     // faces much larger than H, whose huge circumspheres block the
     // cavities) are lost for good: say so when they are many.
     if let Some((_, ccvdt)) = outcome.stages.iter().find(|(k, _)| *k == "ccvdt") {
-        let refused = ccvdt
-            .stats
-            .extra()
-            .get("lloyd_dropped_rejected")
-            .copied()
-            .unwrap_or(0.0);
-        let before = outcome.initial.stats.vertices() as f64;
-        if refused > 0.05 * before {
+        let refused = ccvdt.stats.count("lloyd_dropped_rejected").unwrap_or(0);
+        let before = outcome.initial.stats.vertices();
+        if refused as f64 > 0.05 * before as f64 {
             warning(&format!(
-                "Lloyd's iteration lost {refused:.0} of {before:.0} vertices that the constrained rebuild could \
+                "Lloyd's iteration lost {refused} of {before} vertices that the constrained rebuild could \
                  not insert, next to surface triangles much larger than the size; a surface mesh with edges \
                  near the size avoids this"
             ));

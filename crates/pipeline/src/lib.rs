@@ -609,9 +609,9 @@ fn stage_stats(mesh: &TetMesh, sizing: &SizingField) -> Stats {
 }
 
 fn flip_extras(stats: &mut Stats, rep: &FlipReport) {
-    stats.set_extra("flips_23", rep.flips23 as f64);
-    stats.set_extra("flips_32", rep.flips32 as f64);
-    stats.set_extra("flips_44", rep.flips44 as f64);
+    stats.set_count("flips_23", rep.flips23 as u64);
+    stats.set_count("flips_32", rep.flips32 as u64);
+    stats.set_count("flips_44", rep.flips44 as u64);
 }
 
 /// Run the pipeline.
@@ -778,30 +778,30 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
     verify("initial", &initial_mesh, config.verify, non_delaunay)?;
     let mut stats = stage_stats(&initial_mesh, &sizing);
     if non_delaunay > 0 {
-        stats.set_extra("non_delaunay_stars", non_delaunay as f64);
+        stats.set_count("non_delaunay_stars", non_delaunay as u64);
     }
     stats.set_seconds(t0.elapsed().as_secs_f64());
-    stats.set_extra("steiner_points", steiner_points as f64);
+    stats.set_count("steiner_points", steiner_points as u64);
     if let Some(t) = refine_failed {
-        stats.set_extra("surface_refine_failed", t as f64);
+        stats.set_count("surface_refine_failed", t as u64);
         if refine_kept > 0 {
-            stats.set_extra("surface_refine_kept_patches", refine_kept as f64);
+            stats.set_count("surface_refine_kept_patches", refine_kept as u64);
         }
     }
     if refine_rejected {
-        stats.set_extra("surface_refine_rejected", 1.0);
+        stats.set_count("surface_refine_rejected", 1);
     }
     if let Some((edges, patches, added)) = refined_stats {
-        stats.set_extra("surface_refined_edges", edges as f64);
-        stats.set_extra("surface_refined_patches", patches as f64);
-        stats.set_extra("surface_refined_vertices", added as f64);
-        stats.set_extra("surface_folds_opened", folds as f64);
+        stats.set_count("surface_refined_edges", edges as u64);
+        stats.set_count("surface_refined_patches", patches as u64);
+        stats.set_count("surface_refined_vertices", added as u64);
+        stats.set_count("surface_folds_opened", folds as u64);
         if let Some(fp) = &face_patch {
-            stats.set_extra("surface_folds_left", count_folds(&initial_mesh, fp) as f64);
+            stats.set_count("surface_folds_left", count_folds(&initial_mesh, fp) as u64);
         }
     }
-    stats.set_extra("refine_rounds", report.rounds as f64);
-    stats.set_extra("refine_blocked", report.rejected_blocked as f64);
+    stats.set_count("refine_rounds", report.rounds as u64);
+    stats.set_count("refine_blocked", report.rejected_blocked as u64);
     let initial = StageResult {
         mesh: initial_mesh,
         stats,
@@ -851,7 +851,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         verify("ccvdt", &out.mesh, config.verify, non_delaunay)?;
         let mut stats = stage_stats(&out.mesh, &sizing);
         if non_delaunay > 0 {
-            stats.set_extra("non_delaunay_stars", non_delaunay as f64);
+            stats.set_count("non_delaunay_stars", non_delaunay as u64);
         }
         stats.set_seconds(t1.elapsed().as_secs_f64());
         stats.set_iterations(out.iterations as u64);
@@ -879,15 +879,15 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         // than rebuilt, the flips they took and the vertices they removed
         // and inserted again.
         let relocated = out.records.iter().filter(|r| r.relocated).count();
-        stats.set_extra("lloyd_relocated", relocated as f64);
+        stats.set_count("lloyd_relocated", relocated as u64);
         let flips: usize = out.records.iter().map(|r| r.repair_flips).sum();
-        stats.set_extra("lloyd_repair_flips", flips as f64);
+        stats.set_count("lloyd_repair_flips", flips as u64);
         let reinserted: usize = out.records.iter().map(|r| r.reinserted).sum();
-        stats.set_extra("lloyd_reinserted", reinserted as f64);
-        stats.set_extra("lloyd_boundary_moved", out.boundary_moved as f64);
+        stats.set_count("lloyd_reinserted", reinserted as u64);
+        stats.set_count("lloyd_boundary_moved", out.boundary_moved as u64);
         let projected: usize = out.records.iter().map(|r| r.projected).sum();
-        stats.set_extra("lloyd_projected", projected as f64);
-        stats.set_extra("lloyd_dropped", out.dropped.total() as f64);
+        stats.set_count("lloyd_projected", projected as u64);
+        stats.set_count("lloyd_dropped", out.dropped.total() as u64);
         // By cause, when any: centre outside its region, near the boundary
         // next to a fixed or a movable vertex, refused by the rebuild.
         let d = &out.dropped;
@@ -898,15 +898,15 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             ("lloyd_dropped_rejected", d.rejected),
         ] {
             if n > 0 {
-                stats.set_extra(key, n as f64);
+                stats.set_count(key, n as u64);
             }
         }
         if config.lloyd.lbfgs_memory > 0 {
             let count = |f: fn(&cvdt_cvt::IterationRecord) -> bool| {
-                out.records.iter().filter(|r| f(r)).count() as f64
+                out.records.iter().filter(|r| f(r)).count() as u64
             };
-            stats.set_extra("lloyd_lbfgs_steps", count(|r| r.lbfgs_step));
-            stats.set_extra("lloyd_lbfgs_rejected", count(|r| r.lbfgs_rejected));
+            stats.set_count("lloyd_lbfgs_steps", count(|r| r.lbfgs_step));
+            stats.set_count("lloyd_lbfgs_rejected", count(|r| r.lbfgs_rejected));
         }
         let ccvdt_mesh = out.mesh;
         let ccvdt_refs = out.face_refs;
@@ -933,10 +933,10 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             stats.set_seconds(t2.elapsed().as_secs_f64());
             flip_extras(&mut stats, &rep);
             if let Some(a) = angles {
-                stats.set_extra("angles_out_before", a.out_before as f64);
-                stats.set_extra("angles_out_after", a.out_after as f64);
-                stats.set_extra("angles_moves", a.moves as f64);
-                stats.set_extra("angles_flips", a.flips.flips() as f64);
+                stats.set_count("angles_out_before", a.out_before as u64);
+                stats.set_count("angles_out_after", a.out_after as u64);
+                stats.set_count("angles_moves", a.moves as u64);
+                stats.set_count("angles_flips", a.flips.flips() as u64);
             }
             stages.push((
                 "ccvdt_local",
@@ -1279,7 +1279,11 @@ mod tests {
                 "{name}: {}",
                 refined.surface_coarseness()
             );
-            assert_eq!(refined.initial.stats.extra()["surface_folds_left"], 0.0, "{name}");
+            assert_eq!(
+                refined.initial.stats.count("surface_folds_left"),
+                Some(0),
+                "{name}"
+            );
             assert!(r.q_min() > 0.2, "{name}: Q_min {}", r.q_min());
             assert!(
                 r.q_avg() > k.q_avg() + 0.05,

@@ -17,7 +17,8 @@ pub mod tet;
 
 pub use render::{render_markdown, render_text, Table};
 pub use stats::{
-    bin_index, measure_tet, mesh_stats, tets_qualities, tets_stats, Bins, QualityError, Stats, StatsBuilder,
+    bin_index, measure_tet, mesh_stats, tets_qualities, tets_stats, Bins, Extra, QualityError, Stats,
+    StatsBuilder,
 };
 pub use tet::{
     circumradius, dihedral_angles, dihedral_range, inradius, longest_edge, measure, quality,

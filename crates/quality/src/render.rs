@@ -6,7 +6,7 @@
 use std::collections::BTreeSet;
 
 use crate::paper::PaperColumn;
-use crate::stats::Stats;
+use crate::stats::{Extra, Stats};
 
 /// Row labels of the paper's tables, in order.
 pub const PAPER_ROWS: [&str; 9] = [
@@ -62,10 +62,17 @@ fn fmt_pct(p: f64) -> String {
     }
 }
 
-/// Extra numbers: integers as integers, moderate values (0.01 to 10 000)
-/// with four significant digits, anything else in short scientific
-/// notation.
-fn fmt_extra(x: f64) -> String {
+/// Extra numbers: counts as integers; measurements that are whole as
+/// integers too, moderate ones (0.01 to 10 000) with four significant
+/// digits, anything else in short scientific notation.
+fn fmt_extra(x: Extra) -> String {
+    match x {
+        Extra::Count(n) => n.to_string(),
+        Extra::Measure(x) => fmt_measure(x),
+    }
+}
+
+fn fmt_measure(x: f64) -> String {
     if x.fract() == 0.0 && x.abs() < 1e15 {
         format!("{}", x as i64)
     } else if (0.01..1e4).contains(&x.abs()) {
@@ -338,8 +345,9 @@ mod tests {
         let mut a = sample();
         a.set_seconds(1.25);
         a.set_iterations(40);
-        a.set_extra("steiner_points", 3.0);
+        a.set_count("steiner_points", 3);
         a.set_extra("lloyd_d", 2.5e-5);
+        a.set_extra("lloyd_boundary_seconds", 0.0);
         let b = sample();
         let text = render_text(&[("ccvdt", &a), ("local", &b)]);
         let find = |label: &str| {
@@ -355,10 +363,23 @@ mod tests {
         assert_eq!(find("Iterations"), ["-", "40"]);
         assert_eq!(find("steiner_points"), ["-", "3"]);
         assert_eq!(find("lloyd_d"), ["-", "2.5000e-5"]);
-        assert_eq!(fmt_extra(1.27784), "1.278");
-        assert_eq!(fmt_extra(0.0123456), "0.01235");
-        assert_eq!(fmt_extra(228.42), "228.4");
-        assert_eq!(fmt_extra(-3.5), "-3.500");
+        assert_eq!(find("lloyd_boundary_seconds"), ["-", "0"]);
+    }
+
+    #[test]
+    fn counts_print_as_whole_measurements_did() {
+        // A count prints as the same count recorded as a float used to
+        // (docs/tables.md unchanged by the integer counts).
+        for n in [0, 1, 17, 639, 1408, 123_456_789] {
+            assert_eq!(fmt_extra(Extra::Count(n)), fmt_measure(n as f64), "{n}");
+            assert_eq!(fmt_extra(Extra::Count(n)), n.to_string());
+        }
+        assert_eq!(fmt_extra(Extra::Count(u64::MAX)), "18446744073709551615");
+        assert_eq!(fmt_extra(Extra::Measure(639.0)), "639");
+        assert_eq!(fmt_measure(1.27784), "1.278");
+        assert_eq!(fmt_measure(0.0123456), "0.01235");
+        assert_eq!(fmt_measure(228.42), "228.4");
+        assert_eq!(fmt_measure(-3.5), "-3.500");
     }
 
     #[test]

@@ -9,10 +9,11 @@
 //! bit-identical figures.
 
 use std::collections::BTreeMap;
+use std::fmt;
 
 use cvdt_tetmesh::{TetId, TetMesh};
 use glam::DVec3;
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::tet::{measure, TetMeasures};
 
@@ -78,13 +79,72 @@ impl Bins {
     }
 }
 
+/// A named extra number of a [`Stats`]: a count or a measurement.
+///
+/// In JSON a count is an integer (`17`) and a measurement a number with a
+/// fraction or an exponent (`17.0`, `1.5e-4`), as `serde_json` writes every
+/// `f64`; reading back, an integer that fits a `u64` is a count and any
+/// other number a measurement. A non-finite measurement is written as
+/// `null`, which does not read back.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Extra {
+    /// How many of something (Steiner points, flips, dropped vertices).
+    Count(u64),
+    /// A measured value (seconds, Lloyd's D and F, edge length over H).
+    Measure(f64),
+}
+
+impl Extra {
+    /// The count; `None` for a measurement.
+    pub fn count(self) -> Option<u64> {
+        match self {
+            Extra::Count(n) => Some(n),
+            Extra::Measure(_) => None,
+        }
+    }
+
+    /// The measurement; `None` for a count.
+    pub fn measure(self) -> Option<f64> {
+        match self {
+            Extra::Count(_) => None,
+            Extra::Measure(x) => Some(x),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Extra {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Extra, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = Extra;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a count (integer) or a measurement (number)")
+            }
+            fn visit_u64<E>(self, n: u64) -> Result<Extra, E> {
+                Ok(Extra::Count(n))
+            }
+            fn visit_i64<E>(self, n: i64) -> Result<Extra, E> {
+                // Never written (counts are unsigned, measurements have a
+                // fraction), but a number all the same.
+                Ok(Extra::Measure(n as f64))
+            }
+            fn visit_f64<E>(self, x: f64) -> Result<Extra, E> {
+                Ok(Extra::Measure(x))
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
+}
+
 /// Statistics of one mesh (one stage), in the `--stats-json` schema.
 ///
 /// The measured figures are read through getters; `seconds`, `iterations`
-/// and named extra numbers (e.g. Lloyd's last D and F, Steiner points) are
-/// filled in by the stage that produced the mesh. Extra numbers are written
-/// as further top-level keys of the JSON object. For an empty mesh every
-/// figure is 0.
+/// and named extra numbers (counts such as Steiner points and flips,
+/// measurements such as Lloyd's last D and F, see [`Extra`]) are filled in
+/// by the stage that produced the mesh. Extra numbers are written as
+/// further top-level keys of the JSON object: counts as JSON integers,
+/// measurements as floats. For an empty mesh every figure is 0.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Stats {
     elements: u64,
@@ -101,7 +161,7 @@ pub struct Stats {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     iterations: Option<u64>,
     #[serde(flatten)]
-    extra: BTreeMap<String, f64>,
+    extra: BTreeMap<String, Extra>,
 }
 
 impl Stats {
@@ -159,19 +219,38 @@ impl Stats {
         self.iterations = Some(iterations);
     }
     /// Named extra numbers, sorted by name.
-    pub fn extra(&self) -> &BTreeMap<String, f64> {
+    pub fn extra(&self) -> &BTreeMap<String, Extra> {
         &self.extra
     }
-    /// Set a named extra number (written as a top-level JSON key; a
-    /// non-finite value is written as `null` and does not read back).
+    /// The named count, if recorded as one ([`Stats::set_count`]).
+    pub fn count(&self, key: &str) -> Option<u64> {
+        self.extra.get(key).and_then(|e| e.count())
+    }
+    /// The named measurement, if recorded as one ([`Stats::set_extra`]).
+    pub fn measure(&self, key: &str) -> Option<f64> {
+        self.extra.get(key).and_then(|e| e.measure())
+    }
+    /// Set a named count (written as a top-level JSON key, an integer).
+    ///
+    /// # Panics
+    /// If `key` is one of [`RESERVED_KEYS`], as [`Stats::set_extra`].
+    pub fn set_count(&mut self, key: &str, count: u64) {
+        self.insert_extra(key, Extra::Count(count));
+    }
+    /// Set a named measurement (written as a top-level JSON key, a float;
+    /// a non-finite value is written as `null` and does not read back).
+    /// Counts go through [`Stats::set_count`].
     ///
     /// # Panics
     /// If `key` is one of [`RESERVED_KEYS`]: that is a programming error,
     /// since the JSON object would hold the key twice.
     pub fn set_extra(&mut self, key: &str, value: f64) {
+        self.insert_extra(key, Extra::Measure(value));
+    }
+    fn insert_extra(&mut self, key: &str, value: Extra) {
         assert!(
             !RESERVED_KEYS.contains(&key),
-            "Stats::set_extra: key {key:?} is reserved"
+            "Stats: extra key {key:?} is reserved"
         );
         self.extra.insert(key.to_owned(), value);
     }
@@ -488,14 +567,85 @@ mod tests {
 
         let mut s = stats_of(&[0.8, 0.3]);
         s.set_extra("lloyd_d", 1.5e-4);
-        s.set_extra("steiner_points", 12.0);
+        s.set_count("steiner_points", 12);
         let json = s.to_json();
         let v: serde_json::Value = serde_json::from_str(&json).unwrap();
         assert_eq!(v["lloyd_d"], 1.5e-4);
-        assert_eq!(v["steiner_points"], 12.0);
+        assert_eq!(v["steiner_points"], 12);
         let back: Stats = serde_json::from_str(&json).unwrap();
         assert_eq!(back, s);
         assert_eq!(back.extra().len(), 2);
+    }
+
+    #[test]
+    fn counts_are_json_integers_and_measurements_floats_both_round_trip() {
+        let mut s = stats_of(&[0.8]);
+        s.set_count("flips_32", 639);
+        s.set_count("lloyd_boundary_moved", 0);
+        s.set_count("big", u64::MAX);
+        s.set_extra("lloyd_d", 1.5e-4);
+        // A measurement that happens to be whole stays a float.
+        s.set_extra("lloyd_boundary_seconds", 0.0);
+        s.set_extra("whole", 639.0);
+        let json = s.to_json();
+        for line in [
+            "\"flips_32\": 639,",
+            "\"lloyd_boundary_moved\": 0,",
+            "\"big\": 18446744073709551615,",
+            "\"lloyd_d\": 0.00015,",
+            "\"lloyd_boundary_seconds\": 0.0,",
+            "\"whole\": 639.0",
+        ] {
+            assert!(json.contains(line), "no {line} in\n{json}");
+        }
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert!(v["flips_32"].is_u64() && v["lloyd_boundary_moved"].is_u64());
+        assert!(v["lloyd_d"].is_f64() && v["whole"].is_f64());
+
+        let back: Stats = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, s);
+        assert_eq!(back.count("flips_32"), Some(639));
+        assert_eq!(back.count("big"), Some(u64::MAX));
+        assert_eq!(back.measure("whole"), Some(639.0));
+        assert_eq!(back.count("whole"), None);
+        assert_eq!(back.measure("flips_32"), None);
+        assert_eq!(back.count("missing"), None);
+        assert_eq!(back.to_json(), json);
+    }
+
+    #[test]
+    fn non_finite_measurements_are_null_and_do_not_read_back() {
+        let mut s = stats_of(&[0.8]);
+        s.set_extra("nan", f64::NAN);
+        s.set_extra("inf", f64::INFINITY);
+        let json = s.to_json();
+        assert!(
+            json.contains("\"nan\": null") && json.contains("\"inf\": null"),
+            "{json}"
+        );
+        assert!(serde_json::from_str::<Stats>(&json).is_err());
+    }
+
+    fn check_extra(json: &str, want: Option<Extra>) {
+        assert_eq!(serde_json::from_str::<Extra>(json).ok(), want, "{json}");
+    }
+
+    #[test]
+    fn extra_reads_integers_as_counts_and_other_numbers_as_measurements() {
+        check_extra("0", Some(Extra::Count(0)));
+        check_extra("17", Some(Extra::Count(17)));
+        check_extra("18446744073709551615", Some(Extra::Count(u64::MAX)));
+        check_extra("17.0", Some(Extra::Measure(17.0)));
+        check_extra("1e3", Some(Extra::Measure(1e3)));
+        check_extra("-3", Some(Extra::Measure(-3.0)));
+        // Past u64: serde_json reads it as a float.
+        check_extra(
+            "18446744073709551616",
+            Some(Extra::Measure(18446744073709551616.0)),
+        );
+        check_extra("null", None);
+        check_extra("\"3\"", None);
+        check_extra("true", None);
     }
 
     #[test]

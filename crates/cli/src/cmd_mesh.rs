@@ -108,7 +108,9 @@ pub struct MeshArgs {
     /// Density rho = H^-E (the paper uses E = 5).
     #[arg(long, value_name = "E", value_parser = exponent_f64, allow_hyphen_values = true)]
     pub density_exponent: Option<f64>,
-    /// Write per-stage statistics as JSON (keys initial, ccvdt, ccvdt_local, local).
+    /// Write per-stage statistics as JSON (keys initial, ccvdt, ccvdt_local,
+    /// local); counts (elements, steiner_points, flips_32, ...) are integers,
+    /// measurements (q_avg, seconds, lloyd_d, edge_h_volume, ...) floats.
     #[arg(long, value_name = "FILE")]
     pub stats_json: Option<PathBuf>,
     /// Worker threads (default: all cores); results do not depend on it.

@@ -539,9 +539,9 @@ fn lost_generators_next_to_coarse_faces_are_warned_about() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    assert_eq!(stats["ccvdt"]["lloyd_dropped"].as_f64(), Some(0.0), "{stats}");
+    assert_eq!(stats["ccvdt"]["lloyd_dropped"].as_u64(), Some(0), "{stats}");
     assert!(
-        stats["initial"]["surface_refined_vertices"].as_f64().unwrap() > 500.0,
+        stats["initial"]["surface_refined_vertices"].as_u64().unwrap() > 500,
         "{stats}"
     );
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
@@ -558,12 +558,12 @@ fn lost_generators_next_to_coarse_faces_are_warned_about() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    let refused = stats["ccvdt"]["lloyd_dropped_rejected"].as_f64().unwrap();
-    let before = stats["initial"]["vertices"].as_f64().unwrap();
-    assert!(refused > 0.05 * before, "{refused} of {before}");
+    let refused = stats["ccvdt"]["lloyd_dropped_rejected"].as_u64().unwrap();
+    let before = stats["initial"]["vertices"].as_u64().unwrap();
+    assert!(refused * 20 > before, "{refused} of {before}");
     let err = stderr(&o);
     assert!(
-        err.contains(&format!("lost {refused:.0} of {before:.0} vertices")),
+        err.contains(&format!("lost {refused} of {before} vertices")),
         "{err}"
     );
     assert!(

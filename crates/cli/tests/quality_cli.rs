@@ -1,7 +1,8 @@
 //! End-to-end tests of `cvdt quality` through the built binary: JSON agrees
 //! with an independent computation (own .mesh parser, Q from
 //! inradius = 3V / total face area), and bad input / usage map to exit
-//! statuses 1 and 2.
+//! statuses 1 and 2; the `--stats-json` object of `cvdt mesh` and
+//! `cvdt delaunay` (counts as JSON integers, measurements as floats).
 
 use std::path::Path;
 
@@ -393,6 +394,75 @@ fn nothing_is_written_when_the_stats_file_cannot_be() {
     );
     let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
     assert!(leftovers.is_empty(), "no temporary files left: {leftovers:?}");
+}
+
+/// `--stats-json`: counts (the bins, `elements`, `iterations` and every
+/// stage counter: Steiner points, flips, dropped vertices, …) are JSON
+/// integers and measurements floats, `0.0` when zero; the counters used to
+/// be written as floats (`"flips_32": 639.0`).
+#[test]
+fn stats_json_counts_are_integers_and_measurements_floats() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("s.json");
+    let case = fixture("paper1_cube.ron");
+    let o = cvdt(&[
+        "mesh",
+        s(&case),
+        "-q",
+        "--lloyd-iters",
+        "3",
+        "--stats-json",
+        s(&json),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let measurement = |key: &str| {
+        [
+            "q_min",
+            "q_avg",
+            "bad_pct",
+            "good_pct",
+            "dihedral_min_deg",
+            "dihedral_max_deg",
+            "seconds",
+            "lloyd_d",
+            "lloyd_f",
+            "lloyd_ms_per_iteration",
+        ]
+        .contains(&key)
+            || key.ends_with("_seconds")
+            || key.starts_with("edge_h_")
+    };
+    let mut counts = std::collections::BTreeSet::new();
+    let stages = v.as_object().unwrap();
+    assert_eq!(stages.len(), 3, "{v}");
+    for (stage, fields) in stages {
+        for (key, x) in fields.as_object().unwrap() {
+            if key == "bins" {
+                assert!(
+                    x.as_object().unwrap().values().all(|n| n.is_u64()),
+                    "{stage}.bins = {x}"
+                );
+            } else if measurement(key) {
+                assert!(x.is_f64(), "{stage}.{key} = {x}, not a float");
+            } else {
+                assert!(x.is_u64(), "{stage}.{key} = {x}, not an integer");
+                counts.insert(key.as_str());
+            }
+        }
+    }
+    for key in [
+        "elements",
+        "iterations",
+        "steiner_points",
+        "refine_rounds",
+        "lloyd_dropped",
+        "lloyd_boundary_moved",
+        "flips_32",
+    ] {
+        assert!(counts.contains(key), "no count {key} in {v}");
+    }
+    assert!(v["ccvdt"]["lloyd_d"].is_f64() && v["initial"]["edge_h_volume"].is_f64());
 }
 
 /// `--size H`: the mean length of the edges inside the volume and of those

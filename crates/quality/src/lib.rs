@@ -5,7 +5,8 @@
 //! - [`stats`]: [`Stats`] with the paper's rows and the `--stats-json`
 //!   schema of DESIGN.md, built from raw arrays ([`tets_stats`]), a
 //!   [`cvdt_tetmesh::TetMesh`] ([`mesh_stats`]) or one tet at a time
-//!   ([`StatsBuilder`]).
+//!   ([`StatsBuilder`]); a stage's named extras are [`Extra`] counts (JSON
+//!   integers) or measurements (floats).
 //! - [`render`]: the paper's table layout as markdown or plain text
 //!   ([`Table`], [`render_markdown`], [`render_text`]).
 //! - [`paper`]: the reference figures of Tables I–III.

@@ -546,8 +546,9 @@ fn warning(text: &str) {
 
 /// The warnings about a finished run, on stderr: surface patches that could
 /// not be refined, a surface much coarser or much finer than the sizing
-/// field, generators Lloyd lost, and the input points on no triangle (which
-/// were meshed as interior points and which were dropped).
+/// field, a sizing field growing too fast, generators Lloyd lost, and the
+/// input points on no triangle (which were meshed as interior points and
+/// which were dropped).
 fn warn(source: &Source<'_>, input: &Input, outcome: &Outcome) {
     let initial = &outcome.initial.stats;
     if let Some(t) = initial.count("surface_refine_failed") {
@@ -611,6 +612,39 @@ fn warn(source: &Source<'_>, input: &Input, outcome: &Outcome) {
              the surface and coarser inside (e.g. an analytic Ramp in a case file, its growth limited by \
              --gradation G)"
         ));
+    }
+    // A size that grows fast between neighbouring vertices: the tetrahedra
+    // across the growth are stretched whatever the optimisation. Measured
+    // on paper3_inclusions (H = min(0.1, 0.02 + 0.9 d), growth 0.90): the
+    // default output's smallest dihedral angle 8.0°, 601 tetrahedra outside
+    // [25°, 150°], mean Q 0.634; with --gradation 0.5: 17.3°, mean Q 0.730
+    // at 1.8 times the elements; 0.3: 17.8°, 0.765, 3.0 times. paper1
+    // (growth 0.19), paper2 (0.025), the torus and the shell (constant
+    // sizes) are not concerned. Warn where the growth passes 0.5 and the
+    // mesh shows it (a dihedral angle under 20°).
+    if let Some((_, last)) = outcome.stages.last() {
+        let growth = last.stats.measure("sizing_growth").unwrap_or(0.0);
+        let min_angle = last.stats.dihedral_min_deg();
+        if growth > 0.5 && min_angle < 20.0 {
+            let out = last
+                .stats
+                .count("angles_out_after")
+                .map(|n| {
+                    let (noun, verb) = if n == 1 {
+                        ("tetrahedron", "has")
+                    } else {
+                        ("tetrahedra", "have")
+                    };
+                    format!(", and {n} {noun} {verb} one outside [25°, 150°]")
+                })
+                .unwrap_or_default();
+            warning(&format!(
+                "the sizing field grows by up to {growth:.2} per unit length between neighbouring vertices: \
+                 a size that grows by more than about half itself over its own length stretches the elements \
+                 across the growth (here the smallest dihedral angle is {min_angle:.1}°{out}). --gradation 0.3 \
+                 limits the growth, with more elements where the size grew faster"
+            ));
+        }
     }
     // Generators the Lloyd rebuild could not insert (next to constrained
     // faces much larger than H, whose huge circumspheres block the

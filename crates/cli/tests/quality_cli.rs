@@ -428,6 +428,7 @@ fn stats_json_counts_are_integers_and_measurements_floats() {
             "lloyd_d",
             "lloyd_f",
             "lloyd_ms_per_iteration",
+            "sizing_growth",
         ]
         .contains(&key)
             || key.ends_with("_seconds")

@@ -26,6 +26,12 @@ pub struct Conformity {
     pub surface: f64,
     /// Number of such edges.
     pub surface_edges: usize,
+    /// The sizing field's growth between neighbouring vertices: the largest
+    /// `|H(p) - H(q)| / |p - q|` over every edge `pq` (0 without edges). A
+    /// size that grows by more than about half itself per its own length
+    /// (growth above 0.5) stretches the tetrahedra across the growth,
+    /// whatever the optimisation; `--gradation` limits it.
+    pub growth: f64,
 }
 
 /// The [`Conformity`] of the domain tetrahedra of `mesh` (regions other
@@ -81,9 +87,24 @@ pub fn conformity(
     surface.sort_unstable();
     surface.dedup();
     let (mut vol_sum, mut vol_n, mut surf_sum, mut surf_n) = (0.0, 0usize, 0.0, 0usize);
+    // H at the vertices, each evaluated once.
+    let mut at_vertex = vec![f64::NAN; points.len()];
+    let mut h = |v: u32| -> f64 {
+        let slot = &mut at_vertex[v as usize];
+        if slot.is_nan() {
+            *slot = sizing.eval(points[v as usize]);
+        }
+        *slot
+    };
+    let mut growth: f64 = 0.0;
     for e in &edges {
         let (p, q) = (points[e[0] as usize], points[e[1] as usize]);
-        let ratio = (q - p).length() / sizing.eval(0.5 * (p + q));
+        let len = (q - p).length();
+        if len > 0.0 {
+            // `max` skips a NaN (a size undefined at a vertex).
+            growth = growth.max((h(e[0]) - h(e[1])).abs() / len);
+        }
+        let ratio = len / sizing.eval(0.5 * (p + q));
         if surface.binary_search(e).is_ok() {
             surf_sum += ratio;
             surf_n += 1;
@@ -97,9 +118,71 @@ pub fn conformity(
         volume_edges: vol_n,
         surface: surf_sum / surf_n as f64,
         surface_edges: surf_n,
+        growth,
     }
 }
 
 fn sorted(a: u32, b: u32) -> [u32; 2] {
     [a.min(b), a.max(b)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cvdt_sizing::Field;
+
+    /// The growth is the largest size change per unit length along an
+    /// edge: the gradient's length for a linear field, reached on the edge
+    /// along the gradient and not exceeded on the others; zero for a
+    /// constant field.
+    #[test]
+    fn growth_is_the_steepest_size_change_along_an_edge() {
+        let points = [
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::Y,
+            DVec3::Z,
+            DVec3::new(0.3, 0.8, 0.6),
+        ];
+        let tets = [[0, 1, 2, 3], [1, 2, 3, 4]];
+        let linear = SizingField::from(Field::Linear {
+            at: [0.0; 3],
+            value: 0.1,
+            gradient: [0.3, 0.0, 0.0],
+        });
+        let c = conformity(&points, &tets, &[], &linear);
+        assert!((c.growth - 0.3).abs() < 1e-12, "{}", c.growth);
+        let tilted = SizingField::from(Field::Linear {
+            at: [0.0; 3],
+            value: 0.1,
+            gradient: [0.0, 0.2, 0.2],
+        });
+        // No edge along (0, 1, 1): below the gradient's length, and the
+        // steepest edge's own rate.
+        let c = conformity(&points, &tets, &[], &tilted);
+        let steepest = [
+            (0, 1),
+            (0, 2),
+            (0, 3),
+            (1, 2),
+            (1, 3),
+            (2, 3),
+            (1, 4),
+            (2, 4),
+            (3, 4),
+        ]
+        .iter()
+        .map(|&(a, b): &(usize, usize)| {
+            let d = points[b] - points[a];
+            (0.2 * d.y + 0.2 * d.z).abs() / d.length()
+        })
+        .fold(0.0, f64::max);
+        assert!(
+            c.growth < 0.2 * 2f64.sqrt() && (c.growth - steepest).abs() < 1e-12,
+            "{}",
+            c.growth
+        );
+        let constant = SizingField::Constant(0.1);
+        assert_eq!(conformity(&points, &tets, &[], &constant).growth, 0.0);
+    }
 }

@@ -596,11 +596,16 @@ fn verify_closed(stage: &'static str, mesh: &TetMesh, on: bool) -> Result<(), Er
 }
 
 /// [`mesh_stats`] plus the sizing conformity (`edge_h_volume`,
-/// `edge_h_surface`: mean edge length over H, see [`Conformity`]).
+/// `edge_h_surface`: mean edge length over H; `sizing_growth`: the size's
+/// largest change per unit length along an edge; see [`Conformity`]).
 fn stage_stats(mesh: &TetMesh, sizing: &SizingField) -> Stats {
     let mut stats = mesh_stats(mesh);
     let c = sizing_conformity(mesh, sizing);
-    for (key, value) in [("edge_h_volume", c.volume), ("edge_h_surface", c.surface)] {
+    for (key, value) in [
+        ("edge_h_volume", c.volume),
+        ("edge_h_surface", c.surface),
+        ("sizing_growth", c.growth),
+    ] {
         if value.is_finite() {
             stats.set_extra(key, value);
         }

@@ -1,0 +1,86 @@
+//! `cvdt mesh` and a sizing field that grows fast: where the size grows by
+//! more than half itself over its own length between neighbouring vertices
+//! and the mesh shows it (a dihedral angle under 20°), a warning names the
+//! growth, the angles and `--gradation`; the same field graded by the
+//! advice is not warned about.
+
+use std::path::Path;
+
+mod common;
+use common::*;
+
+/// A unit cube of twelve triangles (OFF) and a case meshing it with a size
+/// growing from 0.05 at the plane x = 0.5 by 1.5 per unit length, to 0.3.
+fn steep_case(dir: &Path) -> std::path::PathBuf {
+    std::fs::write(
+        dir.join("cube.off"),
+        "OFF\n8 12 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n1 0 1\n1 1 1\n0 1 1\n\
+         3 0 2 1\n3 0 3 2\n3 4 5 6\n3 4 6 7\n3 0 1 5\n3 0 5 4\n\
+         3 1 2 6\n3 1 6 5\n3 2 3 7\n3 2 7 6\n3 3 0 4\n3 3 4 7\n",
+    )
+    .unwrap();
+    let case = dir.join("steep.ron");
+    std::fs::write(
+        &case,
+        "Case(surface: \"cube.off\", config: (sizing: Some(Analytic(Ramp(\
+         from: Plane(point: (0.5, 0.5, 0.5), normal: (1, 0, 0)), h_min: 0.05, slope: 1.5, h_max: 0.3)))))",
+    )
+    .unwrap();
+    case
+}
+
+#[test]
+fn a_sizing_growing_fast_is_warned_about_and_its_graded_form_is_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = steep_case(dir.path());
+    let json = dir.path().join("s.json");
+    let o = cvdt(&[
+        "mesh",
+        s(&case),
+        "--lloyd-iters",
+        "5",
+        "-q",
+        "--stats-json",
+        s(&json),
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let last = &stats["ccvdt_local"];
+    // The growth measured along the edges: at most the ramp's slope, near
+    // it where edges cross the plane's neighbourhood along x.
+    let growth = last["sizing_growth"].as_f64().unwrap();
+    assert!(growth > 1.2 && growth <= 1.5 + 1e-9, "{growth}");
+    let min_angle = last["dihedral_min_deg"].as_f64().unwrap();
+    assert!(
+        min_angle < 20.0,
+        "{min_angle}: the case no longer shows the growth"
+    );
+    let out = last["angles_out_after"].as_u64().unwrap();
+    let expected = format!(
+        "cvdt: warning: the sizing field grows by up to {growth:.2} per unit length between neighbouring \
+         vertices: a size that grows by more than about half itself over its own length stretches the \
+         elements across the growth (here the smallest dihedral angle is {min_angle:.1}°, and {out} \
+         tetrahedra have one outside [25°, 150°]). --gradation 0.3 limits the growth, with more elements \
+         where the size grew faster\n"
+    );
+    assert!(err.contains(&expected), "{err}");
+
+    let o = cvdt(&[
+        "mesh",
+        s(&case),
+        "--lloyd-iters",
+        "5",
+        "-q",
+        "--gradation",
+        "0.3",
+        "--stats-json",
+        s(&json),
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(!err.contains("grows by up to"), "{err}");
+    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let growth = stats["ccvdt_local"]["sizing_growth"].as_f64().unwrap();
+    assert!(growth <= 0.3 + 1e-9, "{growth}");
+}

@@ -1000,7 +1000,15 @@ pub(crate) fn cell_moments(
                         f.add_linear(s, r, sign, &mut acc);
                     }
                 }
-                Restriction::Clip if !index.meets_interior(&s, sel, None) => {
+                // A boundary vertex's sub-tetrahedra touch the faces at
+                // the vertex, so on a curved surface the crossing test
+                // (closed sets) finds several planes where no face meets
+                // the interior. A free vertex's almost never only touch
+                // one (11 of 120k sub-tetrahedra on `cvdt mesh
+                // fixtures/torus.mesh --size 0.06`, none on the other
+                // fixtures), so theirs go to the flood fill directly: the
+                // interior test would cost 6% of that torus's iterations.
+                Restriction::Clip if sel == RegionSel::Domain && !index.meets_interior(&s, sel, None) => {
                     // No boundary face meets the interior of `s`: it
                     // lies wholly in the region or wholly outside, as
                     // its centroid does.

@@ -81,6 +81,9 @@ fn a_sizing_growing_fast_is_warned_about_and_its_graded_form_is_not() {
     assert_eq!(o.status.code(), Some(0), "{err}");
     assert!(!err.contains("grows by up to"), "{err}");
     let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    // Graded on a grid (`cvdt_sizing::Graded`: about 1.13 g along grid
+    // diagonals, the field's own slope within a cell of its smallest
+    // sizes): near 0.3, below the warning's 0.5.
     let growth = stats["ccvdt_local"]["sizing_growth"].as_f64().unwrap();
-    assert!(growth <= 0.3 + 1e-9, "{growth}");
+    assert!(growth < 0.45, "{growth}");
 }

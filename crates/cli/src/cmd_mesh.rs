@@ -47,8 +47,9 @@ pub struct MeshArgs {
     /// written: only the quality table is printed.
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: Option<PathBuf>,
-    /// Constant target edge length H (default: the case's sizing, else the
-    /// mean length of the surface edges at each surface vertex).
+    /// Constant target edge length H (default: the case's sizing, else at
+    /// each surface vertex the harmonic mean of its surface edges' lengths,
+    /// which follows the short edges of long thin triangles).
     #[arg(long, value_name = "H", value_parser = positive_f64, conflicts_with = "sizing", allow_hyphen_values = true)]
     pub size: Option<f64>,
     /// Per-surface-vertex sizes H_B (Medit .sol): one value > 0 per vertex of

@@ -645,7 +645,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         (Some(_), _, _) => None,
         (None, Some(s), _) => Some(s.clone()),
         (None, None, Some(SizingSpec::Values(v))) => Some(v.clone()),
-        (None, None, _) => Some(mean_edge_lengths(&input.points, &input.triangles)),
+        (None, None, _) => Some(surface_spacing(&input.points, &input.triangles)),
     };
     if let Some(s) = &surface_sizes {
         if s.len() != input.points.len() {
@@ -1085,31 +1085,43 @@ pub fn graded_sizing(
     )?)))
 }
 
-/// Mean length of the surface edges at each point. A point on no triangle
-/// (a volume mesh's interior vertex, a stray OBJ point: kept as an interior
-/// point) gets the mean over the points that are on triangles; it used to
-/// get 0, which the sizing field then refused as the user's "size 0".
-pub fn mean_edge_lengths(points: &[DVec3], triangles: &[[u32; 3]]) -> Vec<f64> {
-    let mut sum = vec![0.0; points.len()];
+/// The default size at each point: the harmonic mean of the lengths of the
+/// surface edges at it, `n / Σ 1/l` (each edge counted once per triangle
+/// holding it). The harmonic mean follows the short edges: at the rim of a
+/// CAD cylinder's fan-triangulated cap (rim edges 0.05, spokes 0.5, side
+/// edges 2) the arithmetic mean asked for a size of about 0.9 on a cylinder
+/// of radius 0.5 and the mesh was flat (mean Q 0.027, `cvdt mesh cyl.stl`
+/// without `--size`); the harmonic mean asks for about 0.11 (mean Q 0.69).
+/// On well-shaped surfaces the two differ by a few percent (the torus
+/// fixture's default mesh: mean Q 0.789 with the arithmetic mean, 0.792).
+/// A point on no triangle (a volume mesh's interior vertex, a stray OBJ
+/// point: kept as an interior point) gets the mean over the points on
+/// triangles. A zero-length edge is skipped (the surface check refuses
+/// coincident points before any size is used).
+pub fn surface_spacing(points: &[DVec3], triangles: &[[u32; 3]]) -> Vec<f64> {
+    let mut inv_sum = vec![0.0; points.len()];
     let mut count = vec![0u32; points.len()];
     for t in triangles {
         for k in 0..3 {
             let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
             let l = (points[a] - points[b]).length();
-            sum[a] += l;
-            sum[b] += l;
-            count[a] += 1;
-            count[b] += 1;
+            if !(l > 0.0) {
+                continue;
+            }
+            for v in [a, b] {
+                inv_sum[v] += 1.0 / l;
+                count[v] += 1;
+            }
         }
     }
-    let mean: Vec<Option<f64>> = sum
+    let spacing: Vec<Option<f64>> = inv_sum
         .iter()
         .zip(&count)
-        .map(|(s, &c)| (c > 0).then(|| s / c as f64))
+        .map(|(s, &c)| (c > 0).then(|| c as f64 / s))
         .collect();
-    let used = mean.iter().flatten().count();
-    let fill = mean.iter().flatten().sum::<f64>() / used.max(1) as f64;
-    mean.into_iter().map(|m| m.unwrap_or(fill)).collect()
+    let used = spacing.iter().flatten().count();
+    let fill = spacing.iter().flatten().sum::<f64>() / used.max(1) as f64;
+    spacing.into_iter().map(|m| m.unwrap_or(fill)).collect()
 }
 
 /// Sizes of all boundary-mesh vertices: the input values for surface
@@ -1156,6 +1168,47 @@ pub fn any_domain_tet(mesh: &TetMesh) -> TetId {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The default size at a point is the harmonic mean of its edges (each
+    /// counted once per triangle): a long thin fan gives its apex and rim
+    /// sizes near their short edges, a regular grid its edge length, and a
+    /// point on no triangle the mean of the others.
+    #[test]
+    fn surface_spacing_is_the_harmonic_mean_of_the_edges_at_each_point() {
+        // A fan of two thin triangles: 0-1 and 0-2 long (2), 1-2, 2-3 short.
+        let points = vec![
+            DVec3::ZERO,
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(2.0, 0.05, 0.0),
+            DVec3::new(2.0, 0.1, 0.0),
+            DVec3::new(9.0, 9.0, 9.0),
+        ];
+        let triangles = [[0, 1, 2], [0, 2, 3]];
+        let h = surface_spacing(&points, &triangles);
+        let len = |a: usize, b: usize| (points[a] - points[b]).length();
+        let harmonic = |ls: &[f64]| ls.len() as f64 / ls.iter().map(|l| 1.0 / l).sum::<f64>();
+        let want = [
+            harmonic(&[len(0, 1), len(0, 2), len(0, 2), len(0, 3)]),
+            harmonic(&[len(0, 1), len(1, 2)]),
+            harmonic(&[len(1, 2), len(0, 2), len(0, 2), len(2, 3)]),
+            harmonic(&[len(2, 3), len(0, 3)]),
+        ];
+        for v in 0..4 {
+            assert!(
+                (h[v] - want[v]).abs() <= 1e-14 * want[v],
+                "{v}: {} against {}",
+                h[v],
+                want[v]
+            );
+        }
+        // The rim points follow their short edges, far below the mean.
+        assert!(h[2] < 0.2 && h[1] < 0.1, "{h:?}");
+        assert!((h[4] - h[..4].iter().sum::<f64>() / 4.0).abs() < 1e-15);
+        // A regular grid of squares split in two: the sides and diagonals.
+        let (points, triangles) = cvdt_test_support::box_mesh(DVec3::ZERO, DVec3::ONE, 4);
+        let h = surface_spacing(&points, &triangles);
+        assert!(h.iter().all(|&x| x > 0.25 && x < 0.25 * 2f64.sqrt()), "{h:?}");
+    }
 
     /// The unit cube as 12 triangles, one surface id.
     fn unit_box_12() -> Input {

@@ -1105,7 +1105,7 @@ pub fn surface_spacing(points: &[DVec3], triangles: &[[u32; 3]]) -> Vec<f64> {
         for k in 0..3 {
             let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
             let l = (points[a] - points[b]).length();
-            if !(l > 0.0) {
+            if l.is_nan() || l <= 0.0 {
                 continue;
             }
             for v in [a, b] {

@@ -465,7 +465,7 @@ fn mesh(source: &Source<'_>, input: &Input, config: &Config, args: &MeshArgs) ->
         pipeline_error(source, input.faces.as_ref(), e)
     })?;
     bar.finish_and_clear();
-    warn(source, input, &outcome);
+    warn(source, input, config, &outcome);
     let mut json = serde_json::Map::new();
     json.insert(
         "initial".into(),
@@ -547,10 +547,10 @@ fn warning(text: &str) {
 
 /// The warnings about a finished run, on stderr: surface patches that could
 /// not be refined, a surface much coarser or much finer than the sizing
-/// field, a sizing field growing too fast, generators Lloyd lost, and the
-/// input points on no triangle (which were meshed as interior points and
-/// which were dropped).
-fn warn(source: &Source<'_>, input: &Input, outcome: &Outcome) {
+/// field, a sizing field growing too fast, slivers between surface
+/// vertices, generators Lloyd lost, and the input points on no triangle
+/// (which were meshed as interior points and which were dropped).
+fn warn(source: &Source<'_>, input: &Input, config: &Config, outcome: &Outcome) {
     let initial = &outcome.initial.stats;
     if let Some(t) = initial.count("surface_refine_failed") {
         let t = match &input.faces {
@@ -639,11 +639,44 @@ fn warn(source: &Source<'_>, input: &Input, outcome: &Outcome) {
                     format!(", and {n} {noun} {verb} one outside [25°, 150°]")
                 })
                 .unwrap_or_default();
+            // With a limit already set, what is left is where the sizes vary
+            // faster than the limit's grid resolves (next to its smallest
+            // sizes) or the mesh's own shortest edges: no advice to repeat.
+            let advice = match config.gradation {
+                Some(g) => format!(
+                    "; --gradation {g} is set, and limits the growth on its grid: what is left lies next to \
+                     the smallest sizes"
+                ),
+                None => ". --gradation 0.3 limits the growth, with more elements where the size grew faster"
+                    .to_string(),
+            };
             warning(&format!(
                 "the sizing field grows by up to {growth:.2} per unit length between neighbouring vertices: \
                  a size that grows by more than about half itself over its own length stretches the elements \
-                 across the growth (here the smallest dihedral angle is {min_angle:.1}°{out}). --gradation 0.3 \
-                 limits the growth, with more elements where the size grew faster"
+                 across the growth (here the smallest dihedral angle is {min_angle:.1}°{out}){advice}"
+            ));
+        }
+    }
+    // Flat tetrahedra whose four vertices are all on the surface: no
+    // interior vertex moves them, and the flips may not touch the surface.
+    // New-user trial: fixtures/torus.mesh (surface edges 0.09) at --size
+    // 0.055 left 35 under 10° (Q_min 0.002), with --keep-surface none
+    // (25.0°, and faster); at 0.07 none either way.
+    if let Some((_, last)) = outcome.stages.last() {
+        let (flat, smallest) = cvdt_pipeline::surface_slivers(&last.mesh, 10.0);
+        if flat > 0 {
+            let refined = if config.surface_refine.is_some() {
+                ". The surface was refined to the size; where it is curved and finer than its own triangles, \
+                 --keep-surface meshes it as it is and avoids them"
+            } else {
+                ""
+            };
+            warning(&format!(
+                "{flat} tetrahedr{} with all four vertices on the surface {} a dihedral angle under 10° \
+                 (smallest {smallest:.1}°): no interior vertex can move them and the flips do not change \
+                 the surface{refined}",
+                if flat == 1 { "on" } else { "a" },
+                if flat == 1 { "keeps" } else { "keep" },
             ));
         }
     }

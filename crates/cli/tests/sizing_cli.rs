@@ -87,3 +87,17 @@ fn a_sizing_growing_fast_is_warned_about_and_its_graded_form_is_not() {
     let growth = stats["ccvdt_local"]["sizing_growth"].as_f64().unwrap();
     assert!(growth < 0.45, "{growth}");
 }
+
+/// With a growth limit already given (here above the field's own slope, so
+/// the field is meshed as it is), the warning does not repeat the advice.
+#[test]
+fn the_growth_warning_does_not_repeat_a_gradation_already_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = steep_case(dir.path());
+    let o = cvdt(&["mesh", s(&case), "--lloyd-iters", "5", "-q", "--gradation", "2"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("grows by up to 1.5"), "{err}");
+    assert!(err.contains("--gradation 2 is set"), "{err}");
+    assert!(!err.contains("--gradation 0.3 limits"), "{err}");
+}

@@ -10,7 +10,7 @@
 //! away from it (their quality is then bounded whatever the optimisation).
 
 use cvdt_sizing::SizingField;
-use cvdt_tetmesh::TetMesh;
+use cvdt_tetmesh::{TetMesh, VertKind};
 use glam::DVec3;
 
 /// Mean edge length over H, for the volume and the surface edges of a
@@ -122,6 +122,31 @@ pub fn conformity(
     }
 }
 
+/// The domain tetrahedra whose four vertices are all on the surface (no
+/// [`VertKind::Interior`] vertex) and whose smallest dihedral angle is
+/// under `max_deg` degrees: how many, and the smallest angle among them
+/// (infinite when none). No interior vertex moves such a tetrahedron, and
+/// the flips never change the surface.
+pub fn surface_slivers(mesh: &TetMesh, max_deg: f64) -> (usize, f64) {
+    let (mut n, mut smallest) = (0usize, f64::INFINITY);
+    for t in mesh.domain_tets() {
+        let v = mesh.tet(t);
+        if v.iter()
+            .any(|&w| w.is_infinite() || mesh.vert_kind(w) == VertKind::Interior)
+        {
+            continue;
+        }
+        let deg = cvdt_quality::dihedral_range(&v.map(|w| mesh.point(w)))
+            .0
+            .to_degrees();
+        if deg < max_deg {
+            n += 1;
+            smallest = smallest.min(deg);
+        }
+    }
+    (n, smallest)
+}
+
 fn sorted(a: u32, b: u32) -> [u32; 2] {
     [a.min(b), a.max(b)]
 }
@@ -135,6 +160,62 @@ mod tests {
     /// edge: the gradient's length for a linear field, reached on the edge
     /// along the gradient and not exceeded on the others; zero for a
     /// constant field.
+    /// Only tetrahedra with four surface vertices and an angle under the
+    /// bound count: a sliver of surface vertices does, the same sliver
+    /// with one interior vertex and a regular tetrahedron of surface
+    /// vertices do not.
+    #[test]
+    fn surface_slivers_are_flat_tetrahedra_of_surface_vertices() {
+        use cvdt_tetmesh::VertId;
+        let regular = [
+            DVec3::new(1.0, 1.0, 1.0),
+            DVec3::new(1.0, -1.0, -1.0),
+            DVec3::new(-1.0, 1.0, -1.0),
+            DVec3::new(-1.0, -1.0, 1.0),
+        ];
+        // A square lifted at two opposite corners by 0.01: a sliver.
+        let sliver = [
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(1.0, 0.0, 0.01),
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.01),
+        ];
+        let mut points = regular.to_vec();
+        points.extend(sliver.iter().map(|p| *p + DVec3::X * 5.0));
+        points.extend(sliver.iter().map(|p| *p + DVec3::X * 9.0));
+        let mut m = TetMesh::with_points(points.clone());
+        let positive = |v: [u32; 4]| {
+            let p = v.map(|i| points[i as usize]);
+            if (p[1] - p[0]).dot((p[2] - p[0]).cross(p[3] - p[0])) > 0.0 {
+                v
+            } else {
+                [v[1], v[0], v[2], v[3]]
+            }
+        };
+        for v in [[0, 1, 2, 3], [4, 5, 6, 7], [8, 9, 10, 11]] {
+            let t = m.alloc_tet(positive(v).map(VertId));
+            m.set_region(t, 1);
+        }
+        for v in 0..12 {
+            m.set_vert_kind(
+                VertId(v),
+                if v == 8 {
+                    VertKind::Interior
+                } else {
+                    VertKind::Fixed
+                },
+            );
+        }
+        let (n, smallest) = surface_slivers(&m, 10.0);
+        assert_eq!(n, 1);
+        let want = cvdt_quality::dihedral_range(&sliver).0.to_degrees();
+        assert!(
+            smallest < 10.0 && (smallest - want).abs() < 1e-9,
+            "{smallest} against {want}"
+        );
+        assert_eq!(surface_slivers(&m, want * 0.5).0, 0);
+    }
+
     #[test]
     fn growth_is_the_steepest_size_change_along_an_edge() {
         let points = [

@@ -19,7 +19,7 @@ mod output;
 pub mod refine;
 mod surface_file;
 
-pub use conformity::{conformity, sizing_conformity, Conformity};
+pub use conformity::{conformity, sizing_conformity, surface_slivers, Conformity};
 pub use output::{boundary_face_refs, to_volume_mesh};
 pub use refine::{refine_interior, RefineConfig, RefineReport};
 pub use surface_file::read_surface;

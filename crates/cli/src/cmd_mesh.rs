@@ -90,7 +90,11 @@ pub struct MeshArgs {
     #[arg(long, value_name = "W", value_parser = relaxation_f64, allow_hyphen_values = true)]
     pub over_relaxation: Option<f64>,
     /// Limit the growth of the sizing field to G per unit length (e.g. 0.3):
-    /// finer elements only where the given size rises faster. A constant or
+    /// finer elements only where the given size rises faster. The limit is
+    /// computed on a grid, so the growth measured along the mesh's edges
+    /// (stats key sizing_growth) can pass G a little (within about 1.13 G
+    /// along grid diagonals; within a grid cell of the smallest sizes the
+    /// field keeps its own slope: paper3 at 0.3 measures 0.38-0.40). A constant or
     /// analytic sizing whose slope is at most G already (a ramp's slope, a
     /// linear field's gradient, the steepest part of a min or max, times any
     /// scale) is used as it is: the same mesh as without --gradation.

@@ -32,6 +32,26 @@ impl Staged {
         stage(dest, |w| w.write_all(bytes))
     }
 
+    /// Whether [`Staged::commit`] copies into the destination (stdout, a device or FIFO, a
+    /// symbolic link) rather than renaming onto it: a copy can fail half way (a full disk
+    /// behind a link), a rename in the same folder hardly.
+    fn copies(&self) -> bool {
+        is_stdout(&self.dest)
+            || std::fs::symlink_metadata(&self.dest).is_ok_and(|m| m.file_type().is_symlink())
+            || std::fs::metadata(&self.dest).is_ok_and(|m| !m.file_type().is_file() && !m.is_dir())
+    }
+
+    /// Commits files that belong together (a `.node` with its `.ele` and `.face`): the
+    /// copies first, then the renames, so that a copy that fails leaves none of the renamed
+    /// files behind (the uncommitted ones are deleted when dropped).
+    pub fn commit_all(staged: Vec<Staged>) -> Result<()> {
+        let (copies, renames): (Vec<Staged>, Vec<Staged>) = staged.into_iter().partition(Staged::copies);
+        for s in copies.into_iter().chain(renames) {
+            s.commit()?;
+        }
+        Ok(())
+    }
+
     /// Moves the temporary file onto its destination: a rename, or for a destination that
     /// exists and is not a regular file (a device or a FIFO) or is a symbolic link, a copy
     /// into it (the link is kept and its target written).

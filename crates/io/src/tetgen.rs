@@ -261,9 +261,7 @@ pub fn write_tetgen(node_path: &Path, mesh: &VolumeMesh) -> Result<()> {
     let node = crate::atomic::stage(node_path, |w| write_node_to(w, &mesh.points, &mesh.point_refs))?;
     let ele = crate::atomic::stage(&sibling(node_path, "ele"), |w| write_ele_to(w, mesh))?;
     let face = crate::atomic::stage(&sibling(node_path, "face"), |w| write_face_to(w, mesh))?;
-    node.commit()?;
-    ele.commit()?;
-    face.commit()
+    crate::atomic::Staged::commit_all(vec![node, ele, face])
 }
 
 /// Writes a `.node` file of a point set (attributes and markers kept).
@@ -352,6 +350,28 @@ mod tests {
         write_tetgen(&p, &m).unwrap();
         assert!(dir.path().join("m.ele").exists() && dir.path().join("m.face").exists());
         assert_eq!(read_tetgen(&p).unwrap(), m);
+    }
+
+    /// A `.face` whose commit fails (a link into a missing folder: the copy through it
+    /// cannot open its target) leaves no `.node` nor `.ele` behind: the copies are committed
+    /// before the renames.
+    #[cfg(unix)]
+    #[test]
+    fn a_failing_sibling_leaves_no_partial_output() {
+        let m = crate::medit::tests::sample();
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("m.node");
+        std::os::unix::fs::symlink(
+            dir.path().join("missing").join("m.face"),
+            dir.path().join("m.face"),
+        )
+        .unwrap();
+        assert!(write_tetgen(&p, &m).is_err());
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert_eq!(left, ["m.face"], "only the user's link is left");
     }
 
     #[test]

@@ -552,7 +552,8 @@ fn warning(text: &str) {
 /// The warnings about a finished run, on stderr: surface patches that could
 /// not be refined, a surface much coarser or much finer than the sizing
 /// field, a sizing field growing too fast, slivers between surface
-/// vertices, generators Lloyd lost, and the input points on no triangle
+/// vertices, a domain thinner than its surface's edges, generators Lloyd
+/// lost, and the input points on no triangle
 /// (which were meshed as interior points and which were dropped).
 fn warn(source: &Source<'_>, input: &Input, config: &Config, outcome: &Outcome) {
     let initial = &outcome.initial.stats;
@@ -683,6 +684,21 @@ fn warn(source: &Source<'_>, input: &Input, config: &Config, outcome: &Outcome) 
                 if flat == 1 { "keeps" } else { "keep" },
             ));
         }
+    }
+    // A domain thinner than its surface's edges (a plate meshed at a size
+    // above its thickness): the tetrahedra across it are flat whatever the
+    // optimisation. New-user trial: a 1 x 1 x 0.01 plate at --size 0.05,
+    // Q_min 0.168 and 8.2°, silently. The smallest side of the bounding box
+    // stands for the thickness (a thin part inside a thick one is missed).
+    let fine = outcome.surface_edges();
+    if fine.thickness > 0.0 && fine.mean_length > 2.0 * fine.thickness {
+        let (edge, thick) = (significant(fine.mean_length, 3), significant(fine.thickness, 3));
+        warning(&format!(
+            "the surface edges are on average {edge} long, {:.1} times the domain's smallest extent ({thick}, \
+             the smallest side of its bounding box): the tetrahedra across it are flat. Use a size near {thick} \
+             or below",
+            fine.mean_length / fine.thickness
+        ));
     }
     // Generators the Lloyd rebuild could not insert (next to constrained
     // faces much larger than H, whose huge circumspheres block the

@@ -101,3 +101,30 @@ fn the_growth_warning_does_not_repeat_a_gradation_already_given() {
     assert!(err.contains("--gradation 2 is set"), "{err}");
     assert!(!err.contains("--gradation 0.3 limits"), "{err}");
 }
+
+/// A plate thinner than its surface's edges (size above its thickness) is
+/// warned about, naming the edges and the thickness; at a size below the
+/// thickness it is not.
+#[test]
+fn a_plate_thinner_than_its_surface_edges_is_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let plate = dir.path().join("plate.off");
+    std::fs::write(
+        &plate,
+        "OFF\n8 12 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 0.02\n1 0 0.02\n1 1 0.02\n0 1 0.02\n\
+         3 0 2 1\n3 0 3 2\n3 4 5 6\n3 4 6 7\n3 0 1 5\n3 0 5 4\n\
+         3 1 2 6\n3 1 6 5\n3 2 3 7\n3 2 7 6\n3 3 0 4\n3 3 4 7\n",
+    )
+    .unwrap();
+    let o = cvdt(&["mesh", s(&plate), "--size", "0.08", "--until", "initial", "-q"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("times the domain's smallest extent (0.0200, the smallest side of its bounding box)"),
+        "{err}"
+    );
+    let o = cvdt(&["mesh", s(&plate), "--size", "0.015", "--until", "initial", "-q"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(!err.contains("smallest extent"), "{err}");
+}

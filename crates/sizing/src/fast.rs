@@ -15,7 +15,10 @@
 //! below `S`, and at least `S` otherwise; either way `H` is the same value.
 //! Points outside the grid, and NaN points, take the plain loop.
 //!
-//! Parts other than spheres and points are candidates everywhere.
+//! Parts other than spheres and points are candidates everywhere (at most
+//! eight of them); each sphere or point is tested only in the cells of its
+//! reach, and a grid of more than 4M (cell, part) entries is not built
+//! (the plain loop is then used).
 
 use crate::field::{Field, Primitive};
 use glam::DVec3;
@@ -24,6 +27,11 @@ use glam::DVec3;
 const MIN_PARTS: usize = 4;
 /// Most grid cells along an axis.
 const MAX_DIM: usize = 48;
+/// Most parts other than spheres and points (candidates in every cell).
+const MAX_ALWAYS: usize = 8;
+/// Most (cell, part) entries of a grid: beyond it (thousands of parts, or
+/// reaches spanning the whole grid) the plain loop is used.
+const MAX_PAIRS: usize = 1 << 22;
 
 /// A field prepared for fast evaluation (see the module documentation).
 #[derive(Clone, Debug)]
@@ -205,34 +213,68 @@ impl RampUnion {
         let scale = lo.abs().max(hi.abs()).max_element() + ext + s;
         let margin = 1e-9 * scale;
         let pad = 1e-6 * cell + margin;
-        let mut start = Vec::with_capacity(dims[0] * dims[1] * dims[2] + 1);
-        let mut items = Vec::new();
-        start.push(0u32);
-        for z in 0..dims[2] {
-            for y in 0..dims[1] {
-                for x in 0..dims[0] {
-                    let at =
-                        |i: usize, j: usize, k: usize| lo + DVec3::new(i as f64, j as f64, k as f64) * cell;
-                    let c0 = at(x, y, z) - DVec3::splat(pad);
-                    let c1 = at(x + 1, y + 1, z + 1) + DVec3::splat(pad);
-                    // In the union's order; parts without a ball everywhere.
-                    for (k, b) in balls.iter().enumerate() {
-                        let keep = match b {
-                            None => true,
-                            Some((c, r)) => {
-                                let near = (c.clamp(c0, c1) - *c).length();
-                                let far = (*c - c0).abs().max((c1 - *c).abs()).length();
-                                (near - r).max(r - far).max(0.0) <= s + margin
-                            }
-                        };
-                        if keep {
-                            items.push(k as u32);
+        // Parts without a ball are candidates in every cell: a few only.
+        let always: Vec<u32> = (0..parts.len() as u32)
+            .filter(|&k| balls[k as usize].is_none())
+            .collect();
+        if always.len() > MAX_ALWAYS {
+            return None;
+        }
+        let ncell = dims[0] * dims[1] * dims[2];
+        let cell_box = |x: usize, y: usize, z: usize| {
+            let at = |i: usize, j: usize, k: usize| lo + DVec3::new(i as f64, j as f64, k as f64) * cell;
+            (
+                at(x, y, z) - DVec3::splat(pad),
+                at(x + 1, y + 1, z + 1) + DVec3::splat(pad),
+            )
+        };
+        // (cell, part) for every ball and the cells of its reach box (one
+        // cell more each side for the rounding of the range), then the
+        // parts without a ball in every cell; sorted into per-cell lists.
+        let mut pairs: Vec<(u32, u32)> = Vec::new();
+        for (k, b) in balls.iter().enumerate() {
+            let Some((c, r)) = b else { continue };
+            let reach = r + s + margin + pad;
+            let range = |a: usize| {
+                let from = ((c[a] - reach - lo[a]) * inv_cell).floor() - 1.0;
+                let to = ((c[a] + reach - lo[a]) * inv_cell).floor() + 1.0;
+                let top = dims[a] as f64 - 1.0;
+                (from.clamp(0.0, top) as usize, to.clamp(0.0, top) as usize)
+            };
+            let [(x0, x1), (y0, y1), (z0, z1)] = [range(0), range(1), range(2)];
+            if pairs.len() + (x1 - x0 + 1) * (y1 - y0 + 1) * (z1 - z0 + 1) > MAX_PAIRS {
+                return None;
+            }
+            for z in z0..=z1 {
+                for y in y0..=y1 {
+                    for x in x0..=x1 {
+                        let (c0, c1) = cell_box(x, y, z);
+                        let near = (c.clamp(c0, c1) - *c).length();
+                        let far = (*c - c0).abs().max((c1 - *c).abs()).length();
+                        if (near - r).max(r - far).max(0.0) <= s + margin {
+                            pairs.push((((z * dims[1] + y) * dims[0] + x) as u32, k as u32));
                         }
                     }
-                    start.push(items.len() as u32);
                 }
             }
         }
+        if pairs.len() + ncell * always.len() > MAX_PAIRS {
+            return None;
+        }
+        for c in 0..ncell as u32 {
+            pairs.extend(always.iter().map(|&k| (c, k)));
+        }
+        // In the union's order within a cell (the minimum does not depend
+        // on it; the order keeps the lists easy to check).
+        pairs.sort_unstable();
+        let mut start = vec![0u32; ncell + 1];
+        for &(c, _) in &pairs {
+            start[c as usize + 1] += 1;
+        }
+        for c in 0..ncell {
+            start[c + 1] += start[c];
+        }
+        let items = pairs.into_iter().map(|(_, k)| k).collect();
         Some(RampUnion {
             h_min,
             slope,
@@ -478,6 +520,55 @@ mod tests {
         }
         // Most cases saturate and have enough balls for a grid.
         assert!(grids > 20, "{grids} grids");
+    }
+
+    /// Thousands of small parts get a grid built from each part's reach,
+    /// bit-identical to the plain loop (at random points and on the
+    /// saturation shells of some parts); many parts that are neither
+    /// spheres nor points keep the plain loop.
+    #[test]
+    fn large_unions_build_sparse_grids_or_stay_plain() {
+        let mut r = rng(5);
+        let centres: Vec<DVec3> = (0..5000).map(|_| DVec3::new(r(), r(), r())).collect();
+        let f = Field::Ramp {
+            from: Primitive::Union(centres.iter().map(|c| Primitive::Point(c.to_array())).collect()),
+            h_min: 0.01,
+            slope: 1.0,
+            h_max: 0.03,
+            d_max: f64::INFINITY,
+        };
+        let c = Compiled::new(&f);
+        assert_eq!(c.grids(), 1);
+        let ru = first_grid(&c).unwrap();
+        assert!(ru.mean_candidates() < 20.0, "{}", ru.mean_candidates());
+        let s = saturation(0.01, 1.0, 0.03, f64::INFINITY).unwrap();
+        let mut ps: Vec<DVec3> = (0..20_000)
+            .map(|_| DVec3::new(r(), r(), r()) * 1.2 - DVec3::splat(0.1))
+            .collect();
+        for centre in centres.iter().step_by(25) {
+            for _ in 0..50 {
+                let u = (DVec3::new(r(), r(), r()) * 2.0 - DVec3::ONE).normalize_or(DVec3::X);
+                ps.push(*centre + u * s * (1.0 + (r() - 0.5) * 1e-14));
+            }
+        }
+        for p in ps {
+            assert!(same(c.eval(p), f.eval(p)), "at {p}");
+        }
+        let mut parts: Vec<Primitive> = (0..20)
+            .map(|_| Primitive::Segment {
+                a: [r(), r(), r()],
+                b: [r(), r(), r()],
+            })
+            .collect();
+        parts.extend((0..10).map(|_| Primitive::Point([r(), r(), r()])));
+        let segments = Field::Ramp {
+            from: Primitive::Union(parts),
+            h_min: 0.01,
+            slope: 1.0,
+            h_max: 0.3,
+            d_max: f64::INFINITY,
+        };
+        assert_eq!(Compiled::new(&segments).grids(), 0);
     }
 
     #[test]

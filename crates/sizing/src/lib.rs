@@ -218,8 +218,8 @@ pub struct Analytic {
 }
 
 impl Analytic {
-    /// Prepare `field` (cost: a grid of at most 48^3 cells per large
-    /// union, each cell testing every part once).
+    /// Prepare `field` (cost: per large union, a grid of at most 48^3
+    /// cells, each sphere or point tested in the cells of its reach).
     pub fn new(field: Field) -> Analytic {
         let fast = fast::Compiled::new(&field);
         Analytic { field, fast }

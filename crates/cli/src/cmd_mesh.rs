@@ -670,7 +670,12 @@ fn warn(source: &Source<'_>, input: &Input, config: &Config, outcome: &Outcome) 
     if let Some((_, last)) = outcome.stages.last() {
         let (flat, smallest) = cvdt_pipeline::surface_slivers(&last.mesh, 10.0);
         if flat > 0 {
-            let refined = if config.surface_refine.is_some() {
+            // Not where the size grows fast (warned above): there the
+            // surface's own triangles are usually the trouble, and keeping
+            // them is worse (the trial's fan-capped cylinder: mean Q 0.693
+            // refined, 0.236 kept, 0.698 and 14.7° with --gradation 0.3).
+            let growth = last.stats.measure("sizing_growth").unwrap_or(0.0);
+            let refined = if config.surface_refine.is_some() && growth <= 0.5 {
                 ". The surface was refined to the size; where it is curved and finer than its own triangles, \
                  --keep-surface meshes it as it is and avoids them"
             } else {

@@ -543,6 +543,10 @@ fn significant(x: f64, digits: usize) -> String {
     }
 }
 
+/// The sizing field's growth per unit length (stats key `sizing_growth`)
+/// above which the tetrahedra across it are stretched (see `warn`).
+const FAST_GROWTH: f64 = 0.5;
+
 /// Print a warning on stderr. Warnings are printed with `--quiet` too,
 /// which hides only the progress display and the `wrote OUT` line.
 fn warning(text: &str) {
@@ -628,10 +632,11 @@ fn warn(source: &Source<'_>, input: &Input, config: &Config, outcome: &Outcome) 
     // (growth 0.19), paper2 (0.025), the torus and the shell (constant
     // sizes) are not concerned. Warn where the growth passes 0.5 and the
     // mesh shows it (a dihedral angle under 20°).
-    if let Some((_, last)) = outcome.stages.last() {
-        let growth = last.stats.measure("sizing_growth").unwrap_or(0.0);
+    let last = outcome.stages.last().map(|(_, stage)| stage);
+    let growth = last.and_then(|l| l.stats.measure("sizing_growth")).unwrap_or(0.0);
+    if let Some(last) = last {
         let min_angle = last.stats.dihedral_min_deg();
-        if growth > 0.5 && min_angle < 20.0 {
+        if growth > FAST_GROWTH && min_angle < 20.0 {
             let out = last
                 .stats
                 .count("angles_out_after")
@@ -664,18 +669,17 @@ fn warn(source: &Source<'_>, input: &Input, config: &Config, outcome: &Outcome) 
     }
     // Flat tetrahedra whose four vertices are all on the surface: no
     // interior vertex moves them, and the flips may not touch the surface.
-    // New-user trial: fixtures/torus.mesh (surface edges 0.09) at --size
-    // 0.055 left 35 under 10° (Q_min 0.002), with --keep-surface none
-    // (25.0°, and faster); at 0.07 none either way.
-    if let Some((_, last)) = outcome.stages.last() {
+    // fixtures/torus.mesh (surface edges 0.09) at --size 0.055 left 24
+    // under 10° (smallest 0.2°), silently; the new-user trial measured
+    // --keep-surface there at 25.0°, and faster; at 0.07 none either way.
+    if let Some(last) = last {
         let (flat, smallest) = cvdt_pipeline::surface_slivers(&last.mesh, 10.0);
         if flat > 0 {
             // Not where the size grows fast (warned above): there the
             // surface's own triangles are usually the trouble, and keeping
             // them is worse (the trial's fan-capped cylinder: mean Q 0.693
             // refined, 0.236 kept, 0.698 and 14.7° with --gradation 0.3).
-            let growth = last.stats.measure("sizing_growth").unwrap_or(0.0);
-            let refined = if config.surface_refine.is_some() && growth <= 0.5 {
+            let refined = if config.surface_refine.is_some() && growth <= FAST_GROWTH {
                 ". The surface was refined to the size; where it is curved and finer than its own triangles, \
                  --keep-surface meshes it as it is and avoids them"
             } else {
@@ -695,7 +699,6 @@ fn warn(source: &Source<'_>, input: &Input, config: &Config, outcome: &Outcome) 
     // optimisation. New-user trial: a 1 x 1 x 0.01 plate at --size 0.05,
     // Q_min 0.168 and 8.2°, silently. The smallest side of the bounding box
     // stands for the thickness (a thin part inside a thick one is missed).
-    let fine = outcome.surface_edges();
     if fine.thickness > 0.0 && fine.mean_length > 2.0 * fine.thickness {
         let (edge, thick) = (significant(fine.mean_length, 3), significant(fine.thickness, 3));
         warning(&format!(

@@ -29,12 +29,25 @@ fn steep_case(dir: &Path) -> std::path::PathBuf {
     case
 }
 
+/// Run `cvdt` with `args`, check it succeeded, and give its standard error.
+fn mesh_ok(args: &[&str]) -> String {
+    let o = cvdt(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    err
+}
+
+/// A `--stats-json` file, parsed.
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
 #[test]
 fn a_sizing_growing_fast_is_warned_about_and_its_graded_form_is_not() {
     let dir = tempfile::tempdir().unwrap();
     let case = steep_case(dir.path());
     let json = dir.path().join("s.json");
-    let o = cvdt(&[
+    let err = mesh_ok(&[
         "mesh",
         s(&case),
         "--lloyd-iters",
@@ -43,9 +56,7 @@ fn a_sizing_growing_fast_is_warned_about_and_its_graded_form_is_not() {
         "--stats-json",
         s(&json),
     ]);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(0), "{err}");
-    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let stats = read_json(&json);
     let last = &stats["ccvdt_local"];
     // The growth measured along the edges: at most the ramp's slope, near
     // it where edges cross the plane's neighbourhood along x.
@@ -66,7 +77,7 @@ fn a_sizing_growing_fast_is_warned_about_and_its_graded_form_is_not() {
     );
     assert!(err.contains(&expected), "{err}");
 
-    let o = cvdt(&[
+    let err = mesh_ok(&[
         "mesh",
         s(&case),
         "--lloyd-iters",
@@ -77,10 +88,8 @@ fn a_sizing_growing_fast_is_warned_about_and_its_graded_form_is_not() {
         "--stats-json",
         s(&json),
     ]);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(0), "{err}");
     assert!(!err.contains("grows by up to"), "{err}");
-    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let stats = read_json(&json);
     // Graded on a grid (`cvdt_sizing::Graded`: about 1.13 g along grid
     // diagonals, the field's own slope within a cell of its smallest
     // sizes): near 0.3, below the warning's 0.5.
@@ -94,9 +103,7 @@ fn a_sizing_growing_fast_is_warned_about_and_its_graded_form_is_not() {
 fn the_growth_warning_does_not_repeat_a_gradation_already_given() {
     let dir = tempfile::tempdir().unwrap();
     let case = steep_case(dir.path());
-    let o = cvdt(&["mesh", s(&case), "--lloyd-iters", "5", "-q", "--gradation", "2"]);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(0), "{err}");
+    let err = mesh_ok(&["mesh", s(&case), "--lloyd-iters", "5", "-q", "--gradation", "2"]);
     assert!(err.contains("grows by up to 1.5"), "{err}");
     assert!(err.contains("--gradation 2 is set"), "{err}");
     assert!(!err.contains("--gradation 0.3 limits"), "{err}");
@@ -116,15 +123,11 @@ fn a_plate_thinner_than_its_surface_edges_is_warned_about() {
          3 1 2 6\n3 1 6 5\n3 2 3 7\n3 2 7 6\n3 3 0 4\n3 3 4 7\n",
     )
     .unwrap();
-    let o = cvdt(&["mesh", s(&plate), "--size", "0.08", "--until", "initial", "-q"]);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(0), "{err}");
+    let err = mesh_ok(&["mesh", s(&plate), "--size", "0.08", "--until", "initial", "-q"]);
     assert!(
         err.contains("times the domain's smallest extent (0.0200, the smallest side of its bounding box)"),
         "{err}"
     );
-    let o = cvdt(&["mesh", s(&plate), "--size", "0.015", "--until", "initial", "-q"]);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(0), "{err}");
+    let err = mesh_ok(&["mesh", s(&plate), "--size", "0.015", "--until", "initial", "-q"]);
     assert!(!err.contains("smallest extent"), "{err}");
 }

@@ -36,9 +36,16 @@ impl Staged {
     /// symbolic link) rather than renaming onto it: a copy can fail half way (a full disk
     /// behind a link), a rename in the same folder hardly.
     fn copies(&self) -> bool {
-        is_stdout(&self.dest)
-            || std::fs::symlink_metadata(&self.dest).is_ok_and(|m| m.file_type().is_symlink())
-            || std::fs::metadata(&self.dest).is_ok_and(|m| !m.file_type().is_file() && !m.is_dir())
+        let (link, special) = self.link_or_special();
+        is_stdout(&self.dest) || link || special
+    }
+
+    /// Whether the destination is a symbolic link, and whether it exists and is neither a
+    /// regular file nor a folder (a device, a FIFO).
+    fn link_or_special(&self) -> (bool, bool) {
+        let link = std::fs::symlink_metadata(&self.dest).is_ok_and(|m| m.file_type().is_symlink());
+        let special = std::fs::metadata(&self.dest).is_ok_and(|m| !m.file_type().is_file() && !m.is_dir());
+        (link, special)
     }
 
     /// Commits files that belong together (a `.node` with its `.ele` and `.face`): the
@@ -71,8 +78,7 @@ impl Staged {
             self.done = true;
             return Ok(());
         }
-        let link = std::fs::symlink_metadata(&self.dest).is_ok_and(|m| m.file_type().is_symlink());
-        let special = std::fs::metadata(&self.dest).is_ok_and(|m| !m.file_type().is_file() && !m.is_dir());
+        let (link, special) = self.link_or_special();
         if special || link {
             let copy = || -> io::Result<()> {
                 let mut src = File::open(&self.tmp)?;

@@ -1088,10 +1088,10 @@ pub fn graded_sizing(
 /// The default size at each point: the harmonic mean of the lengths of the
 /// surface edges at it, `n / Σ 1/l` (each edge counted once per triangle
 /// holding it). The harmonic mean follows the short edges: at the rim of a
-/// CAD cylinder's fan-triangulated cap (rim edges 0.05, spokes 0.5, side
-/// edges 2) the arithmetic mean asked for a size of about 0.9 on a cylinder
-/// of radius 0.5 and the mesh was flat (mean Q 0.027, `cvdt mesh cyl.stl`
-/// without `--size`); the harmonic mean asks for about 0.11 (mean Q 0.69).
+/// CAD cylinder's fan-triangulated cap (radius 0.5, 64 rim edges of 0.05,
+/// spokes of 0.5, side edges of 2) the arithmetic mean followed the long
+/// edges and the mesh came out flat (`cvdt mesh cyl.stl` without `--size`:
+/// mean Q 0.027); with the harmonic mean it is 0.693.
 /// On well-shaped surfaces the two differ by a few percent (the torus
 /// fixture's default mesh: mean Q 0.789 with the arithmetic mean, 0.792).
 /// A point on no triangle (a volume mesh's interior vertex, a stray OBJ

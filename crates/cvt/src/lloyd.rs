@@ -292,6 +292,10 @@ pub struct IterationRecord {
     /// Vertices the relocation removed and inserted again (their move
     /// would have inverted a tetrahedron).
     pub reinserted: usize,
+    /// Free vertices held at their old points this iteration: their move
+    /// could not be made by relocation (a face around it no flip removes)
+    /// or the rebuild refused their new point.
+    pub held: usize,
     /// Stars the rebuild accepted although not locally Delaunay, or faces
     /// the relocation could not flip next to the surface
     /// ([`LloydConfig::accept_non_delaunay`]); 0: the new mesh is
@@ -704,29 +708,55 @@ pub fn lloyd<'a>(
         let relocated = (cfg.relocate && rec.dropped.total() == 0 && rec.boundary_moved == 0)
             .then(|| relocate(&mesh, &new_verts, &new_points, cfg.accept_non_delaunay))
             .flatten();
-        let (mut next, mut rejected, mut non_delaunay, mut origin) = match relocated {
-            Some((m, stuck, flips, reinserted)) => {
+        // A generator the rebuild cannot insert at its new point is tried
+        // at its old one (held, as the relocation holds its vertices).
+        let old_points: Vec<DVec3> = new_verts.iter().map(|&v| mesh.point(v)).collect();
+        let rebuilt = |points: &[DVec3]| {
+            rebuild(
+                &bmesh,
+                points,
+                &old_points,
+                cfg.seed,
+                cfg.accept_non_delaunay,
+                full,
+            )
+        };
+        let mut next = match relocated {
+            Some((mesh, stuck, flips, reinserted)) => {
                 rec.relocated = true;
                 rec.repair_flips = flips;
                 rec.reinserted = reinserted;
-                let mut origin = vec![u32::MAX; m.num_points()];
+                let mut origin = vec![u32::MAX; mesh.num_points()];
                 for (k, v) in new_verts.iter().enumerate() {
                     origin[v.idx()] = k as u32;
                 }
-                (m, 0, stuck, origin)
+                Rebuilt {
+                    mesh,
+                    rejected: 0,
+                    held: 0,
+                    non_delaunay: stuck,
+                    origin,
+                }
             }
-            None => rebuild(&bmesh, &new_points, cfg.seed, cfg.accept_non_delaunay, full)?,
+            None => rebuilt(&new_points)?,
         };
-        if rec.lbfgs_step && rejected > 0 {
-            // The trial lost generators, so its energy cannot judge it:
-            // take Lloyd's step instead, and forget the memory.
+        if rec.lbfgs_step && next.rejected + next.held > 0 {
+            // The trial lost or held generators, so its energy cannot
+            // judge it: take Lloyd's step instead, and forget the memory.
             rec.lbfgs_step = false;
             rec.relocated = false;
             qn.reset();
-            (next, rejected, non_delaunay, origin) =
-                rebuild(&bmesh, &lloyd_points, cfg.seed, cfg.accept_non_delaunay, full)?;
+            next = rebuilt(&lloyd_points)?;
         }
-        if rec.boundary_moved > 0 || rejected > 0 {
+        rec.held = next.held;
+        let Rebuilt {
+            mesh: next,
+            rejected,
+            non_delaunay,
+            origin,
+            ..
+        } = next;
+        if rec.boundary_moved > 0 || rejected > 0 || rec.held > 0 {
             qn.reset();
         } else if let Some(ids) = point_ids {
             qn.track(&origin, &ids);
@@ -1234,27 +1264,42 @@ fn relocate(
     Some((m, left, flips, late.len()))
 }
 
+/// What [`rebuild`] made.
+struct Rebuilt {
+    mesh: TetMesh,
+    /// Points inserted neither at their new point nor at their old one.
+    rejected: usize,
+    /// Points inserted at their old point.
+    held: usize,
+    /// Non-Delaunay stars accepted.
+    non_delaunay: usize,
+    /// For every vertex, the index of the point it was inserted from
+    /// (`u32::MAX` for the boundary mesh's own).
+    origin: Vec<u32>,
+}
+
 /// Step 3: the stored boundary tetrahedralization plus `points` inserted in
 /// BRIO order by constrained insertion (when the boundary mesh is Delaunay
 /// across every face, the points whose cavities a constraint cuts short
-/// last, in the same order). Returns the mesh, the number of
-/// points the kernel rejected, the number of non-Delaunay stars it
-/// accepted (only with `accept_non_delaunay`), and for every vertex the
-/// index in `points` it was inserted from (`u32::MAX` for the boundary
-/// mesh's own). `fully_delaunay`: the boundary mesh is Delaunay across
-/// every face (`Delaunay::set_fully_delaunay`).
+/// last, in the same order). A point the kernel rejects is tried at
+/// `fallback` (its old point) at the end, in the same order, and counted
+/// in [`Rebuilt::held`]; where that fails too, in
+/// [`Rebuilt::rejected`]. Non-Delaunay stars are accepted only with
+/// `accept_non_delaunay`. `fully_delaunay`: the boundary mesh is Delaunay
+/// across every face (`Delaunay::set_fully_delaunay`).
 fn rebuild(
     boundary: &TetMesh,
     points: &[DVec3],
+    fallback: &[DVec3],
     seed: u64,
     accept_non_delaunay: bool,
     fully_delaunay: bool,
-) -> Result<(TetMesh, usize, usize, Vec<u32>), Error> {
+) -> Result<Rebuilt, Error> {
     let mut d = Delaunay::from_mesh(boundary.clone());
     d.set_fully_delaunay(fully_delaunay);
     d.set_accept_non_delaunay(accept_non_delaunay);
     let order = brio_order(points, seed);
-    let mut rejected = 0;
+    let mut refused = Vec::new();
     let mut origin = vec![u32::MAX; boundary.num_points() + points.len()];
     // With a boundary mesh Delaunay across every face, first the points
     // whose cavities no constraint cuts short (the mesh stays Delaunay and
@@ -1277,22 +1322,44 @@ fn rebuild(
             Ok(Inserted::New(v)) => origin[v.idx()] = i,
             // A bad coordinate is a bug upstream; any other refusal (the
             // point on a constrained face, or its cavity blocked by one)
-            // leaves the mesh unchanged and drops the point.
+            // leaves the mesh unchanged.
             Err(e @ cvdt_delaunay3d::Error::Coordinate(_)) => return Err(e.into()),
-            Ok(Inserted::Duplicate(_)) | Err(_) => rejected += 1,
+            Ok(Inserted::Duplicate(_)) | Err(_) => refused.push(i),
         }
     }
     for &i in &deferred {
         match d.insert(points[i as usize], VertKind::Interior, TetId::NONE) {
             Ok(Inserted::New(v)) => origin[v.idx()] = i,
             Err(e @ cvdt_delaunay3d::Error::Coordinate(_)) => return Err(e.into()),
-            Ok(Inserted::Duplicate(_)) | Err(_) => rejected += 1,
+            Ok(Inserted::Duplicate(_)) | Err(_) => refused.push(i),
+        }
+    }
+    let (mut rejected, mut held) = (0, 0);
+    for &i in &refused {
+        let p = fallback[i as usize];
+        let r = if p == points[i as usize] {
+            None
+        } else {
+            d.insert(p, VertKind::Interior, TetId::NONE).ok()
+        };
+        match r {
+            Some(Inserted::New(v)) => {
+                origin[v.idx()] = i;
+                held += 1;
+            }
+            _ => rejected += 1,
         }
     }
     let non_delaunay = d.non_delaunay_stars();
     let mesh = d.into_mesh();
     origin.truncate(mesh.num_points());
-    Ok((mesh, rejected, non_delaunay, origin))
+    Ok(Rebuilt {
+        mesh,
+        rejected,
+        held,
+        non_delaunay,
+        origin,
+    })
 }
 
 #[cfg(test)]
@@ -1305,7 +1372,7 @@ mod relocate_tests {
     //! the constrained faces and region volumes, has every vertex at its
     //! target, and equals an independent construction (every moved vertex
     //! removed, then inserted again at its target in id order).
-    use super::relocate;
+    use super::{rebuild, relocate};
     use cvdt_delaunay3d::{remove_vertex, Delaunay, Inserted};
     use cvdt_test_support::{random_points, SplitMix64};
     use cvdt_tetmesh::{CheckOptions, TetId, TetMesh, VertId, VertKind};
@@ -1560,6 +1627,54 @@ mod relocate_tests {
         eprintln!("relocated {some}, reported {reported}, unreported {unreported}");
         assert!(some > 10);
         assert_eq!(unreported, 0);
+    }
+
+    /// A point on a constrained face cannot be inserted: the rebuild tries
+    /// its old point instead and loses no generator where that one can be
+    /// inserted; with no other point (the old point is the new one) it is
+    /// rejected. The result is a valid mesh with its constrained faces.
+    #[test]
+    fn rebuild_tries_a_refused_point_at_its_old_point() {
+        let (mut held, mut tried) = (0, 0);
+        for seed in 1..=20u64 {
+            // Constrained faces between the two regions only.
+            let boundary = cdt_mesh(seed, 0.0);
+            let faces = constrained_faces(&boundary);
+            // A constrained face of lattice points in the plane x = 1/2 and
+            // its centroid (exactly in it); the old point just off it.
+            let Some(f) = faces
+                .iter()
+                .find(|f| f.iter().all(|&w| boundary.point(w).x == 0.5))
+            else {
+                continue;
+            };
+            tried += 1;
+            let on = f.iter().map(|&w| boundary.point(w)).sum::<DVec3>() / 3.0;
+            assert_eq!(on.x, 0.5);
+            let points = vec![on];
+            let old = vec![on + DVec3::new(1e-3, 0.0, 0.0)];
+            let full = cvdt_delaunay3d::is_fully_delaunay(&boundary);
+            let r = rebuild(&boundary, &points, &old, 1, false, full).unwrap();
+            assert_eq!(r.held + r.rejected, 1, "seed {seed}: the point on the face");
+            if r.held == 1 {
+                held += 1;
+                let v = (0..r.mesh.num_points())
+                    .find(|&v| r.origin[v] == 0)
+                    .expect("inserted");
+                assert_eq!(r.mesh.point(VertId(v as u32)), old[0]);
+            }
+            let kept = r.origin.iter().filter(|&&k| k != u32::MAX).count();
+            assert_eq!(kept + r.rejected, points.len(), "seed {seed}");
+            r.mesh
+                .check(CheckOptions::closed())
+                .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+            assert_eq!(constrained_faces(&r.mesh), faces, "seed {seed}");
+            // Without another point to try, the point is rejected.
+            let r = rebuild(&boundary, &points, &points, 1, false, full).unwrap();
+            assert_eq!((r.held, r.rejected), (0, 1), "seed {seed}");
+        }
+        eprintln!("faces tried {tried}, held {held}");
+        assert!(tried >= 3 && held >= 3, "tried {tried}, held {held}");
     }
 
     #[test]

@@ -889,6 +889,8 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         stats.set_count("lloyd_repair_flips", flips as u64);
         let reinserted: usize = out.records.iter().map(|r| r.reinserted).sum();
         stats.set_count("lloyd_reinserted", reinserted as u64);
+        let held: usize = out.records.iter().map(|r| r.held).sum();
+        stats.set_count("lloyd_held", held as u64);
         stats.set_count("lloyd_boundary_moved", out.boundary_moved as u64);
         let projected: usize = out.records.iter().map(|r| r.projected).sum();
         stats.set_count("lloyd_projected", projected as u64);

@@ -68,6 +68,16 @@ fn value_token<'a>(src: &'a [u8], path: &'a Path, i: usize) -> Option<crate::tex
     None
 }
 
+/// What a Medit field type holds (the `.sol` convention).
+fn field_type(ty: i64) -> &'static str {
+    match ty {
+        1 => "a scalar",
+        2 => "a vector",
+        3 => "a symmetric tensor: an anisotropic metric",
+        _ => "not a Medit type",
+    }
+}
+
 /// Parses `.sol` text; `path` only names the file in errors.
 pub fn parse_sol(src: &[u8], path: &Path) -> Result<Vec<f64>> {
     let mut lx = Lexer::new(src, path);
@@ -112,12 +122,18 @@ pub fn parse_sol(src: &[u8], path: &Path) -> Result<Vec<f64>> {
                     return Err(lx.syntax(t, "one SolAtVertices section"));
                 }
                 let n = lx.count("the number of vertices")?;
+                // The field line: the number of fields, then each one's type.
+                let at = lx.peek()?.map_or(t.line, |k| k.line);
                 let nfields = lx.int("the number of fields")?;
                 let ty = lx.int("the field type")?;
                 if nfields != 1 || ty != 1 {
+                    let what = if nfields != 1 {
+                        format!("{nfields} fields per vertex")
+                    } else {
+                        format!("a field of type {ty} ({})", field_type(ty))
+                    };
                     return Err(wrong(format!(
-                        "line {}: expected 1 field of type 1 (scalar)",
-                        t.line
+                        "line {at}: {what}; cvdt reads one scalar size per vertex, the field line `1 1`"
                     )));
                 }
                 let mut v = Vec::with_capacity(capacity(n, src.len()));
@@ -278,6 +294,17 @@ mod tests {
         check_err(&format!("{HEAD}SolAtVertices 1 1 2\n1 2 3\nEnd"), |e| {
             matches!(e, Error::WrongFormat { .. })
         });
+        // The message names the field line and what it declares.
+        for (line, found) in [
+            ("2 1 1", "2 fields per vertex"),
+            ("1 3", "type 3 (a symmetric tensor"),
+        ] {
+            let src = format!("{HEAD}SolAtVertices\n1\n{line}\n1\nEnd");
+            let e = parse_sol(src.as_bytes(), Path::new("bad.sol"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("line 5: ") && e.contains(found), "{e}");
+        }
         check_err(&format!("{HEAD}SolAtTetrahedra 1 1 1\n1\nEnd"), |e| {
             matches!(e, Error::UnknownKeyword { .. })
         });

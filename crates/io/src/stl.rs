@@ -42,6 +42,15 @@ pub fn parse_stl(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
     if is_ascii_stl(src) {
         return parse_ascii(src, path);
     }
+    // Neither STL (a padded binary one is read below).
+    let binary = declared.is_some_and(|n| src.len() as u64 >= 84 + 50 * n);
+    if let Some((start, like)) = other_format(src).filter(|_| !binary) {
+        return Err(Error::WrongFormat {
+            path: path.to_path_buf(),
+            format: "STL",
+            why: format!("it starts with `{start}`, like {like}"),
+        });
+    }
     match declared {
         None => Err(Error::Truncated {
             path: path.to_path_buf(),
@@ -62,6 +71,24 @@ pub fn parse_stl(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
         // not part of the mesh: ignored.
         Some(n) => parse_binary(src, n as usize, path),
     }
+}
+
+/// The first word of `src` and the format it suggests, when it is the
+/// keyword another mesh format starts with (a file named `.stl` by
+/// mistake; as binary STL it would be read as a header and a wrong
+/// triangle count).
+fn other_format(src: &[u8]) -> Option<(String, &'static str)> {
+    let text = std::str::from_utf8(src.get(..src.len().min(256))?).ok()?;
+    let first = text.split_ascii_whitespace().next()?;
+    let like = match first.to_ascii_lowercase().as_str() {
+        "meshversionformatted" => "a Medit file: name it .mesh",
+        "$meshformat" => "a Gmsh file: name it .msh",
+        "off" | "coff" | "noff" => "an OFF file: name it .off",
+        "ply" => "a PLY file, which cvdt does not read: convert it to STL, OBJ or OFF",
+        "v" | "o" | "g" | "mtllib" => "a Wavefront OBJ file: name it .obj",
+        _ => return None,
+    };
+    Some((first.to_string(), like))
 }
 
 /// Whether `src` is an ASCII STL: text (UTF-8 without NUL bytes) starting
@@ -341,6 +368,41 @@ mod tests {
                 }
             )
         });
+    }
+
+    /// Another format's file named `.stl` is named as such, not read as a
+    /// binary header with a wrong triangle count.
+    #[test]
+    fn other_formats_are_named() {
+        let medit =
+            std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/torus.mesh")).unwrap();
+        for (src, found) in [
+            (
+                medit,
+                "starts with `MeshVersionFormatted`, like a Medit file: name it .mesh",
+            ),
+            (b"$MeshFormat\n4.1 0 8\n".to_vec(), "name it .msh"),
+            (
+                b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n".to_vec(),
+                "name it .off",
+            ),
+            (b"# made by hand\nv 0 0 0\n".to_vec(), ""),
+            (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n".to_vec(), "name it .obj"),
+            (b"ply\nformat ascii 1.0\n".to_vec(), "does not read"),
+        ] {
+            let e = parse_stl(&src, Path::new("part.stl")).unwrap_err();
+            let text = e.to_string();
+            if found.is_empty() {
+                // A comment first: no guess, the binary STL error.
+                assert!(matches!(e, Error::Truncated { .. }), "{text}");
+            } else {
+                assert!(
+                    text.starts_with("part.stl: not a valid STL file: it starts with"),
+                    "{text}"
+                );
+                assert!(text.contains(found), "{text}");
+            }
+        }
     }
 
     #[test]

@@ -92,7 +92,11 @@ pub fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
             "line {}, column {}: {}",
             e.position.line,
             e.position.col,
-            e.code.to_string().replace("`in ", "` in ")
+            match e.code {
+                ron::Error::Eof =>
+                    "the file ends before the case does (a `)` missing, or the file truncated)".to_string(),
+                code => code.to_string().replace("`in ", "` in "),
+            }
         ),
     })
 }
@@ -158,6 +162,33 @@ mod tests {
         let msg = parse(text, Path::new("t.ron")).unwrap_err().to_string();
         assert!(msg.contains("variant named `Rampp` in enum `Field`"), "{msg}");
         assert!(!msg.contains("`in "), "{msg}");
+    }
+
+    /// A case cut short says the file ends early, at every cut of a
+    /// fixture inside its `Case(...)`.
+    #[test]
+    fn truncated_case_says_it_ends_early() {
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/paper1_cube.ron"),
+        )
+        .unwrap();
+        let open = text.find("Case(").unwrap();
+        let close = text.rfind(')').unwrap();
+        let mut at_line_ends = 0;
+        for cut in open + 5..close {
+            let msg = parse(&text[..cut], Path::new("t.ron")).unwrap_err().to_string();
+            assert!(msg.starts_with("t.ron: line "), "{msg}");
+            // A cut inside a string or a number may first be another error;
+            // a cut after a whole field is named as the end of the file.
+            if text[..cut].ends_with(",\n") {
+                at_line_ends += 1;
+                assert!(
+                    msg.contains("the file ends before the case does"),
+                    "cut {cut}: {msg}"
+                );
+            }
+        }
+        assert!(at_line_ends >= 3, "{at_line_ends}");
     }
 
     /// A folder named like a case is refused as a folder (the OS said "Is a directory").

@@ -1,6 +1,6 @@
 //! Mesh readers and writers for cvdt: Medit `.mesh`/`.sol`, STL, VTK `.vtu`, TetGen
-//! `.node`/`.ele`/`.face` and (read only) `.poly`/`.smesh`, plain `.xyz`, Gmsh `.msh` 4.1, OFF
-//! and OBJ.
+//! `.node`/`.ele`/`.face` and (read only) `.poly`/`.smesh`, plain `.xyz`, Gmsh `.msh` (4.1
+//! ASCII written; 4.1 and 2.2, ASCII or binary, read), OFF and OBJ.
 //!
 //! The data types are plain arrays (0-based `u32` indices, `glam::DVec3` points), independent of
 //! the mesher's `TetMesh`. Readers never panic on malformed input: every defect is an
@@ -281,7 +281,7 @@ pub fn check_volume_output(path: &Path) -> Result<()> {
 }
 
 /// Reads a volume mesh: `.mesh` (Medit), `.node` (TetGen, with `.ele`/`.face` beside it) or
-/// `.msh` (Gmsh 4.1 ASCII).
+/// `.msh` (Gmsh MSH 4.1 or 2.2, ASCII or binary).
 pub fn read_volume(path: &Path) -> Result<VolumeMesh> {
     check_input_file(path)?;
     match extension(path).as_str() {

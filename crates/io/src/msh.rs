@@ -2,8 +2,9 @@
 //! `$MeshFormat`, `$PhysicalNames` (regions as 3D and boundary surfaces as 2D physical groups),
 //! `$Entities` (one discrete volume per region id, one discrete surface per surface id),
 //! `$Nodes` (one block on the first volume), `$Elements` (type 2 triangles and type 4 tets, one
-//! block per entity). A 4.1 ASCII reader takes triangles and tets back with their physical tags.
-
+//! block per entity). The reader takes triangles and tets back with their physical tags from
+//! MSH 4.1 and 2.x (2.2), ASCII or binary: this file reads the header and 4.1 ASCII and holds
+//! the [`Builder`] every flavour fills, `v2` reads 2.x ASCII and `binary` both binary flavours.
 use std::collections::HashMap;
 use std::io::{self, Write};
 use std::path::Path;
@@ -13,6 +14,11 @@ use glam::DVec3;
 use crate::error::{Error, Location, Result};
 use crate::text::{Lexer, F};
 use crate::VolumeMesh;
+
+mod binary;
+#[cfg(test)]
+mod flavours;
+mod v2;
 
 /// Elements of one entity: its ref, the entity tag, the physical tag and member indices.
 struct Group {
@@ -150,26 +156,70 @@ pub fn write_msh_to(w: &mut dyn Write, mesh: &VolumeMesh) -> io::Result<()> {
 /// Nodes per element of the Gmsh element types a reader may meet (index = type).
 const NODES_PER_TYPE: &[usize] = &[0, 2, 3, 4, 4, 8, 6, 5, 3, 6, 9, 10, 27, 18, 14, 1, 8, 20, 15, 13];
 
-/// Reads a Gmsh 4.1 ASCII `.msh` file: triangles (type 2) and tets (type 4) with the first
-/// physical tag of their entity as ref (the entity tag when it has none); other elements skipped.
+/// Nodes of a Gmsh element type, `None` for a type this table does not know.
+fn nodes_per(ty: i64) -> Option<usize> {
+    usize::try_from(ty)
+        .ok()
+        .and_then(|t| NODES_PER_TYPE.get(t))
+        .copied()
+        .filter(|&p| p > 0)
+}
+
+/// An element type token of a text file, and its number of nodes.
+fn element_type(lx: &mut Lexer<'_>) -> Result<(usize, usize)> {
+    let t = lx.expect("an element type")?;
+    let ty = t
+        .text
+        .parse::<i64>()
+        .map_err(|_| lx.syntax(t, "an element type"))?;
+    let per = nodes_per(ty).ok_or_else(|| lx.syntax(t, "a known element type"))?;
+    Ok((ty as usize, per))
+}
+
+/// A 4.1 `$Nodes` section must hold the number of nodes its header declares.
+fn check_held(path: &Path, at: Location, total: usize, held: usize) -> Result<()> {
+    if held != total {
+        return Err(Error::Count {
+            path: path.to_path_buf(),
+            at,
+            what: format!("$Nodes declares {total} nodes, its blocks hold {held}"),
+        });
+    }
+    Ok(())
+}
+
+/// Reads a Gmsh `.msh` file, MSH 4.1 or 2.x (2.2), ASCII or binary: triangles (type 2) and tets
+/// (type 4) with their physical tag as ref; other elements skipped. See [`parse_msh`].
 pub fn read_msh(path: &Path) -> Result<VolumeMesh> {
     parse_msh(&crate::atomic::read_all(path)?, path)
 }
 
-/// Parses `.msh` 4.1 ASCII text; `path` only names the file in errors.
+/// Parses `.msh` bytes; `path` only names the file in errors. The flavour comes from
+/// `$MeshFormat`: 4.1 or 2.x, file type 0 (ASCII) or 1 (binary, either endianness, told by the
+/// int 1 after the header). The ref of an element is, in 4.1, the first physical tag of its
+/// entity (the entity tag when it has none) and, in 2.x, its first tag (the physical one; its
+/// second, the elementary entity, when the first is 0), so every flavour of one mesh reads the
+/// same. `$Nodes` and `$Elements` are required; `$PhysicalNames` and other sections are skipped.
 pub fn parse_msh(src: &[u8], path: &Path) -> Result<VolumeMesh> {
     parse_msh_located(src, path).map(|(mesh, _)| mesh)
 }
 
-/// [`parse_msh`], and the line of each tetrahedron.
+/// The two format versions read: they differ in every section but `$MeshFormat`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Version {
+    V2,
+    V41,
+}
+
+/// [`parse_msh`], and the line of each tetrahedron (none for a binary file).
 pub(crate) fn parse_msh_located(src: &[u8], path: &Path) -> Result<(VolumeMesh, Vec<usize>)> {
     let mut lx = Lexer::new(src, path);
     let wrong = |why: String| Error::WrongFormat {
         path: path.to_path_buf(),
-        format: "Gmsh .msh 4.1",
+        format: "Gmsh .msh",
         why,
     };
-    match lx.peek()? {
+    match lx.next()? {
         None => {
             return Err(Error::Empty {
                 path: path.to_path_buf(),
@@ -179,26 +229,208 @@ pub(crate) fn parse_msh_located(src: &[u8], path: &Path) -> Result<(VolumeMesh, 
         Some(t) if t.text != "$MeshFormat" => return Err(wrong(format!("line {} is `{}`", t.line, t.text))),
         _ => {}
     }
-    let mut mesh = VolumeMesh::default();
-    let mut physical: HashMap<(i64, i64), i32> = HashMap::new();
-    let mut node_index: HashMap<i64, u32> = HashMap::new();
-    let mut pending: Vec<(usize, Vec<i64>, usize, i32)> = Vec::new(); // (line, node tags, dim, ref)
+    let v = lx.expect("the version (2.2 or 4.1)")?;
+    let ty = lx.int("the file type (0 = ASCII, 1 = binary)")?;
+    let size = lx.int("the data size")?;
+    let version = match v.text {
+        "4.1" => Version::V41,
+        t if t.parse::<f64>().is_ok_and(|x| (2.0..3.0).contains(&x)) => Version::V2,
+        _ => {
+            return Err(wrong(format!(
+                "line {}: version {}, this reader reads MSH 2.x (2.2) and 4.1, ASCII or binary",
+                v.line, v.text
+            )))
+        }
+    };
+    let mut b = Builder::default();
+    match ty {
+        0 => {
+            let end = lx.expect("$EndMeshFormat")?;
+            if end.text != "$EndMeshFormat" {
+                return Err(lx.syntax(end, "$EndMeshFormat"));
+            }
+            let mut seen = Seen::default();
+            match version {
+                Version::V41 => read_ascii41(&mut lx, &mut b, &mut seen)?,
+                Version::V2 => v2::read_ascii(&mut lx, &mut b, &mut seen)?,
+            }
+            seen.check(path)?;
+        }
+        1 => binary::read(src, lx.offset(), version, size, path, &mut b)?,
+        _ => {
+            return Err(wrong(format!(
+                "line {}: file type {ty}, expected 0 (ASCII) or 1 (binary)",
+                v.line
+            )))
+        }
+    }
+    let (mesh, at) = b.finish(path)?;
+    let lines = at
+        .iter()
+        .map_while(|a| match a {
+            Location::Line(l) => Some(*l),
+            _ => None,
+        })
+        .collect();
+    Ok((mesh, lines))
+}
+
+/// Which of the two required sections a reader met.
+#[derive(Debug, Default)]
+struct Seen {
+    nodes: bool,
+    elements: bool,
+}
+
+impl Seen {
+    /// A file without `$Nodes` or `$Elements` (one cut at a section end) is refused.
+    fn check(&self, path: &Path) -> Result<()> {
+        for (seen, name) in [(self.nodes, "$Nodes"), (self.elements, "$Elements")] {
+            if !seen {
+                return Err(Error::Truncated {
+                    path: path.to_path_buf(),
+                    at: Location::End,
+                    expected: format!("a {name} section"),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A triangle or tet read, by node tags, until [`Builder::finish`] resolves them.
+struct Pending {
+    at: Location,
+    ty: usize,
+    nodes: [i64; 4],
+    reference: i32,
+}
+
+/// What every flavour's reader hands over: node tags and points in file order, and the
+/// triangles and tets by node tags; [`Builder::finish`] turns them into the [`VolumeMesh`].
+#[derive(Default)]
+struct Builder {
+    mesh: VolumeMesh,
+    node_index: HashMap<i64, u32>,
+    pending: Vec<Pending>,
+}
+
+impl Builder {
+    /// Whether an element type is read (2 triangle, 4 tet); the others are skipped.
+    fn takes(ty: usize) -> bool {
+        ty == 2 || ty == 4
+    }
+
+    /// Gives the next node (in file order) its tag; false when the tag was used before.
+    fn tag(&mut self, tag: i64) -> bool {
+        let next = self.node_index.len() as u32;
+        match self.node_index.entry(tag) {
+            std::collections::hash_map::Entry::Occupied(_) => false,
+            std::collections::hash_map::Entry::Vacant(e) => {
+                e.insert(next);
+                true
+            }
+        }
+    }
+
+    /// Keeps an element of a taken type (`nodes` holds at least its node tags).
+    fn element(&mut self, at: Location, ty: usize, nodes: &[i64], reference: i32) {
+        if Self::takes(ty) {
+            let mut v = [0; 4];
+            for (slot, &n) in v.iter_mut().zip(nodes) {
+                *slot = n;
+            }
+            self.pending.push(Pending {
+                at,
+                ty,
+                nodes: v,
+                reference,
+            });
+        }
+    }
+
+    /// Resolves node tags (a tag no node has is [`Error::IndexOutOfRange`] where its element
+    /// is); returns the mesh and where each tet is.
+    fn finish(self, path: &Path) -> Result<(VolumeMesh, Vec<Location>)> {
+        let Builder {
+            mut mesh,
+            node_index,
+            pending,
+        } = self;
+        let mut tet_at = Vec::new();
+        for p in pending {
+            let mut v = [0u32; 4];
+            let per = if p.ty == 2 { 3 } else { 4 };
+            for (slot, tag) in v.iter_mut().zip(&p.nodes[..per]) {
+                *slot = *node_index.get(tag).ok_or(Error::IndexOutOfRange {
+                    path: path.to_path_buf(),
+                    at: p.at,
+                    index: *tag,
+                    min: 1,
+                    max: mesh.points.len() as i64,
+                })?;
+            }
+            if p.ty == 2 {
+                mesh.triangles.push([v[0], v[1], v[2]]);
+                mesh.tri_refs.push(p.reference);
+            } else {
+                mesh.tets.push(v);
+                mesh.tet_refs.push(p.reference);
+                tet_at.push(p.at);
+            }
+        }
+        mesh.point_refs = vec![0; mesh.points.len()];
+        Ok((mesh, tet_at))
+    }
+}
+
+/// Runs `body` on each `$Name` section of an ASCII file and checks its `$EndName`; `body`
+/// returns false for a section it does not read, which is skipped to its end.
+fn ascii_sections<'a>(
+    lx: &mut Lexer<'a>,
+    mut body: impl FnMut(&mut Lexer<'a>, &str) -> Result<bool>,
+) -> Result<()> {
     while let Some(t) = lx.next()? {
         let Some(name) = t.text.strip_prefix('$') else {
             return Err(lx.syntax(t, "a $Section"));
         };
-        match name {
-            "MeshFormat" => {
-                let v = lx.expect("the version 4.1")?;
-                let ty = lx.int("the file type (0 = ASCII)")?;
-                lx.int("the data size")?;
-                if v.text != "4.1" || ty != 0 {
-                    return Err(wrong(format!(
-                        "line {}: version {} file type {ty}, expected 4.1 ASCII",
-                        v.line, v.text
-                    )));
-                }
+        let end = format!("$End{name}");
+        if body(lx, name)? {
+            let e = lx.expect(&end)?;
+            if e.text != end {
+                return Err(lx.syntax(e, &end));
             }
+        } else {
+            while lx.expect(&end)?.text != end {}
+        }
+    }
+    Ok(())
+}
+
+/// The `per` node tags of an element of type `ty` in a text file, handed to `b` (`nodes` is
+/// scratch space).
+fn ascii_element(
+    lx: &mut Lexer<'_>,
+    b: &mut Builder,
+    (ty, per): (usize, usize),
+    reference: i32,
+    nodes: &mut Vec<i64>,
+) -> Result<()> {
+    let line = lx.peek()?.map_or(0, |t| t.line);
+    nodes.clear();
+    for _ in 0..per {
+        nodes.push(lx.int("a node tag")?);
+    }
+    b.element(Location::Line(line), ty, nodes, reference);
+    Ok(())
+}
+
+/// The sections of a 4.1 ASCII file after `$MeshFormat`.
+fn read_ascii41(lx: &mut Lexer<'_>, b: &mut Builder, seen: &mut Seen) -> Result<()> {
+    let mut physical: HashMap<(i64, i64), i32> = HashMap::new();
+    let src_len = lx.src_len();
+    ascii_sections(lx, |lx, name| {
+        match name {
             "Entities" => {
                 let counts = [
                     lx.count("points")?,
@@ -228,114 +460,58 @@ pub(crate) fn parse_msh_located(src: &[u8], path: &Path) -> Result<(VolumeMesh, 
                 }
             }
             "Nodes" => {
+                seen.nodes = true;
                 let blocks = lx.count("the number of node blocks")?;
                 let total = lx.count("the number of nodes")?;
                 lx.int("the minimum node tag")?;
                 lx.int("the maximum node tag")?;
-                mesh.points.reserve(crate::text::capacity(total, src.len()));
+                let first = b.mesh.points.len();
+                b.mesh.points.reserve(crate::text::capacity(total, src_len));
                 for _ in 0..blocks {
                     let dim = lx.int("an entity dimension")?;
                     lx.int("an entity tag")?;
                     let parametric = lx.int("the parametric flag")? != 0;
                     let n = lx.count("the number of nodes in the block")?;
-                    let mut tags = Vec::with_capacity(crate::text::capacity(n, src.len()));
                     for _ in 0..n {
                         let t = lx.expect("a node tag")?;
                         let tag = t.text.parse::<i64>().map_err(|_| lx.syntax(t, "a node tag"))?;
-                        if node_index
-                            .insert(tag, mesh.points.len() as u32 + tags.len() as u32)
-                            .is_some()
-                        {
+                        if !b.tag(tag) {
                             return Err(lx.syntax(t, "a node tag not used before"));
                         }
-                        tags.push(tag);
                     }
                     for _ in 0..n {
-                        mesh.points
+                        b.mesh
+                            .points
                             .push(DVec3::new(lx.f64("x")?, lx.f64("y")?, lx.f64("z")?));
                         for _ in 0..if parametric { dim.clamp(0, 3) } else { 0 } {
                             lx.f64("a parametric coordinate")?;
                         }
                     }
                 }
-                if mesh.points.len() != total {
-                    return Err(Error::Count {
-                        path: path.to_path_buf(),
-                        at: lx.at(),
-                        what: format!(
-                            "$Nodes declares {total} nodes, its blocks hold {}",
-                            mesh.points.len()
-                        ),
-                    });
-                }
+                check_held(lx.path, lx.at(), total, b.mesh.points.len() - first)?;
             }
             "Elements" => {
+                seen.elements = true;
                 let blocks = lx.count("the number of element blocks")?;
                 lx.count("the number of elements")?;
                 lx.int("the minimum element tag")?;
                 lx.int("the maximum element tag")?;
+                let mut nodes = Vec::new();
                 for _ in 0..blocks {
                     let dim = lx.int("an entity dimension")?;
                     let tag = lx.int("an entity tag")?;
-                    let t = lx.expect("an element type")?;
-                    let ty = t
-                        .text
-                        .parse::<usize>()
-                        .map_err(|_| lx.syntax(t, "an element type"))?;
-                    let per = *NODES_PER_TYPE
-                        .get(ty)
-                        .filter(|&&p| p > 0)
-                        .ok_or_else(|| lx.syntax(t, "a known element type"))?;
+                    let (ty, per) = element_type(lx)?;
                     let reference = physical.get(&(dim, tag)).copied().unwrap_or(tag as i32);
                     for _ in 0..lx.count("the number of elements in the block")? {
                         lx.int("an element tag")?;
-                        let line = lx.peek()?.map_or(0, |t| t.line);
-                        let nodes: Vec<i64> =
-                            (0..per).map(|_| lx.int("a node tag")).collect::<Result<_>>()?;
-                        if ty == 2 || ty == 4 {
-                            pending.push((line, nodes, ty, reference));
-                        }
+                        ascii_element(lx, b, (ty, per), reference, &mut nodes)?;
                     }
                 }
             }
-            _ => {
-                let end = format!("$End{name}");
-                loop {
-                    if lx.expect(&end)?.text == end {
-                        break;
-                    }
-                }
-                continue;
-            }
+            _ => return Ok(false),
         }
-        let end = lx.expect(&format!("$End{name}"))?;
-        if end.text != format!("$End{name}") {
-            return Err(lx.syntax(end, &format!("$End{name}")));
-        }
-    }
-    let mut tet_lines = Vec::new();
-    for (line, nodes, ty, reference) in pending {
-        let mut v = [0u32; 4];
-        for (slot, tag) in v.iter_mut().zip(&nodes) {
-            *slot = *node_index.get(tag).ok_or(Error::IndexOutOfRange {
-                path: path.to_path_buf(),
-                at: Location::Line(line),
-                index: *tag,
-                min: 1,
-                max: mesh.points.len() as i64,
-            })?;
-        }
-        if ty == 2 {
-            mesh.triangles.push([v[0], v[1], v[2]]);
-            mesh.tri_refs.push(reference);
-        } else {
-            mesh.tets.push(v);
-            mesh.tet_refs.push(reference);
-            tet_lines.push(line);
-        }
-    }
-    mesh.point_refs = vec![0; mesh.points.len()];
-    Ok((mesh, tet_lines))
+        Ok(true)
+    })
 }
 
 fn boxed(lo: DVec3, hi: DVec3) -> String {
@@ -351,12 +527,12 @@ fn boxed(lo: DVec3, hi: DVec3) -> String {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use std::collections::BTreeMap;
 
     /// A small independent MSH 4.1 parser: sections in order and their token lines.
-    fn sections(text: &str) -> Vec<(String, Vec<Vec<String>>)> {
+    pub(super) fn sections(text: &str) -> Vec<(String, Vec<Vec<String>>)> {
         let mut out = Vec::new();
         let mut lines = text.lines();
         while let Some(l) = lines.next() {
@@ -486,7 +662,7 @@ mod tests {
         assert_eq!(tets, want_tets);
     }
 
-    fn read_err(src: &str, pred: impl Fn(&Error) -> bool) {
+    pub(super) fn read_err(src: &str, pred: impl Fn(&Error) -> bool) {
         let e = parse_msh(src.as_bytes(), Path::new("bad.msh")).unwrap_err();
         assert!(pred(&e), "unexpected error: {e:?}");
     }
@@ -523,7 +699,7 @@ mod tests {
             vec![[0, 1, 2]]
         );
         read_err("", |e| matches!(e, Error::Empty { .. }));
-        read_err(&OK.replace("4.1 0 8", "2.2 0 8"), |e| {
+        read_err(&OK.replace("4.1 0 8", "4.0 0 8"), |e| {
             matches!(e, Error::WrongFormat { .. })
         });
         read_err(&OK[..OK.len() - 30], |e| matches!(e, Error::Truncated { .. }));
@@ -546,19 +722,29 @@ mod tests {
         check(&crate::medit::tests::sample());
     }
 
-    #[test]
-    fn surface_only_structure() {
-        check(&VolumeMesh {
+    /// The sample's triangles alone.
+    pub(super) fn surface() -> VolumeMesh {
+        VolumeMesh {
             tets: vec![],
             tet_refs: vec![],
             ..crate::medit::tests::sample()
-        });
+        }
+    }
+
+    /// A tet mesh Gmsh made (7131 tets, no triangles).
+    pub(super) fn gmsh_fixture() -> VolumeMesh {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/paper1_cube_gmsh_volume.mesh");
+        crate::medit::read_mesh(&p).unwrap()
+    }
+
+    #[test]
+    fn surface_only_structure() {
+        check(&surface());
     }
 
     #[test]
     fn gmsh_fixture_structure() {
-        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/paper1_cube_gmsh_volume.mesh");
-        check(&crate::medit::read_mesh(&p).unwrap());
+        check(&gmsh_fixture());
     }
 
     #[test]

@@ -114,6 +114,16 @@ impl<'a> Lexer<'a> {
         Ok(n)
     }
 
+    /// Byte offset just after the last token read (where a binary part of the file starts).
+    pub(crate) fn offset(&self) -> usize {
+        self.pos
+    }
+
+    /// Size of the whole input in bytes.
+    pub(crate) fn src_len(&self) -> usize {
+        self.src.len()
+    }
+
     /// Location of the last token read.
     pub(crate) fn at(&self) -> Location {
         Location::Line(self.last_line)

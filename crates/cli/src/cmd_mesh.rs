@@ -33,8 +33,8 @@ pub enum Until {
 /// Arguments of `cvdt mesh`.
 #[derive(Debug, Clone, Args)]
 pub struct MeshArgs {
-    /// Closed surface (.stl .obj .off .mesh, .msh in Gmsh 4.1 ASCII, TetGen .poly .smesh), or a
-    /// .ron case file (surface, sizing and options; see fixtures/*.ron, or start one with `cvdt
+    /// Closed surface (.stl .obj .off .mesh, .msh in Gmsh MSH 4.1 or 2.2, ASCII or binary, TetGen
+    /// .poly .smesh), or a .ron case file (surface, sizing and options; see fixtures/*.ron, or start one with `cvdt
     /// config`). Polygons (OBJ, OFF, .poly facets, Medit Quadrilaterals) are split into triangles
     /// on their own corners. A shell oriented outwards bounds material, inwards a cavity; in a
     /// TetGen file the facets may be listed in any order, and a shell is a cavity where a volume

@@ -17,8 +17,8 @@ use crate::input::read_tets;
 /// Arguments of `cvdt quality`.
 #[derive(Debug, Clone, Args)]
 pub struct QualityArgs {
-    /// Tetrahedral mesh: Medit .mesh, Gmsh .msh 4.1, or TetGen .node with its .ele (.vtu is
-    /// written by cvdt but not read).
+    /// Tetrahedral mesh: Medit .mesh, Gmsh .msh (MSH 4.1 or 2.2, ASCII or binary), or TetGen .node
+    /// with its .ele (.vtu is written by cvdt but not read).
     #[arg(value_name = "MESH")]
     pub mesh: PathBuf,
     /// Print the statistics as one JSON object (the --stats-json schema).

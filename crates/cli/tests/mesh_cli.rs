@@ -854,3 +854,97 @@ fn the_local_column_says_what_ran() {
         "{text}"
     );
 }
+
+/// The cube of [`CUBE`] in the other Gmsh flavours a user may hand in (new-user
+/// trial: `cvdt mesh part.msh` refused MSH 2.2 and binary files): MSH 2.2
+/// ASCII, 2.2 binary and 4.1 binary (little-endian), one surface of ref 1.
+fn cube_msh_flavours() -> Vec<(&'static str, Vec<u8>)> {
+    // The vertex and triangle rows of CUBE: four numbers each, vertices first.
+    let rows: Vec<Vec<f64>> = CUBE
+        .lines()
+        .map(|l| l.split(' ').filter_map(|t| t.parse().ok()).collect::<Vec<f64>>())
+        .filter(|l| l.len() == 4)
+        .collect();
+    let points: Vec<&[f64]> = rows[..8].iter().map(|l| &l[..3]).collect();
+    let tris: Vec<Vec<u64>> = rows[8..]
+        .iter()
+        .map(|l| l[..3].iter().map(|&v| v as u64).collect())
+        .collect();
+    assert_eq!(tris.len(), 12);
+    let mut a22 = format!("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n{}\n", points.len());
+    for (i, p) in points.iter().enumerate() {
+        a22 += &format!("{} {} {} {}\n", i + 1, p[0], p[1], p[2]);
+    }
+    a22 += &format!("$EndNodes\n$Elements\n{}\n", tris.len());
+    for (i, t) in tris.iter().enumerate() {
+        a22 += &format!("{} 2 2 1 1 {} {} {}\n", i + 1, t[0], t[1], t[2]);
+    }
+    a22 += "$EndElements\n";
+
+    let int = |b: &mut Vec<u8>, v: u64| b.extend_from_slice(&(v as i32).to_le_bytes());
+    let size = |b: &mut Vec<u8>, v: u64| b.extend_from_slice(&v.to_le_bytes());
+    let mut b22 = b"$MeshFormat\n2.2 1 8\n\x01\0\0\0\n$EndMeshFormat\n$Nodes\n8\n".to_vec();
+    let mut b41 = b"$MeshFormat\n4.1 1 8\n\x01\0\0\0\n$EndMeshFormat\n$Nodes\n".to_vec();
+    for v in [1, 8, 1, 8] {
+        size(&mut b41, v);
+    }
+    for v in [2, 1, 0] {
+        int(&mut b41, v);
+    }
+    size(&mut b41, 8);
+    for i in 1..=8 {
+        size(&mut b41, i);
+    }
+    for (i, p) in points.iter().enumerate() {
+        int(&mut b22, i as u64 + 1);
+        for c in *p {
+            b22.extend_from_slice(&c.to_le_bytes());
+            b41.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    b22.extend_from_slice(b"\n$EndNodes\n$Elements\n12\n");
+    b41.extend_from_slice(b"\n$EndNodes\n$Elements\n");
+    for v in [2, 12, 2] {
+        int(&mut b22, v);
+    }
+    for v in [1, 12, 1, 12] {
+        size(&mut b41, v);
+    }
+    for v in [2, 1, 2] {
+        int(&mut b41, v);
+    }
+    size(&mut b41, 12);
+    for (i, t) in tris.iter().enumerate() {
+        for v in [i as u64 + 1, 1, 1].iter().chain(t) {
+            int(&mut b22, *v);
+        }
+        for v in [i as u64 + 1].iter().chain(t) {
+            size(&mut b41, *v);
+        }
+    }
+    b22.extend_from_slice(b"\n$EndElements\n");
+    b41.extend_from_slice(b"\n$EndElements\n");
+    vec![
+        ("2.2 ASCII", a22.into_bytes()),
+        ("2.2 binary", b22),
+        ("4.1 binary", b41),
+    ]
+}
+
+/// Every Gmsh flavour of the cube is meshed, to the same bytes as the Medit cube.
+#[test]
+fn gmsh_2_2_and_binary_surfaces_mesh_like_the_medit_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let (cube, _) = write_cubes(dir.path());
+    let mesh = |input: &Path, out: &Path| {
+        let o = cvdt(&["mesh", s(input), "--size", "0.4", "-q", "-o", s(out)]);
+        assert_eq!(o.status.code(), Some(0), "{}: {}", input.display(), stderr(&o));
+        std::fs::read(out).unwrap()
+    };
+    let want = mesh(&cube, &dir.path().join("want.mesh"));
+    for (name, bytes) in cube_msh_flavours() {
+        let input = dir.path().join(format!("{}.msh", name.replace(' ', "_")));
+        std::fs::write(&input, bytes).unwrap();
+        assert!(want == mesh(&input, &dir.path().join("got.mesh")), "{name}");
+    }
+}

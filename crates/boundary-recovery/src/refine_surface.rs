@@ -58,6 +58,18 @@ pub struct SurfaceRefineOptions {
     /// An edge longer than this, in units of `H`, is split. Default 1.6:
     /// surfaces meshed at the size asked for (edges about `H`) are kept.
     pub max_edge: f64,
+    /// An input edge kept whole that is the side opposite an angle larger
+    /// than this (degrees) of a new triangle is split too, into two pieces
+    /// at least, and the patches around it refined again. Default 100:
+    /// measured on `cvdt mesh fixtures/torus.mesh --size H` for H = 0.05,
+    /// 0.055, 0.06, 0.065, 0.07 (and fixtures/shell.mesh at 0.0625,
+    /// 0.0813), the smallest dihedral angle of the output is 23.1, 22.3,
+    /// 21.8, 22.0, 24.6° (22.3, 24.1°) with 100, 20.2, 20.8, 18.4, 25.0,
+    /// 25.1° (19.7, 2.5°) with 110, and 0.3, 0.0, 3.9, 18.2, 25.1° (1.3,
+    /// 17.2°) without the rule. Splitting the edges whose two opposite
+    /// angles add up to more than 180° (not locally Delaunay) instead gave
+    /// 19.1, 20.2, 18.6, 19.5, 25.0° (24.1, 22.7°).
+    pub max_angle: f64,
     /// Upper bound on the number of vertices the refined surface may have
     /// (a refusal, not a truncation: [`refine_surface`] returns
     /// [`RefineSurfaceError::TooManyVertices`]). Default 20 million.
@@ -68,6 +80,7 @@ impl Default for SurfaceRefineOptions {
     fn default() -> Self {
         SurfaceRefineOptions {
             max_edge: 1.6,
+            max_angle: 100.0,
             max_vertices: 20_000_000,
         }
     }
@@ -147,9 +160,19 @@ pub fn refine_surface(
 ) -> Result<Option<RefinedSurface>, RefineSurfaceError> {
     let (patch_of, np) = flat_patches(surface);
     let mut kept = vec![None; np];
+    let mut forced: HashSet<(u32, u32)> = HashSet::new();
     loop {
         let mut degenerate = Vec::new();
-        let out = refine_except(surface, size, opts, &patch_of, np, &kept, &mut degenerate)?;
+        let out = refine_except(
+            surface,
+            size,
+            opts,
+            &patch_of,
+            np,
+            &kept,
+            &forced,
+            &mut degenerate,
+        )?;
         // Patches found degenerate in this pass: kept from the next one (the
         // split points of their edges must go from their neighbours too).
         let mut new = false;
@@ -160,6 +183,14 @@ pub fn refine_surface(
                 new = true;
             }
         }
+        // Input edges left whole as the long side of an obtuse new triangle:
+        // split too, in the next pass.
+        if let Some(out) = &out {
+            let more = obtuse_whole_edges(surface, out, opts.max_angle);
+            let before = forced.len();
+            forced.extend(more);
+            new |= forced.len() > before;
+        }
         if !new {
             return Ok(out.map(|mut out| {
                 out.kept_degenerate = kept.into_iter().flatten().collect();
@@ -169,9 +200,57 @@ pub fn refine_surface(
     }
 }
 
-/// [`refine_surface`] with the patches `kept` (`Some`) left as they are; a
-/// patch found degenerate is skipped and one of its triangles pushed to
-/// `degenerate` (the result is then to be redone without it).
+/// The input edges of `surface` kept whole in `out` (both ends input
+/// vertices, adjacent in `out`) that are the side opposite an angle above
+/// `max_angle` degrees of a triangle of `out` that is not an input
+/// triangle (one of a retriangulated patch). Sorted.
+///
+/// Such an edge, just under [`SurfaceRefineOptions::max_edge`] beside split
+/// ones, is the long side of flat, obtuse triangles, and two of those
+/// across a bent edge make a flat tetrahedron that no flip removes:
+/// torus.mesh (input edges 0.059-0.122) at `--size 0.055` had triangles of
+/// up to 144.6° and 15 such tetrahedra with Q under 0.1 in the final mesh.
+fn obtuse_whole_edges(surface: &Surface, out: &RefinedSurface, max_angle: f64) -> Vec<(u32, u32)> {
+    let n_in = surface.points().len() as u32;
+    let key = |t: [u32; 3]| {
+        let mut k = t;
+        k.sort_unstable();
+        k
+    };
+    let input: HashSet<[u32; 3]> = surface.triangles().iter().map(|&t| key(t)).collect();
+    let mut edges: HashSet<(u32, u32)> = HashSet::new();
+    for t in surface.triangles() {
+        for i in 0..3 {
+            edges.insert((t[i].min(t[(i + 1) % 3]), t[i].max(t[(i + 1) % 3])));
+        }
+    }
+    let cos_max = max_angle.to_radians().cos();
+    let mut found = Vec::new();
+    for &t in &out.triangles {
+        if input.contains(&key(t)) {
+            continue;
+        }
+        let p = t.map(|v| out.points[v as usize]);
+        for i in 0..3 {
+            // The angle at vertex i, opposite the edge (i+1, i+2).
+            let (u, v) = (t[(i + 1) % 3], t[(i + 2) % 3]);
+            let (a, b) = (p[(i + 1) % 3] - p[i], p[(i + 2) % 3] - p[i]);
+            let obtuse = a.dot(b) < cos_max * a.length() * b.length();
+            let e = (u.min(v), u.max(v));
+            if obtuse && u < n_in && v < n_in && edges.contains(&e) {
+                found.push(e);
+            }
+        }
+    }
+    found.sort_unstable();
+    found.dedup();
+    found
+}
+
+/// [`refine_surface`] with the patches `kept` (`Some`) left as they are and
+/// the edges `forced` split (into two pieces at least) whatever their
+/// length; a patch found degenerate is skipped and one of its triangles
+/// pushed to `degenerate` (the result is then to be redone without it).
 fn refine_except(
     surface: &Surface,
     size: &dyn Fn(usize, DVec3) -> f64,
@@ -179,6 +258,7 @@ fn refine_except(
     patch_of: &[u32],
     np: usize,
     kept: &[Option<usize>],
+    forced: &HashSet<(u32, u32)>,
     degenerate: &mut Vec<usize>,
 ) -> Result<Option<RefinedSurface>, RefineSurfaceError> {
     let pts = surface.points();
@@ -201,9 +281,20 @@ fn refine_except(
     // retriangulated.) The value holds a triangle of the edge.
     let mut splits: std::collections::HashMap<(u32, u32), (Vec<DVec3>, usize)> =
         std::collections::HashMap::new();
-    let mut any = false;
     let mut refine_patch = vec![false; np];
     let tilted = tilted_patches(surface, patch_of, np);
+    // Every edge once (from its lower-numbered triangle) with its length in
+    // units of `H`.
+    struct Edge {
+        t: usize,
+        n: usize,
+        u: u32,
+        v: u32,
+        pieces: [f64; 8],
+        m: f64,
+        split: bool,
+    }
+    let mut edge_list: Vec<Edge> = Vec::new();
     for (t, tri) in tris.iter().enumerate() {
         for i in 0..3 {
             let n = nbrs[t][i] as usize;
@@ -211,33 +302,41 @@ fn refine_except(
                 continue;
             }
             let (u, v) = (tri[i].min(tri[(i + 1) % 3]), tri[i].max(tri[(i + 1) % 3]));
-            let (a, b) = (pts[u as usize], pts[v as usize]);
-            let pieces = metric_pieces(a, b, |p| h_at(t, p))?;
+            let pieces = metric_pieces(pts[u as usize], pts[v as usize], |p| h_at(t, p))?;
             let m = pieces.iter().sum::<f64>();
-            if m <= opts.max_edge
-                || kept[patch_of[t] as usize].is_some()
-                || kept[patch_of[n] as usize].is_some()
-            {
-                continue;
-            }
-            any = true;
-            refine_patch[patch_of[t] as usize] = true;
-            refine_patch[patch_of[n] as usize] = true;
-            if patch_of[t] != patch_of[n] {
-                let k = (m.round() as usize).max(2);
-                // Shifted on tilted patches, by less next to a sliver: two
-                // chains of split points on nearly parallel edges 1e-9 apart
-                // (an input vertex just off an edge), shifted apart by 1e-7,
-                // made 59 Steiner points and four times the bad elements.
-                let jitter = (tilted[patch_of[t] as usize] || tilted[patch_of[n] as usize]).then(|| {
-                    let shape = |x: usize| {
-                        let c = tris[x].map(|w| pts[w as usize]);
-                        (c[1] - c[0]).cross(c[2] - c[0]).length() / (b - a).length_squared()
-                    };
-                    ((u, v), (shape(t).min(shape(n)) / 0.1).min(1.0))
-                });
-                splits.insert((u, v), (split_points(a, b, &pieces, k, jitter), t));
-            }
+            let keeps = kept[patch_of[t] as usize].is_some() || kept[patch_of[n] as usize].is_some();
+            edge_list.push(Edge {
+                t,
+                n,
+                u,
+                v,
+                pieces,
+                m,
+                split: (m > opts.max_edge || forced.contains(&(u, v))) && !keeps,
+            });
+        }
+    }
+    let mut any = false;
+    for e in edge_list.iter().filter(|e| e.split) {
+        any = true;
+        let (t, n, u, v) = (e.t, e.n, e.u, e.v);
+        let (a, b) = (pts[u as usize], pts[v as usize]);
+        refine_patch[patch_of[t] as usize] = true;
+        refine_patch[patch_of[n] as usize] = true;
+        if patch_of[t] != patch_of[n] {
+            let k = (e.m.round() as usize).max(2);
+            // Shifted on tilted patches, by less next to a sliver: two
+            // chains of split points on nearly parallel edges 1e-9 apart
+            // (an input vertex just off an edge), shifted apart by 1e-7,
+            // made 59 Steiner points and four times the bad elements.
+            let jitter = (tilted[patch_of[t] as usize] || tilted[patch_of[n] as usize]).then(|| {
+                let shape = |x: usize| {
+                    let c = tris[x].map(|w| pts[w as usize]);
+                    (c[1] - c[0]).cross(c[2] - c[0]).length() / (b - a).length_squared()
+                };
+                ((u, v), (shape(t).min(shape(n)) / 0.1).min(1.0))
+            });
+            splits.insert((u, v), (split_points(a, b, &e.pieces, k, jitter), t));
         }
     }
     if !any {

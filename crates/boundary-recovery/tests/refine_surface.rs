@@ -693,3 +693,42 @@ fn a_vertex_just_off_an_edge_needs_no_steiner_point() {
     let steiner = rec.steiner_edge + rec.steiner_face;
     assert!(steiner <= 5, "{steiner} Steiner points");
 }
+
+/// The torus fixture (input edges 0.059-0.122) at a constant size below
+/// its own: the edges longer than 1.6 H are split, and so is every input
+/// edge left whole that is the side opposite an angle above 100° of a new
+/// triangle. Without that rule, input edges of 1.5-1.6 H left whole
+/// between split triangles were the long sides of obtuse triangles (up to
+/// 144.6° at H = 0.055, smallest angle 13.7°), and two of those across a
+/// bent edge made flat tetrahedra that no flip removes.
+#[test]
+fn edges_just_under_the_limit_are_split_beside_split_ones() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures");
+    let mesh = cvdt_io::read_surface(&dir.join("torus.mesh")).unwrap();
+    let input: TriSurface = (mesh.points.clone(), mesh.triangles.clone());
+    for h in [0.055, 0.06] {
+        let out = refine(&input, &mesh.tri_refs, h).unwrap().expect("refined");
+        // At 0.055 every edge is refined (the mean edge follows H); at 0.06
+        // the edges under 1.6 H beside no split one are kept.
+        if h == 0.055 {
+            check("torus", &input, &mesh.tri_refs, h, (1.6, 25.0), &out);
+        }
+        validate_surface(&out.points, &out.triangles, &out.tri_refs, &Default::default()).unwrap();
+        let angles: Vec<f64> = out
+            .triangles
+            .iter()
+            .flat_map(|t| {
+                let p = t.map(|v| out.points[v as usize]);
+                (0..3).map(move |i| {
+                    (p[(i + 1) % 3] - p[i])
+                        .angle_between(p[(i + 2) % 3] - p[i])
+                        .to_degrees()
+                })
+            })
+            .collect();
+        let largest = angles.iter().copied().fold(0.0, f64::max);
+        let smallest = angles.iter().copied().fold(180.0, f64::min);
+        assert!(largest <= 121.0, "H = {h}: a triangle angle of {largest}°");
+        assert!(smallest >= 25.0, "H = {h}: a triangle angle of {smallest}°");
+    }
+}

@@ -247,10 +247,11 @@ impl Delaunay {
         // locally Delaunay.
         let constrained = self.cavity_constrained && !plain;
         let hidden = !self.fully_delaunay && self.non_delaunay_stars == 0;
-        if constrained || self.non_delaunay_stars > 0 || hidden {
+        let checked = self.non_delaunay_stars > 0 || self.any_mesh;
+        if constrained || checked || hidden {
             // A valid star first; then a locally Delaunay one (or, when
             // accepted, a count of the stars that are not).
-            let mut ok = !(constrained || self.non_delaunay_stars > 0) || self.cavity_is_star_shaped(v, p);
+            let mut ok = !(constrained || checked) || self.cavity_is_star_shaped(v, p);
             if ok && (self.cavity_constrained || hidden) && !self.star_is_delaunay(v, p) {
                 ok = self.accept_non_delaunay;
                 self.non_delaunay_stars += usize::from(ok);

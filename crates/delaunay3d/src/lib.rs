@@ -123,6 +123,9 @@ pub struct Delaunay {
     /// The mesh is Delaunay across every face, constrained ones included
     /// ([`Delaunay::set_fully_delaunay`]).
     fully_delaunay: bool,
+    /// The mesh need not be Delaunay ([`Delaunay::from_valid_mesh`]): every
+    /// cavity is checked for a valid star.
+    any_mesh: bool,
 }
 
 impl Delaunay {
@@ -152,7 +155,25 @@ impl Delaunay {
             accept_non_delaunay: false,
             non_delaunay_stars: 0,
             fully_delaunay: unconstrained,
+            any_mesh: false,
         }
+    }
+
+    /// Start from any valid mesh closed by the vertex at infinity, Delaunay
+    /// or not (e.g. after quality flips and smoothing), to add a few points:
+    /// each point's conflict region (the tetrahedra whose spheres hold it,
+    /// reached from the one holding it without crossing a constrained face)
+    /// is filled with its star only when that star is valid (every boundary
+    /// face strictly visible from the point, no constrained face inside);
+    /// otherwise the point is refused ([`Error::Blocked`]) and the mesh is
+    /// unchanged. The stars are not checked for the Delaunay property
+    /// (counted in [`Delaunay::non_delaunay_stars`] where they are not).
+    pub fn from_valid_mesh(mesh: TetMesh) -> Delaunay {
+        let mut d = Delaunay::from_mesh(mesh);
+        d.fully_delaunay = false;
+        d.accept_non_delaunay = true;
+        d.any_mesh = true;
+        d
     }
 
     /// Promise that the mesh is Delaunay across every face, constrained ones

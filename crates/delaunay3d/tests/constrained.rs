@@ -351,3 +351,80 @@ fn constrained_face_through_infinity_before_a_visible_hull_face() {
         ..OUTSIDE
     });
 }
+
+/// [`Delaunay::from_valid_mesh`] on meshes that are valid but not Delaunay
+/// (the vertices of a constrained mesh moved at random, each move kept
+/// only where no tetrahedron inverts): every insertion leaves a valid mesh
+/// with the same constrained faces and the volume of the finite
+/// tetrahedra, or is refused and leaves the mesh exactly as it was. Plain
+/// Bowyer–Watson there can make inverted stars, which the checks refuse.
+#[test]
+fn insertion_into_a_valid_non_delaunay_mesh_is_valid_or_refused() {
+    let (mut inserted, mut refused, mut non_delaunay) = (0, 0, 0);
+    for seed in 1..=40u64 {
+        let mut rng = Rng(seed * 0x9E37_79B9 + 1);
+        let case = Case {
+            seed,
+            n: 60,
+            corners: true,
+            probs: [1.0, 0.05, 0.0],
+            m: 0,
+            lo: 0.0,
+            hi: 1.0,
+        };
+        let mut mesh = marked_mesh(&case, &mut rng);
+        // Move the points (not the box corners) by up to 0.05, keeping every
+        // tetrahedron positive.
+        for v in 0..case.n as u32 {
+            let v = VertId(v);
+            let old = mesh.point(v);
+            let p = old + (rng.point(-1.0, 1.0)) * 0.05;
+            mesh.set_point(v, p);
+            let positive = mesh.finite_tets().filter(|&t| mesh.tet(t).contains(&v)).all(|t| {
+                let q = mesh.tet(t).map(|w| mesh.point(w));
+                cvdt_predicates::orient3d(
+                    &q[0].to_array(),
+                    &q[1].to_array(),
+                    &q[2].to_array(),
+                    &q[3].to_array(),
+                ) == cvdt_predicates::Sign::Positive
+            });
+            if !positive {
+                mesh.set_point(v, old);
+            }
+        }
+        mesh.check(CheckOptions::closed()).unwrap();
+        if mesh.check(CheckOptions::delaunay()).is_err() {
+            non_delaunay += 1;
+        }
+        let faces = constrained_faces(&mesh);
+        let volume = finite_volume(&mesh);
+        let mut d = Delaunay::from_valid_mesh(mesh);
+        for _ in 0..30 {
+            let before = d.mesh().clone();
+            match d.insert(rng.point(0.05, 0.95), VertKind::Interior, TetId::NONE) {
+                Ok(Inserted::New(_)) => {
+                    inserted += 1;
+                    d.mesh()
+                        .check(CheckOptions::closed())
+                        .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+                    assert_eq!(constrained_faces(d.mesh()), faces, "seed {seed}");
+                    let now = finite_volume(d.mesh());
+                    assert!((now - volume).abs() <= 1e-12, "seed {seed}: {now} vs {volume}");
+                }
+                Ok(Inserted::Duplicate(_)) => unreachable!("random points"),
+                Err(Error::Blocked { .. }) => {
+                    refused += 1;
+                    assert_eq!(d.mesh(), &before, "seed {seed}: a refusal changed the mesh");
+                }
+                Err(e) => panic!("seed {seed}: {e}"),
+            }
+        }
+    }
+    eprintln!("non-Delaunay meshes {non_delaunay}, inserted {inserted}, refused {refused}");
+    assert!(non_delaunay >= 30, "{non_delaunay}");
+    assert!(
+        inserted > 300 && refused > 0,
+        "inserted {inserted}, refused {refused}"
+    );
+}

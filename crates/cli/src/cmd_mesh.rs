@@ -632,7 +632,11 @@ fn warn(source: &Source<'_>, input: &Input, config: &Config, outcome: &Outcome) 
     // (growth 0.19), paper2 (0.025), the torus and the shell (constant
     // sizes) are not concerned. Warn where the growth passes 0.5 and the
     // mesh shows it (a dihedral angle under 20°).
-    let last = outcome.stages.last().map(|(_, stage)| stage);
+    // The stage -o writes (not the --baseline column, which comes last),
+    // unless that is the initial mesh.
+    let last = Some(outcome.final_stage())
+        .filter(|(k, _)| *k != "initial")
+        .map(|(_, stage)| stage);
     let growth = last.and_then(|l| l.stats.measure("sizing_growth")).unwrap_or(0.0);
     if let Some(last) = last {
         let min_angle = last.stats.dihedral_min_deg();

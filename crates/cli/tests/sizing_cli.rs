@@ -131,3 +131,30 @@ fn a_plate_thinner_than_its_surface_edges_is_warned_about() {
     let err = mesh_ok(&["mesh", s(&plate), "--size", "0.015", "--until", "initial", "-q"]);
     assert!(!err.contains("smallest extent"), "{err}");
 }
+
+/// The warnings are about the mesh -o writes, whether or not --baseline
+/// adds its column last (they were judged on the last column: on paper3
+/// the surface-sliver warning of the output went missing with --baseline).
+#[test]
+fn baseline_keeps_the_output_warnings() {
+    let case = fixture("paper3_inclusions.ron");
+    let warnings = |extra: &[&str]| {
+        let mut args = vec!["mesh", s(&case), "-q"];
+        args.extend_from_slice(extra);
+        let o = cvdt(&args);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        stderr(&o)
+            .lines()
+            .filter(|l| l.starts_with("cvdt: warning:"))
+            .map(str::to_string)
+            .collect::<Vec<_>>()
+    };
+    let plain = warnings(&[]);
+    assert!(
+        plain
+            .iter()
+            .any(|w| w.contains("all four vertices on the surface")),
+        "{plain:?}"
+    );
+    assert_eq!(warnings(&["--baseline"]), plain);
+}

@@ -131,6 +131,7 @@ fn section(
     // (smoothing alternated with the flips) is added as a fifth column.
     config.smooth_after_ccvdt = false;
     let angles = config.angles.take();
+    let split_flat = std::mem::replace(&mut config.split_flat, false);
     if quick {
         config.lloyd.max_iters = 10;
     }
@@ -151,10 +152,13 @@ fn section(
     if let Some((_, ccvdt)) = outcome.stages.iter().find(|(k, _)| *k == "ccvdt") {
         let t = Instant::now();
         let mut m = ccvdt.mesh.clone();
-        cvdt_flips::local_baseline(&mut m, &config.local);
-        if let Some(a) = &angles {
-            cvdt_flips::improve_angles(&mut m, a);
-        }
+        let default = cvdt_pipeline::Config {
+            smooth_after_ccvdt: true,
+            angles,
+            split_flat,
+            ..config.clone()
+        };
+        cvdt_pipeline::local_after_ccvdt(&mut m, &default);
         let mut stats = cvdt_quality::mesh_stats(&m);
         stats.set_seconds(t.elapsed().as_secs_f64());
         let c = cvdt_pipeline::sizing_conformity(&m, &outcome.sizing);

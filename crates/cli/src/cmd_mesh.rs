@@ -894,6 +894,7 @@ pub fn run_builtin() -> Result<(), CliError> {
     // Local is flips only there (`cvdt mesh` also smooths by default).
     config.smooth_after_ccvdt = false;
     config.angles = None;
+    config.split_flat = false;
     let args = MeshArgs {
         input: builtin.to_path_buf(),
         output: None,

@@ -158,3 +158,51 @@ fn baseline_keeps_the_output_warnings() {
     );
     assert_eq!(warnings(&["--baseline"]), plain);
 }
+
+/// A slab one element thick (10 x 1 x 0.05 at --size 0.05, the new-user
+/// trial's): the flips and smoothing left a tetrahedron of volume 6.6e-20
+/// between its two faces (Q 0.000); it is split by a vertex in the middle
+/// of the thickness, and no element under Q 0.1 is left.
+#[test]
+fn a_flat_tetrahedron_across_a_slab_is_split() {
+    let dir = tempfile::tempdir().unwrap();
+    // The trial's ASCII STL: corner i at (10 x, y, 0.05 z) for i = 4x + 2y + z,
+    // two triangles per face in its order (the welded vertices follow it).
+    let corner = |i: usize| [10.0 * (i / 4) as f64, ((i / 2) % 2) as f64, 0.05 * (i % 2) as f64];
+    let mut stl = String::from("solid slab\n");
+    for [a, b, c, d] in [
+        [0, 1, 3, 2],
+        [4, 6, 7, 5],
+        [0, 4, 5, 1],
+        [2, 3, 7, 6],
+        [0, 2, 6, 4],
+        [1, 5, 7, 3],
+    ] {
+        for tri in [[a, b, c], [a, c, d]] {
+            stl.push_str(" facet normal 0 0 0\n  outer loop\n");
+            for v in tri {
+                let p = corner(v);
+                stl.push_str(&format!("   vertex {} {} {}\n", p[0], p[1], p[2]));
+            }
+            stl.push_str("  endloop\n endfacet\n");
+        }
+    }
+    stl.push_str("endsolid slab\n");
+    let slab = dir.path().join("slab.stl");
+    std::fs::write(&slab, stl).unwrap();
+    let stats = dir.path().join("stats.json");
+    mesh_ok(&[
+        "mesh",
+        s(&slab),
+        "--size",
+        "0.05",
+        "-q",
+        "--stats-json",
+        s(&stats),
+    ]);
+    let j = read_json(&stats);
+    let last = &j["ccvdt_local"];
+    assert!(last["flat_split"].as_u64().unwrap_or(0) >= 1, "{last}");
+    assert!(last["q_min"].as_f64().unwrap() >= 0.1, "{last}");
+    assert_eq!(last["bins"]["q_0.0_0.1"].as_u64(), Some(0), "{last}");
+}

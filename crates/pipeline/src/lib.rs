@@ -17,6 +17,7 @@ mod conformity;
 mod messages;
 mod output;
 pub mod refine;
+pub mod steiner;
 mod surface_file;
 
 pub use conformity::{conformity, sizing_conformity, surface_slivers, Conformity};
@@ -31,7 +32,7 @@ use cvdt_boundary_recovery::{
 };
 use cvdt_delaunay3d::Delaunay;
 use cvdt_flips::{
-    improve_angles, local_baseline, optimise, AngleConfig, FlipConfig, FlipReport, LocalConfig,
+    improve_angles, local_baseline, optimise, AngleConfig, AngleReport, FlipConfig, FlipReport, LocalConfig,
 };
 use cvdt_quality::{mesh_stats, Stats};
 use cvdt_sizing::{
@@ -134,6 +135,14 @@ pub struct Config {
     /// 0.95 H) are untouched; a 12-triangle unit cube at `--size 0.1` gets
     /// about 1200 surface vertices instead of 8.
     pub surface_refine: Option<f64>,
+    /// At the end of the local stage after CCVDT, split the tetrahedra
+    /// still under Q 0.1 by a vertex at their centroid where its star is
+    /// valid and better ([`steiner::split_flat`]), then smooth, flip and
+    /// clean the angles again. Default true. The paper's cases and the
+    /// other fixtures have none left (their meshes are unchanged); the
+    /// new-user trial's 10 x 1 x 0.05 slab at `--size 0.05` kept one of
+    /// volume 6.6e-20 between its two faces.
+    pub split_flat: bool,
 }
 
 impl Default for Config {
@@ -154,6 +163,7 @@ impl Default for Config {
             smooth_after_ccvdt: true,
             angles: Some(AngleConfig::default()),
             surface_refine: Some(SurfaceRefineOptions::default().max_edge),
+            split_flat: true,
         }
     }
 }
@@ -929,14 +939,16 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
             progress(Progress::Stage("ccvdt_local"));
             let t2 = Instant::now();
             let mut m = ccvdt_mesh;
-            let rep = if config.smooth_after_ccvdt {
-                local_baseline(&mut m, &config.local).flips
-            } else {
-                optimise(&mut m, &config.flips)
-            };
-            let angles = config.angles.map(|a| improve_angles(&mut m, &a));
+            let LocalAfter {
+                flips: rep,
+                angles,
+                split,
+            } = local_after_ccvdt(&mut m, config);
             verify_closed("ccvdt_local", &m, config.verify)?;
             let mut stats = stage_stats(&m, &sizing);
+            if split > 0 {
+                stats.set_count("flat_split", split as u64);
+            }
             stats.set_seconds(t2.elapsed().as_secs_f64());
             flip_extras(&mut stats, &rep);
             if let Some(a) = angles {
@@ -982,6 +994,49 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         initial,
         stages,
     })
+}
+
+/// What [`local_after_ccvdt`] did.
+#[derive(Clone, Debug)]
+pub struct LocalAfter {
+    /// The flips (of the smoothing rounds, or of the flips alone).
+    pub flips: FlipReport,
+    /// The angle clean-up, when it ran (a second run after splits adds its
+    /// moves and flips, and gives the count left).
+    pub angles: Option<AngleReport>,
+    /// Flat tetrahedra split ([`Config::split_flat`]).
+    pub split: usize,
+}
+
+/// The local stage after CCVDT as `config` says: the smoothing alternated
+/// with the flips ([`Config::smooth_after_ccvdt`]) or the flips alone, the
+/// angle clean-up ([`Config::angles`]), and where tetrahedra under Q 0.1
+/// are left, their split ([`Config::split_flat`]) and the same again.
+pub fn local_after_ccvdt(m: &mut TetMesh, config: &Config) -> LocalAfter {
+    let smooth_or_flip = |m: &mut TetMesh| {
+        if config.smooth_after_ccvdt {
+            local_baseline(m, &config.local).flips
+        } else {
+            optimise(m, &config.flips)
+        }
+    };
+    let flips = smooth_or_flip(m);
+    let mut angles = config.angles.map(|a| improve_angles(m, &a));
+    let split = if config.split_flat {
+        steiner::split_flat(m)
+    } else {
+        0
+    };
+    if split > 0 {
+        smooth_or_flip(m);
+        if let (Some(a), Some(first)) = (config.angles, angles.as_mut()) {
+            let again = improve_angles(m, &a);
+            first.out_after = again.out_after;
+            first.moves += again.moves;
+            first.flips.accumulate(&again.flips);
+        }
+    }
+    LocalAfter { flips, angles, split }
 }
 
 /// The recovered boundary tetrahedralization of a validated surface and

@@ -683,7 +683,10 @@ fn warn(source: &Source<'_>, input: &Input, config: &Config, outcome: &Outcome) 
             // surface's own triangles are usually the trouble, and keeping
             // them is worse (the trial's fan-capped cylinder: mean Q 0.693
             // refined, 0.236 kept, 0.698 and 14.7° with --gradation 0.3).
-            let refined = if config.surface_refine.is_some() && growth <= FAST_GROWTH {
+            // Nor on parts of flat faces (the trial's L-bracket: kept, its
+            // sliver went from 7.9° to 3.2° and Lloyd lost 1777 vertices).
+            let curved = cvdt_pipeline::has_curved_parts(&outcome.surface);
+            let refined = if config.surface_refine.is_some() && growth <= FAST_GROWTH && curved {
                 ". The surface was refined to the size; where it is curved and finer than its own triangles, \
                  --keep-surface meshes it as it is and avoids them"
             } else {

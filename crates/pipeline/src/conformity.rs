@@ -147,6 +147,28 @@ pub fn surface_slivers(mesh: &TetMesh, max_deg: f64) -> (usize, f64) {
     (n, smallest)
 }
 
+/// Whether `surface` bends by a small angle somewhere: an edge between
+/// two triangles whose normals differ by 1° to 30°, as on a tessellated
+/// sphere, torus or cylinder, not on a part of flat faces meeting at
+/// sharper edges (an L-bracket, a plate).
+pub fn has_curved_parts(surface: &cvdt_boundary_recovery::surface::Surface) -> bool {
+    let (pts, tris, nbrs) = (surface.points(), surface.triangles(), surface.neighbours());
+    let normal = |t: usize| {
+        let [a, b, c] = tris[t].map(|v| pts[v as usize]);
+        (b - a).cross(c - a).normalize_or_zero()
+    };
+    let (lo, hi) = (1f64.to_radians().cos(), 30f64.to_radians().cos());
+    (0..tris.len()).any(|t| {
+        nbrs[t].iter().any(|&n| {
+            let n = n as usize;
+            n > t && {
+                let c = normal(t).dot(normal(n));
+                c < lo && c > hi
+            }
+        })
+    })
+}
+
 fn sorted(a: u32, b: u32) -> [u32; 2] {
     [a.min(b), a.max(b)]
 }
@@ -155,6 +177,29 @@ fn sorted(a: u32, b: u32) -> [u32; 2] {
 mod tests {
     use super::*;
     use cvdt_sizing::Field;
+
+    /// Tessellated round shapes bend by small angles; a box of flat faces
+    /// (split into many triangles) and a hollow box do not.
+    #[test]
+    fn curved_parts_are_small_bends() {
+        use cvdt_test_support as shapes;
+        let curved = |s: shapes::TriSurface| {
+            let refs = vec![1; s.1.len()];
+            let v = cvdt_boundary_recovery::surface::validate_surface(&s.0, &s.1, &refs, &Default::default())
+                .unwrap();
+            has_curved_parts(&v)
+        };
+        assert!(curved(shapes::icosphere(DVec3::ZERO, 1.0, 2, true)));
+        assert!(curved(shapes::torus(1.0, 0.3, 24, 12)));
+        assert!(!curved(shapes::box_mesh(
+            DVec3::ZERO,
+            DVec3::new(3.0, 1.0, 0.2),
+            4
+        )));
+        assert!(!curved(shapes::hollow_box(DVec3::ZERO, DVec3::ONE, 0.1, 3)));
+        // A coarse icosahedron bends by 41.8°: not a small bend.
+        assert!(!curved(shapes::icosphere(DVec3::ZERO, 1.0, 0, true)));
+    }
 
     /// The growth is the largest size change per unit length along an
     /// edge: the gradient's length for a linear field, reached on the edge

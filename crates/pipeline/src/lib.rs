@@ -20,7 +20,7 @@ pub mod refine;
 pub mod steiner;
 mod surface_file;
 
-pub use conformity::{conformity, sizing_conformity, surface_slivers, Conformity};
+pub use conformity::{conformity, has_curved_parts, sizing_conformity, surface_slivers, Conformity};
 pub use output::{boundary_face_refs, to_volume_mesh};
 pub use refine::{refine_interior, RefineConfig, RefineReport};
 pub use surface_file::read_surface;

@@ -99,8 +99,8 @@ pub fn parse_sol(src: &[u8], path: &Path) -> Result<Vec<f64>> {
         _ => {}
     }
     let mut values: Option<Vec<f64>> = None;
-    loop {
-        let t = lx.expect("a section keyword or End")?;
+    // `End` may be missing at the end of the file, as in a `.mesh`.
+    while let Some(t) = lx.next()? {
         match t.text.to_ascii_lowercase().as_str() {
             "meshversionformatted" => {
                 let v = lx.int("a format version")?;
@@ -150,6 +150,12 @@ pub fn parse_sol(src: &[u8], path: &Path) -> Result<Vec<f64>> {
                 values = Some(v);
             }
             "end" => break,
+            "vertices" | "triangles" | "tetrahedra" | "edges" | "quadrilaterals" => {
+                return Err(wrong(format!(
+                    "line {}: a `{}` section: this is a Medit mesh (.mesh), not a solution (.sol) file",
+                    t.line, t.text
+                )))
+            }
             _ => {
                 return Err(Error::UnknownKeyword {
                     path: path.to_path_buf(),
@@ -305,6 +311,23 @@ mod tests {
                 .to_string();
             assert!(e.contains("line 5: ") && e.contains(found), "{e}");
         }
+        // `End` may be left out at the end of the file (as in a `.mesh`).
+        let v = parse_sol(
+            format!("{HEAD}SolAtVertices\n2\n1 1\n0.5\n0.25\n").as_bytes(),
+            Path::new("ok.sol"),
+        );
+        assert_eq!(v.unwrap(), vec![0.5, 0.25]);
+        // A mesh given as sizes is named as a mesh.
+        let e = parse_sol(
+            format!("{HEAD}Vertices\n1\n0 0 0 0\nEnd").as_bytes(),
+            Path::new("bad.sol"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("line 3: a `Vertices` section: this is a Medit mesh (.mesh)"),
+            "{e}"
+        );
         check_err(&format!("{HEAD}SolAtTetrahedra 1 1 1\n1\nEnd"), |e| {
             matches!(e, Error::UnknownKeyword { .. })
         });

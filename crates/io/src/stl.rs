@@ -182,8 +182,14 @@ fn parse_ascii(src: &[u8], path: &Path) -> Result<SurfaceMesh> {
                 return Err(lx.syntax(t, "`facet` or `endsolid`"));
             }
             kw(&mut lx, "normal")?;
+            // The normal is not used (the orientation comes from the
+            // vertex order), so any number goes, `nan` included (some
+            // exporters write it for degenerate facets).
             for _ in 0..3 {
-                lx.f64("a normal component")?;
+                let t = lx.expect("a normal component")?;
+                if t.text.parse::<f64>().is_err() {
+                    return Err(lx.syntax(t, "a normal component (a number)"));
+                }
             }
             kw(&mut lx, "outer")?;
             kw(&mut lx, "loop")?;
@@ -368,6 +374,11 @@ mod tests {
                 }
             )
         });
+        // The normal is not used: a `nan` one is read, a word is not.
+        let nan_normal = ASCII.replacen("facet normal 0 0 -1", "facet normal nan nan nan", 1);
+        assert!(parse_stl(nan_normal.as_bytes(), Path::new("n.stl")).is_ok());
+        let word = ASCII.replacen("facet normal 0 0 -1", "facet normal x 0 -1", 1);
+        check_err(word.as_bytes(), |e| matches!(e, Error::Syntax { .. }));
     }
 
     /// Another format's file named `.stl` is named as such, not read as a

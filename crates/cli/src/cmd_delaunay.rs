@@ -77,6 +77,9 @@ pub fn run(args: &DelaunayArgs) -> Result<(), CliError> {
     if let Some(s) = staged {
         s.commit()?;
     }
+    if let Some(out) = &args.output {
+        eprintln!("cvdt: {}", crate::cmd_mesh::wrote_message(out, tets.len()));
+    }
     let duplicates = report.duplicates.len();
     crate::error::print(&format!(
         "{} ({} merged), {}, {seconds:.3} s\n",

@@ -518,7 +518,7 @@ fn mesh(source: &Source<'_>, input: &Input, config: &Config, args: &MeshArgs) ->
 
 /// `wrote OUT (N tetrahedra)`, naming the `.ele` and `.face` files a
 /// `.node` output writes beside it.
-fn wrote_message(out: &Path, tets: usize) -> String {
+pub(crate) fn wrote_message(out: &Path, tets: usize) -> String {
     let mut files = out.display().to_string();
     if out.extension().is_some_and(|e| e.eq_ignore_ascii_case("node")) {
         for ext in ["ele", "face"] {
@@ -686,7 +686,10 @@ fn warn(source: &Source<'_>, input: &Input, config: &Config, outcome: &Outcome) 
             // Nor on parts of flat faces (the trial's L-bracket: kept, its
             // sliver went from 7.9° to 3.2° and Lloyd lost 1777 vertices).
             let curved = cvdt_pipeline::has_curved_parts(&outcome.surface);
-            let refined = if config.surface_refine.is_some() && growth <= FAST_GROWTH && curved {
+            // And only where the surface was refined (`--size 3` on a
+            // sphere keeps it, and said so just above).
+            let was_refined = initial.count("surface_refined_edges").is_some_and(|n| n > 0);
+            let refined = if was_refined && growth <= FAST_GROWTH && curved {
                 ". The surface was refined to the size; where it is curved and finer than its own triangles, \
                  --keep-surface meshes it as it is and avoids them"
             } else {

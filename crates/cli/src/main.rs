@@ -39,7 +39,7 @@ succeeds.";
 const TABLE_HELP: &str = "The table (Du & Wang 2003, Tables I-III): Q = 2*sqrt(6)*rho/h_max, rho the \
 inradius and h_max the longest edge of a tetrahedron (1 for the regular one, 0 for a flat one); the \
 elements in four bins of Q, Q_min, bad elements (Q < 0.1) and good ones (Q > 0.4) in percent (\"0.0+\": \
-some, but under 0.05%), the average Q; then vertices, dihedral angle extremes, seconds, iterations and \
+some, but under 0.05%; \"100.0-\": all but under 0.05%), the average Q; then vertices, dihedral angle extremes, seconds, iterations and \
 the stages' counters. cvdt mesh's columns: Initial mesh (§2), CCVDT (Lloyd's iteration, §3-4), \
 the local stage after it, labelled by what ran (\"CCVDT + Local mesh\" is the paper's: \
 flips only; cvdt's default is \"CCVDT + smoothing/flips + angles\"), and with --baseline the paper's \
@@ -154,6 +154,7 @@ mod tests {
                 "bad elements (Q < 0.1)",
                 "good ones (Q > 0.4)",
                 "\"0.0+\": some",
+                "\"100.0-\": all but",
             ] {
                 assert!(text.contains(want), "{want}: {text}");
             }

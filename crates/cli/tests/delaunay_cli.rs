@@ -114,3 +114,25 @@ fn the_summary_says_one_tetrahedron() {
         "{out}"
     );
 }
+
+/// With -o, `cvdt delaunay` says what it wrote on stderr, as `cvdt mesh`
+/// does; without, it writes and says nothing of the kind.
+#[test]
+fn the_written_files_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let xyz = dir.path().join("t.xyz");
+    write_xyz(
+        &xyz,
+        &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+    );
+    let node = dir.path().join("t.node");
+    let o = cvdt(&["delaunay", s(&xyz), "-o", s(&node)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("wrote ") && err.contains("t.node") && err.contains("(1 tetrahedron)"),
+        "{err}"
+    );
+    let o = cvdt(&["delaunay", s(&xyz)]);
+    assert!(!stderr(&o).contains("wrote"), "{}", stderr(&o));
+}

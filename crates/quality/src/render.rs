@@ -51,12 +51,15 @@ fn fmt_q(q: f64) -> String {
     format!("{q:.3}")
 }
 
-/// Percentages: one decimal, and "0.0+" for a non-zero share that would
-/// print as 0.0 (the paper's convention).
+/// Percentages: one decimal, "0.0+" for a non-zero share that would print
+/// as 0.0 (the paper's convention), and likewise "100.0-" for a share
+/// short of all that would print as 100.0.
 fn fmt_pct(p: f64) -> String {
     let s = format!("{p:.1}");
     if p > 0.0 && s == "0.0" {
         "0.0+".to_owned()
+    } else if p < 100.0 && s == "100.0" {
+        "100.0-".to_owned()
     } else {
         s
     }
@@ -323,6 +326,8 @@ mod tests {
     fn tiny_bad_share_prints_zero_plus() {
         assert_eq!(fmt_pct(0.0), "0.0");
         assert_eq!(fmt_pct(0.01), "0.0+");
+        assert_eq!(fmt_pct(99.97), "100.0-");
+        assert_eq!(fmt_pct(100.0), "100.0");
         assert_eq!(fmt_pct(0.05), "0.1");
         assert_eq!(fmt_pct(97.08), "97.1");
     }

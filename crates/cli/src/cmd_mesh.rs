@@ -718,6 +718,28 @@ fn warn(source: &Source<'_>, input: &Input, config: &Config, outcome: &Outcome) 
             fine.mean_length / fine.thickness
         ));
     }
+    // No size given: the sizes follow the surface's own edges, which on a
+    // CAD tessellation (long thin facets, fan caps) vary wildly. New-user
+    // trial: a 96-facet cylinder (radius 1, height 2, fan caps) gets sizes
+    // from 0.154 at its rims to 1.0 at its cap centres and a mean Q of
+    // 0.33; with --size 0.1, 0.78. Say so where the mesh shows it.
+    if let Some(last) = last.filter(|_| input.point_sizes.is_none() && config.sizing.is_none()) {
+        let q = last.stats.q_avg();
+        let h = cvdt_pipeline::surface_spacing(&input.points, &input.triangles);
+        let (lo, hi) = h
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+        if q < 0.6 && hi > 2.0 * lo {
+            warning(&format!(
+                "no size was given, so the sizes follow the surface's own edges: from {} to {} here, and the \
+                 mesh's mean Q is {q:.3}. Give a size (--size H, e.g. --size {} for the finest of them \
+                 everywhere, or a sizing field) for elements of one size",
+                significant(lo, 3),
+                significant(hi, 3),
+                significant(lo, 2),
+            ));
+        }
+    }
     // Generators the Lloyd rebuild could not insert (next to constrained
     // faces much larger than H, whose huge circumspheres block the
     // cavities) are lost for good: say so when they are many.

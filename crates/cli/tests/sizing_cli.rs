@@ -206,3 +206,40 @@ fn a_flat_tetrahedron_across_a_slab_is_split() {
     assert!(last["q_min"].as_f64().unwrap() >= 0.1, "{last}");
     assert_eq!(last["bins"]["q_0.0_0.1"].as_u64(), Some(0), "{last}");
 }
+
+/// A CAD-style cylinder (48 tall side facets, fan caps) meshed without a
+/// size gets sizes from its short rim edges to its cap centres, and a poor
+/// mesh: the warning names the range and a size to give; with a size it
+/// is not printed.
+#[test]
+fn a_default_size_that_varies_widely_is_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = 48;
+    let mut off = format!("OFF\n{} {} 0\n", 2 * n + 2, 4 * n);
+    for z in [0.0, 2.0] {
+        for i in 0..n {
+            let a = std::f64::consts::TAU * i as f64 / n as f64;
+            off.push_str(&format!("{} {} {z}\n", a.cos(), a.sin()));
+        }
+    }
+    off.push_str("0 0 0\n0 0 2\n");
+    let (cb, ct) = (2 * n, 2 * n + 1);
+    for i in 0..n {
+        let j = (i + 1) % n;
+        off.push_str(&format!("3 {i} {j} {}\n3 {i} {} {}\n", n + j, n + j, n + i));
+        off.push_str(&format!("3 {cb} {j} {i}\n3 {ct} {} {}\n", n + i, n + j));
+    }
+    let cylinder = dir.path().join("cylinder.off");
+    std::fs::write(&cylinder, off).unwrap();
+    let err = mesh_ok(&["mesh", s(&cylinder), "-q"]);
+    assert!(
+        err.contains("no size was given, so the sizes follow the surface's own edges: from"),
+        "{err}"
+    );
+    assert!(
+        err.contains("from 0.289 to 1.00 here") && err.contains("--size 0.29 for the finest"),
+        "{err}"
+    );
+    let err = mesh_ok(&["mesh", s(&cylinder), "--size", "0.3", "-q"]);
+    assert!(!err.contains("no size was given"), "{err}");
+}

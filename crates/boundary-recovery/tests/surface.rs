@@ -149,3 +149,22 @@ fn fixture_timings() {
         );
     }
 }
+
+/// Every body has its own region: two disjoint boxes (the second with an
+/// inclusion, listed before it) are regions 1 and 2, the inclusion 3, and
+/// the inclusion's outside is its box's region.
+#[test]
+fn disjoint_bodies_get_their_own_regions() {
+    use cvdt_test_support::{box_mesh, merge};
+    let a = box_mesh(DVec3::ZERO, DVec3::ONE, 2);
+    let inclusion = box_mesh(DVec3::new(2.25, 0.25, 0.25), DVec3::new(2.75, 0.75, 0.75), 1);
+    let b = box_mesh(DVec3::new(2.0, 0.0, 0.0), DVec3::new(3.0, 1.0, 1.0), 2);
+    let (p, t) = merge(merge(a, inclusion), b);
+    let refs = vec![1; t.len()];
+    let s = validate_surface(&p, &t, &refs, &SurfaceOptions::default()).unwrap();
+    assert_eq!(kinds(&s), [ShellKind::Outer, ShellKind::Inclusion, ShellKind::Outer]);
+    let inside: Vec<u32> = s.shells().iter().map(|i| i.inside_region).collect();
+    assert_eq!(inside, [1, 3, 2]);
+    assert_eq!(s.shells()[1].outside_region, 2);
+    assert_eq!(s.num_regions(), 3);
+}

@@ -369,8 +369,9 @@ fn close_but_not_touching_passes() {
     let s = validate(&s).expect("valid");
     assert_eq!(s.shells()[1].kind, ShellKind::Cavity);
     // Two tetrahedra 1e-15 apart along x.
+    // (Two bodies: two regions.)
     let s = merge(tet(DVec3::ZERO, 1.0), tet(DVec3::new(1.0 + 1e-15, 0.0, 0.0), 1.0));
-    assert_eq!(validate(&s).expect("valid").num_regions(), 1);
+    assert_eq!(validate(&s).expect("valid").num_regions(), 2);
 }
 
 #[test]

@@ -305,9 +305,10 @@ impl Surface {
         &self.shells
     }
 
-    /// Number of regions with tetrahedra: the matrix is 1, inclusions and
-    /// islands 2.. in shell order. 0 ([`cvdt_tetmesh::EXTERIOR`]) is outside
-    /// and in cavities.
+    /// Number of regions with tetrahedra: each outer shell, inclusion and
+    /// island bounds its own; the outer shells' are 1.. in shell order (the
+    /// matrix is 1), then the inclusions' and islands' in shell order. 0
+    /// ([`cvdt_tetmesh::EXTERIOR`]) is outside and in cavities.
     pub fn num_regions(&self) -> u32 {
         self.num_regions
     }

@@ -246,17 +246,19 @@ pub(super) fn classify(
             },
         };
     }
+    // Every body its own id: the outer shells' 1.. in shell order (the
+    // first, the matrix, is 1), then inclusions and islands in shell order
+    // (two disjoint parts in one file were both 1, which a user assigning
+    // materials cannot tell apart; with one outer shell nothing changes).
     let mut inside = vec![EXTERIOR; n];
-    let mut next = 2;
-    for i in 0..n {
-        inside[i] = match kind[i] {
-            ShellKind::Outer => 1,
-            ShellKind::Cavity => EXTERIOR,
-            ShellKind::Inclusion | ShellKind::Island => {
+    let mut next = 1;
+    for outer in [true, false] {
+        for i in 0..n {
+            if kind[i] != ShellKind::Cavity && (kind[i] == ShellKind::Outer) == outer {
+                inside[i] = next;
                 next += 1;
-                next - 1
             }
-        };
+        }
     }
     Ok((0..n)
         .map(|i| ShellInfo {

@@ -162,7 +162,10 @@ fn disjoint_bodies_get_their_own_regions() {
     let (p, t) = merge(merge(a, inclusion), b);
     let refs = vec![1; t.len()];
     let s = validate_surface(&p, &t, &refs, &SurfaceOptions::default()).unwrap();
-    assert_eq!(kinds(&s), [ShellKind::Outer, ShellKind::Inclusion, ShellKind::Outer]);
+    assert_eq!(
+        kinds(&s),
+        [ShellKind::Outer, ShellKind::Inclusion, ShellKind::Outer]
+    );
     let inside: Vec<u32> = s.shells().iter().map(|i| i.inside_region).collect();
     assert_eq!(inside, [1, 3, 2]);
     assert_eq!(s.shells()[1].outside_region, 2);

@@ -753,6 +753,16 @@ fn warn(source: &Source<'_>, input: &Input, config: &Config, outcome: &Outcome) 
                  near the size avoids this"
             ));
         }
+        if ccvdt.stats.count("lloyd_stalled").is_some() {
+            let d = ccvdt.stats.measure("lloyd_d").unwrap_or(f64::NAN);
+            warning(&format!(
+                "Lloyd's iteration stopped after {} iterations without converging: its displacement D \
+                 (last {}) had stopped falling, as generators were dropped or held every time (usually \
+                 next to surface triangles much larger than the size)",
+                ccvdt.stats.iterations().unwrap_or(0),
+                significant(d, 2),
+            ));
+        }
     }
     let loose = loose_vertices(input);
     if !loose.is_empty() {

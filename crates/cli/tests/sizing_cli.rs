@@ -243,3 +243,44 @@ fn a_default_size_that_varies_widely_is_warned_about() {
     let err = mesh_ok(&["mesh", s(&cylinder), "--size", "0.3", "-q"]);
     assert!(!err.contains("no size was given"), "{err}");
 }
+
+/// An L-bracket of 20 triangles kept as it is at --size 0.25 (edges of up
+/// to 8 H): Lloyd's rebuild drops or holds generators beside the large
+/// faces every iteration and D stops falling; the iteration stops (stat
+/// lloyd_stalled) well before its 200 iterations, and says so.
+#[test]
+fn a_stuck_lloyd_iteration_stops_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let bracket = dir.path().join("bracket.off");
+    std::fs::write(
+        &bracket,
+        "OFF\n12 20 0\n0 0 0\n2 0 0\n2 0.4 0\n0.4 0.4 0\n0.4 2 0\n0 2 0\n\
+         0 0 1\n2 0 1\n2 0.4 1\n0.4 0.4 1\n0.4 2 1\n0 2 1\n\
+         3 0 2 1\n3 0 3 2\n3 0 4 3\n3 0 5 4\n3 6 7 8\n3 6 8 9\n3 6 9 10\n3 6 10 11\n\
+         3 0 1 7\n3 0 7 6\n3 1 2 8\n3 1 8 7\n3 2 3 9\n3 2 9 8\n3 3 4 10\n3 3 10 9\n\
+         3 4 5 11\n3 4 11 10\n3 5 0 6\n3 5 6 11\n",
+    )
+    .unwrap();
+    let stats = dir.path().join("stats.json");
+    let err = mesh_ok(&[
+        "mesh",
+        s(&bracket),
+        "--size",
+        "0.25",
+        "--keep-surface",
+        "-q",
+        "--stats-json",
+        s(&stats),
+    ]);
+    let ccvdt = &read_json(&stats)["ccvdt"];
+    assert_eq!(ccvdt["lloyd_stalled"].as_u64(), Some(1), "{ccvdt}");
+    let iterations = ccvdt["iterations"].as_u64().unwrap();
+    assert!((30..200).contains(&iterations), "{iterations}");
+    assert!(ccvdt["lloyd_d"].as_f64().unwrap() > 1e-5, "{ccvdt}");
+    assert!(
+        err.contains(&format!(
+            "Lloyd's iteration stopped after {iterations} iterations without converging"
+        )),
+        "{err}"
+    );
+}

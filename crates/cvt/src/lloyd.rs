@@ -80,6 +80,14 @@ impl<'a> From<&'a TetMesh> for Boundary<'a> {
 pub struct LloydConfig {
     /// Maximum number of iterations. Default 200.
     pub max_iters: usize,
+    /// Stop, not converged, when `D` has not reached a new low for this
+    /// many iterations: the iteration is stuck (generators dropped, held
+    /// or rejected every time change the cells faster than they settle).
+    /// Default 30: the fixtures reach their tolerance with `D` falling
+    /// steadily; a coarse surface kept as it is (`--keep-surface` on a
+    /// 12-triangle box holding an icosahedron at H 0.1) ran all 200
+    /// iterations with `D` near 0.07. 0 never stops so.
+    pub stall_window: usize,
     /// Stop when `D` (see the module docs) falls below this. Default `1e-5`
     /// (an RMS move of about 0.3% of `H`). Measured on a unit cube (fixed
     /// 5×5 grid per face, 800 random interior points, `H = 0.11`, Clip):
@@ -200,6 +208,7 @@ impl Default for LloydConfig {
     fn default() -> Self {
         LloydConfig {
             max_iters: 200,
+            stall_window: 30,
             tol: 1e-5,
             density_exponent: cvdt_sizing::DEFAULT_DENSITY_EXPONENT,
             restrict: Restriction::Clip,
@@ -328,6 +337,8 @@ pub struct LloydOutcome {
     pub iterations: usize,
     /// True when `D < tol` stopped the iteration.
     pub converged: bool,
+    /// True when [`LloydConfig::stall_window`] stopped it.
+    pub stalled: bool,
     /// Drops over all iterations.
     pub dropped: DropCounts,
     /// Boundary vertex moves over all iterations.
@@ -487,6 +498,9 @@ pub fn lloyd<'a>(
     let mut total = DropCounts::default();
     let mut boundary_moved = 0;
     let mut converged = false;
+    let mut stalled = false;
+    // The lowest D so far and the iteration it was reached at.
+    let mut best_d = (f64::INFINITY, 0usize);
     let mut iterations = 0;
     let mut qn = QuasiNewton::new(cfg.lbfgs_memory);
     // Each vertex's clearance bound from the iterations before, by vertex
@@ -787,9 +801,16 @@ pub fn lloyd<'a>(
         // Relaxation moves are in D; §4.3 moves (which drop a centre)
         // must have stopped.
         let stop = rec.d < cfg.tol && rec.boundary_moved == rec.surface_relaxed;
+        if rec.d < best_d.0 {
+            best_d = (rec.d, iterations);
+        }
         records.push(rec);
         if stop {
             converged = true;
+            break;
+        }
+        if cfg.stall_window > 0 && iterations - best_d.1 >= cfg.stall_window {
+            stalled = true;
             break;
         }
     }
@@ -798,6 +819,7 @@ pub fn lloyd<'a>(
         records,
         iterations,
         converged,
+        stalled,
         dropped: total,
         boundary_moved,
         boundary: bmesh,

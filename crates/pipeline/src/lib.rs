@@ -870,6 +870,9 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
         }
         stats.set_seconds(t1.elapsed().as_secs_f64());
         stats.set_iterations(out.iterations as u64);
+        if out.stalled {
+            stats.set_count("lloyd_stalled", 1);
+        }
         if let Some(last) = out.records.last() {
             stats.set_extra("lloyd_d", last.d);
             stats.set_extra("lloyd_f", last.energy);

@@ -284,3 +284,34 @@ fn a_stuck_lloyd_iteration_stops_and_says_so() {
         "{err}"
     );
 }
+
+/// The new-user trial's L-bracket (20 triangles) at --size 0.1 kept a
+/// tetrahedron of four surface vertices across its convex edge x = 0,
+/// y = 2 with a dihedral angle of 7.9° (Q 0.125): it is split, and no
+/// such tetrahedron is left (no surface-sliver warning).
+#[test]
+fn a_surface_sliver_on_flat_faces_is_split() {
+    let dir = tempfile::tempdir().unwrap();
+    let bracket = dir.path().join("bracket.off");
+    std::fs::write(
+        &bracket,
+        "OFF\n12 20 0\n0 0 0\n2 0.4 0\n2 0 0\n0.4 0.4 0\n0 2 0\n0.4 2 0\n0 0 1\n2 0 1\n2 0.4 1\n0.4 0.4 1\n0 2 1\n\
+         0.4 2 1\n3 0 1 2\n3 0 3 1\n3 4 3 0\n3 3 4 5\n3 6 7 8\n3 6 8 9\n3 10 6 9\n3 9 11 10\n3 0 2 7\n3 0 7 6\n\
+         3 2 1 8\n3 2 8 7\n3 1 3 9\n3 1 9 8\n3 3 5 11\n3 3 11 9\n3 5 4 10\n3 5 10 11\n3 4 0 6\n3 4 6 10\n",
+    )
+    .unwrap();
+    let stats = dir.path().join("stats.json");
+    let err = mesh_ok(&[
+        "mesh",
+        s(&bracket),
+        "--size",
+        "0.1",
+        "-q",
+        "--stats-json",
+        s(&stats),
+    ]);
+    let last = &read_json(&stats)["ccvdt_local"];
+    assert!(last["flat_split"].as_u64().unwrap_or(0) >= 1, "{last}");
+    assert!(last["dihedral_min_deg"].as_f64().unwrap() >= 10.0, "{last}");
+    assert!(!err.contains("all four vertices on the surface"), "{err}");
+}

@@ -136,12 +136,13 @@ pub struct Config {
     /// about 1200 surface vertices instead of 8.
     pub surface_refine: Option<f64>,
     /// At the end of the local stage after CCVDT, split the tetrahedra
-    /// still under Q 0.1 by a vertex at their centroid where its star is
-    /// valid and better ([`steiner::split_flat`]), then smooth, flip and
-    /// clean the angles again. Default true. The paper's cases and the
-    /// other fixtures have none left (their meshes are unchanged); the
-    /// new-user trial's 10 x 1 x 0.05 slab at `--size 0.05` kept one of
-    /// volume 6.6e-20 between its two faces.
+    /// still under Q 0.1, and those of four surface vertices with a
+    /// dihedral angle under 10°, by a vertex at their centroid where its
+    /// star is valid and better ([`steiner::split_flat`]), then smooth,
+    /// flip and clean the angles again. Default true. The five fixtures'
+    /// meshes are unchanged (none is split); the new-user trial's 10 x 1 x
+    /// 0.05 slab at `--size 0.05` kept one of volume 6.6e-20 between its
+    /// two faces, its L-bracket at 0.1 one of 7.9° across a convex edge.
     pub split_flat: bool,
 }
 

@@ -22,6 +22,11 @@ use glam::DVec3;
 /// The tetrahedra of a region with `Q` below this are tried.
 pub const FLAT_Q: f64 = 0.1;
 
+/// And those of four surface vertices with a dihedral angle below this
+/// (degrees). The new-user trial's L-bracket at `--size 0.1` kept one of
+/// 7.9° (Q 0.125) across a convex edge: split, 17.8° and Q_min 0.370.
+pub const SLIVER_DEG: f64 = 10.0;
+
 /// At most this many tries (each costs a copy of the mesh).
 const MAX_TRIES: usize = 200;
 
@@ -29,7 +34,8 @@ fn points(mesh: &TetMesh, t: TetId) -> [DVec3; 4] {
     mesh.tet(t).map(|v| mesh.point(v))
 }
 
-/// Split the domain tetrahedra with `Q` under [`FLAT_Q`], worst first, by a
+/// Split the domain tetrahedra with `Q` under [`FLAT_Q`] or four surface
+/// vertices and an angle under [`SLIVER_DEG`], worst first, by a
 /// vertex at their centroid, where the new vertex's star is valid and its
 /// worst `Q` is above the tetrahedron's. Returns the vertices added.
 pub fn split_flat(mesh: &mut TetMesh) -> usize {
@@ -37,7 +43,7 @@ pub fn split_flat(mesh: &mut TetMesh) -> usize {
         .finite_tets()
         .filter(|&t| mesh.region(t) != EXTERIOR)
         .map(|t| (quality(&points(mesh, t)), t))
-        .filter(|&(q, _)| q < FLAT_Q)
+        .filter(|&(q, t)| q < FLAT_Q || surface_sliver(mesh, t))
         .collect();
     if bad.is_empty() {
         return 0;
@@ -86,4 +92,17 @@ fn star_quality(mesh: &TetMesh, v: VertId) -> f64 {
         .filter(|&t| mesh.tet(t).contains(&v))
         .map(|t| quality(&points(mesh, t)))
         .fold(f64::INFINITY, f64::min)
+}
+
+/// All four vertices on the surface and a dihedral angle under
+/// [`SLIVER_DEG`]: no interior vertex moves it (what `cvdt mesh` warns
+/// about).
+fn surface_sliver(mesh: &TetMesh, t: TetId) -> bool {
+    let v = mesh.tet(t);
+    if v.iter()
+        .any(|&w| w.is_infinite() || mesh.vert_kind(w) == VertKind::Interior)
+    {
+        return false;
+    }
+    cvdt_quality::dihedral_range(&points(mesh, t)).0.to_degrees() < SLIVER_DEG
 }

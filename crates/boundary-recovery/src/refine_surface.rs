@@ -283,18 +283,7 @@ fn refine_except(
         std::collections::HashMap::new();
     let mut refine_patch = vec![false; np];
     let tilted = tilted_patches(surface, patch_of, np);
-    // Every edge once (from its lower-numbered triangle) with its length in
-    // units of `H`.
-    struct Edge {
-        t: usize,
-        n: usize,
-        u: u32,
-        v: u32,
-        pieces: [f64; 8],
-        m: f64,
-        split: bool,
-    }
-    let mut edge_list: Vec<Edge> = Vec::new();
+    let mut any = false;
     for (t, tri) in tris.iter().enumerate() {
         for i in 0..3 {
             let n = nbrs[t][i] as usize;
@@ -302,41 +291,33 @@ fn refine_except(
                 continue;
             }
             let (u, v) = (tri[i].min(tri[(i + 1) % 3]), tri[i].max(tri[(i + 1) % 3]));
-            let pieces = metric_pieces(pts[u as usize], pts[v as usize], |p| h_at(t, p))?;
+            let (a, b) = (pts[u as usize], pts[v as usize]);
+            let pieces = metric_pieces(a, b, |p| h_at(t, p))?;
             let m = pieces.iter().sum::<f64>();
-            let keeps = kept[patch_of[t] as usize].is_some() || kept[patch_of[n] as usize].is_some();
-            edge_list.push(Edge {
-                t,
-                n,
-                u,
-                v,
-                pieces,
-                m,
-                split: (m > opts.max_edge || forced.contains(&(u, v))) && !keeps,
-            });
-        }
-    }
-    let mut any = false;
-    for e in edge_list.iter().filter(|e| e.split) {
-        any = true;
-        let (t, n, u, v) = (e.t, e.n, e.u, e.v);
-        let (a, b) = (pts[u as usize], pts[v as usize]);
-        refine_patch[patch_of[t] as usize] = true;
-        refine_patch[patch_of[n] as usize] = true;
-        if patch_of[t] != patch_of[n] {
-            let k = (e.m.round() as usize).max(2);
-            // Shifted on tilted patches, by less next to a sliver: two
-            // chains of split points on nearly parallel edges 1e-9 apart
-            // (an input vertex just off an edge), shifted apart by 1e-7,
-            // made 59 Steiner points and four times the bad elements.
-            let jitter = (tilted[patch_of[t] as usize] || tilted[patch_of[n] as usize]).then(|| {
-                let shape = |x: usize| {
-                    let c = tris[x].map(|w| pts[w as usize]);
-                    (c[1] - c[0]).cross(c[2] - c[0]).length() / (b - a).length_squared()
-                };
-                ((u, v), (shape(t).min(shape(n)) / 0.1).min(1.0))
-            });
-            splits.insert((u, v), (split_points(a, b, &e.pieces, k, jitter), t));
+            if (m <= opts.max_edge && !forced.contains(&(u, v)))
+                || kept[patch_of[t] as usize].is_some()
+                || kept[patch_of[n] as usize].is_some()
+            {
+                continue;
+            }
+            any = true;
+            refine_patch[patch_of[t] as usize] = true;
+            refine_patch[patch_of[n] as usize] = true;
+            if patch_of[t] != patch_of[n] {
+                let k = (m.round() as usize).max(2);
+                // Shifted on tilted patches, by less next to a sliver: two
+                // chains of split points on nearly parallel edges 1e-9 apart
+                // (an input vertex just off an edge), shifted apart by 1e-7,
+                // made 59 Steiner points and four times the bad elements.
+                let jitter = (tilted[patch_of[t] as usize] || tilted[patch_of[n] as usize]).then(|| {
+                    let shape = |x: usize| {
+                        let c = tris[x].map(|w| pts[w as usize]);
+                        (c[1] - c[0]).cross(c[2] - c[0]).length() / (b - a).length_squared()
+                    };
+                    ((u, v), (shape(t).min(shape(n)) / 0.1).min(1.0))
+                });
+                splits.insert((u, v), (split_points(a, b, &pieces, k, jitter), t));
+            }
         }
     }
     if !any {

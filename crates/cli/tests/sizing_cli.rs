@@ -4,29 +4,50 @@
 //! growth, the angles and `--gradation`; the same field graded by the
 //! advice is not warned about.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 mod common;
 use common::*;
 
+/// `text` written to `dir/name`, and its path.
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The box `[0, x] x [0, y] x [0, z]` as twelve outward triangles (OFF).
+fn box_off(x: f64, y: f64, z: f64) -> String {
+    let mut off = String::from("OFF\n8 12 0\n");
+    for [a, b, c] in [
+        [0, 0, 0],
+        [1, 0, 0],
+        [1, 1, 0],
+        [0, 1, 0],
+        [0, 0, 1],
+        [1, 0, 1],
+        [1, 1, 1],
+        [0, 1, 1],
+    ] {
+        off.push_str(&format!("{} {} {}\n", x * a as f64, y * b as f64, z * c as f64));
+    }
+    off.push_str(
+        "3 0 2 1\n3 0 3 2\n3 4 5 6\n3 4 6 7\n3 0 1 5\n3 0 5 4\n\
+         3 1 2 6\n3 1 6 5\n3 2 3 7\n3 2 7 6\n3 3 0 4\n3 3 4 7\n",
+    );
+    off
+}
+
 /// A unit cube of twelve triangles (OFF) and a case meshing it with a size
 /// growing from 0.05 at the plane x = 0.5 by 1.5 per unit length, to 0.3.
-fn steep_case(dir: &Path) -> std::path::PathBuf {
-    std::fs::write(
-        dir.join("cube.off"),
-        "OFF\n8 12 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n1 0 1\n1 1 1\n0 1 1\n\
-         3 0 2 1\n3 0 3 2\n3 4 5 6\n3 4 6 7\n3 0 1 5\n3 0 5 4\n\
-         3 1 2 6\n3 1 6 5\n3 2 3 7\n3 2 7 6\n3 3 0 4\n3 3 4 7\n",
-    )
-    .unwrap();
-    let case = dir.join("steep.ron");
-    std::fs::write(
-        &case,
+fn steep_case(dir: &Path) -> PathBuf {
+    write(dir, "cube.off", &box_off(1.0, 1.0, 1.0));
+    write(
+        dir,
+        "steep.ron",
         "Case(surface: \"cube.off\", config: (sizing: Some(Analytic(Ramp(\
          from: Plane(point: (0.5, 0.5, 0.5), normal: (1, 0, 0)), h_min: 0.05, slope: 1.5, h_max: 0.3)))))",
     )
-    .unwrap();
-    case
 }
 
 /// Run `cvdt` with `args`, check it succeeded, and give its standard error.
@@ -115,14 +136,7 @@ fn the_growth_warning_does_not_repeat_a_gradation_already_given() {
 #[test]
 fn a_plate_thinner_than_its_surface_edges_is_warned_about() {
     let dir = tempfile::tempdir().unwrap();
-    let plate = dir.path().join("plate.off");
-    std::fs::write(
-        &plate,
-        "OFF\n8 12 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 0.02\n1 0 0.02\n1 1 0.02\n0 1 0.02\n\
-         3 0 2 1\n3 0 3 2\n3 4 5 6\n3 4 6 7\n3 0 1 5\n3 0 5 4\n\
-         3 1 2 6\n3 1 6 5\n3 2 3 7\n3 2 7 6\n3 3 0 4\n3 3 4 7\n",
-    )
-    .unwrap();
+    let plate = write(dir.path(), "plate.off", &box_off(1.0, 1.0, 0.02));
     let err = mesh_ok(&["mesh", s(&plate), "--size", "0.08", "--until", "initial", "-q"]);
     assert!(
         err.contains("times the domain's smallest extent (0.0200, the smallest side of its bounding box)"),
@@ -188,8 +202,7 @@ fn a_flat_tetrahedron_across_a_slab_is_split() {
         }
     }
     stl.push_str("endsolid slab\n");
-    let slab = dir.path().join("slab.stl");
-    std::fs::write(&slab, stl).unwrap();
+    let slab = write(dir.path(), "slab.stl", &stl);
     let stats = dir.path().join("stats.json");
     mesh_ok(&[
         "mesh",
@@ -229,8 +242,7 @@ fn a_default_size_that_varies_widely_is_warned_about() {
         off.push_str(&format!("3 {i} {j} {}\n3 {i} {} {}\n", n + j, n + j, n + i));
         off.push_str(&format!("3 {cb} {j} {i}\n3 {ct} {} {}\n", n + i, n + j));
     }
-    let cylinder = dir.path().join("cylinder.off");
-    std::fs::write(&cylinder, off).unwrap();
+    let cylinder = write(dir.path(), "cylinder.off", &off);
     let err = mesh_ok(&["mesh", s(&cylinder), "-q"]);
     assert!(
         err.contains("no size was given, so the sizes follow the surface's own edges: from"),
@@ -251,16 +263,15 @@ fn a_default_size_that_varies_widely_is_warned_about() {
 #[test]
 fn a_stuck_lloyd_iteration_stops_and_says_so() {
     let dir = tempfile::tempdir().unwrap();
-    let bracket = dir.path().join("bracket.off");
-    std::fs::write(
-        &bracket,
+    let bracket = write(
+        dir.path(),
+        "bracket.off",
         "OFF\n12 20 0\n0 0 0\n2 0 0\n2 0.4 0\n0.4 0.4 0\n0.4 2 0\n0 2 0\n\
          0 0 1\n2 0 1\n2 0.4 1\n0.4 0.4 1\n0.4 2 1\n0 2 1\n\
          3 0 2 1\n3 0 3 2\n3 0 4 3\n3 0 5 4\n3 6 7 8\n3 6 8 9\n3 6 9 10\n3 6 10 11\n\
          3 0 1 7\n3 0 7 6\n3 1 2 8\n3 1 8 7\n3 2 3 9\n3 2 9 8\n3 3 4 10\n3 3 10 9\n\
          3 4 5 11\n3 4 11 10\n3 5 0 6\n3 5 6 11\n",
-    )
-    .unwrap();
+    );
     let stats = dir.path().join("stats.json");
     let err = mesh_ok(&[
         "mesh",
@@ -292,14 +303,13 @@ fn a_stuck_lloyd_iteration_stops_and_says_so() {
 #[test]
 fn a_surface_sliver_on_flat_faces_is_split() {
     let dir = tempfile::tempdir().unwrap();
-    let bracket = dir.path().join("bracket.off");
-    std::fs::write(
-        &bracket,
+    let bracket = write(
+        dir.path(),
+        "bracket.off",
         "OFF\n12 20 0\n0 0 0\n2 0.4 0\n2 0 0\n0.4 0.4 0\n0 2 0\n0.4 2 0\n0 0 1\n2 0 1\n2 0.4 1\n0.4 0.4 1\n0 2 1\n\
          0.4 2 1\n3 0 1 2\n3 0 3 1\n3 4 3 0\n3 3 4 5\n3 6 7 8\n3 6 8 9\n3 10 6 9\n3 9 11 10\n3 0 2 7\n3 0 7 6\n\
          3 2 1 8\n3 2 8 7\n3 1 3 9\n3 1 9 8\n3 3 5 11\n3 3 11 9\n3 5 4 10\n3 5 10 11\n3 4 0 6\n3 4 6 10\n",
-    )
-    .unwrap();
+    );
     let stats = dir.path().join("stats.json");
     let err = mesh_ok(&[
         "mesh",

@@ -149,6 +149,8 @@ fn a_plate_thinner_than_its_surface_edges_is_warned_about() {
 /// The warnings are about the mesh -o writes, whether or not --baseline
 /// adds its column last (they were judged on the last column: on paper3
 /// the surface-sliver warning of the output went missing with --baseline).
+/// On paper3 the growth warning quotes the output's smallest dihedral
+/// angle, which the LOCAL baseline's column does not share.
 #[test]
 fn baseline_keeps_the_output_warnings() {
     let case = fixture("paper3_inclusions.ron");
@@ -167,7 +169,7 @@ fn baseline_keeps_the_output_warnings() {
     assert!(
         plain
             .iter()
-            .any(|w| w.contains("all four vertices on the surface")),
+            .any(|w| w.contains("the sizing field grows") && w.contains("smallest dihedral angle is")),
         "{plain:?}"
     );
     assert_eq!(warnings(&["--baseline"]), plain);

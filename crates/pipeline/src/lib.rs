@@ -144,6 +144,21 @@ pub struct Config {
     /// 0.05 slab at `--size 0.05` kept one of volume 6.6e-20 between its
     /// two faces, its L-bracket at 0.1 one of 7.9° across a convex edge.
     pub split_flat: bool,
+    /// Rounds of vertex insertion, after the angle clean-up, for the
+    /// tetrahedra still out of its bounds ([`steiner::split_out_of_bounds`]:
+    /// each gets the best of a few candidate vertices, in a cavity of its
+    /// own, where the new star scores better), each round followed by the
+    /// smoothing, the flips and the angle clean-up again; a round that adds
+    /// nothing ends them. 0 (or `angles: None`) skips them. Default 3.
+    /// Measured with `cvdt mesh fixtures/paper3_inclusions.ron` (rounds:
+    /// tetrahedra out of [25°, 150°] / min-max dihedral / Q_min / mean Q /
+    /// vertices): 0: 601 / 8.0-161.5° / 0.163 / 0.634 / 5227; 1: 121 /
+    /// 14.7-147.3° / 0.232 / 0.632 / 5474; 2: 72 / 14.6-144.0°; 3: 58 /
+    /// 14.5-143.8° / 0.232 / 0.631 / 5522 (Gmsh + Netgen on the same input,
+    /// docs/gmsh.md: 14.0-147.1°, Q_min 0.306, mean 0.637). paper2: 44 ->
+    /// 41 out, 20.1 -> 20.9°, Q_min 0.358 -> 0.393, 4 vertices; paper1,
+    /// torus and shell: unchanged.
+    pub angle_splits: usize,
 }
 
 impl Default for Config {
@@ -165,6 +180,7 @@ impl Default for Config {
             angles: Some(AngleConfig::default()),
             surface_refine: Some(SurfaceRefineOptions::default().max_edge),
             split_flat: true,
+            angle_splits: 3,
         }
     }
 }
@@ -947,11 +963,15 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
                 flips: rep,
                 angles,
                 split,
+                angle_splits,
             } = local_after_ccvdt(&mut m, config);
             verify_closed("ccvdt_local", &m, config.verify)?;
             let mut stats = stage_stats(&m, &sizing);
             if split > 0 {
                 stats.set_count("flat_split", split as u64);
+            }
+            if angle_splits > 0 {
+                stats.set_count("angle_splits", angle_splits as u64);
             }
             stats.set_seconds(t2.elapsed().as_secs_f64());
             flip_extras(&mut stats, &rep);
@@ -1010,6 +1030,9 @@ pub struct LocalAfter {
     pub angles: Option<AngleReport>,
     /// Flat tetrahedra split ([`Config::split_flat`]).
     pub split: usize,
+    /// Vertices added for tetrahedra out of the angle bounds
+    /// ([`Config::angle_splits`]).
+    pub angle_splits: usize,
 }
 
 /// The local stage after CCVDT as `config` says: the smoothing alternated
@@ -1031,7 +1054,21 @@ pub fn local_after_ccvdt(m: &mut TetMesh, config: &Config) -> LocalAfter {
     } else {
         0
     };
-    if split > 0 {
+    let mut angle_splits = 0;
+    let mut added = split;
+    for round in 0..=config.angle_splits {
+        if round > 0 {
+            added = match config.angles {
+                Some(a) => steiner::split_out_of_bounds(m, a.min_deg, a.max_deg, a.q_floor),
+                None => 0,
+            };
+            angle_splits += added;
+            if added == 0 {
+                break;
+            }
+        } else if added == 0 {
+            continue;
+        }
         smooth_or_flip(m);
         if let (Some(a), Some(first)) = (config.angles, angles.as_mut()) {
             let again = improve_angles(m, &a);
@@ -1040,7 +1077,12 @@ pub fn local_after_ccvdt(m: &mut TetMesh, config: &Config) -> LocalAfter {
             first.flips.accumulate(&again.flips);
         }
     }
-    LocalAfter { flips, angles, split }
+    LocalAfter {
+        flips,
+        angles,
+        split,
+        angle_splits,
+    }
 }
 
 /// The recovered boundary tetrahedralization of a validated surface and

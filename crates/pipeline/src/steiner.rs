@@ -15,8 +15,9 @@
 //! tetrahedron it replaces; otherwise the mesh is restored.
 
 use cvdt_delaunay3d::{Delaunay, Inserted};
+use cvdt_predicates::{orient3d, Sign};
 use cvdt_quality::quality;
-use cvdt_tetmesh::{TetId, TetMesh, VertId, VertKind, EXTERIOR};
+use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, VertKind, EXTERIOR};
 use glam::DVec3;
 
 /// The tetrahedra of a region with `Q` below this are tried.
@@ -105,4 +106,355 @@ fn surface_sliver(mesh: &TetMesh, t: TetId) -> bool {
         return false;
     }
     cvdt_quality::dihedral_range(&points(mesh, t)).0.to_degrees() < SLIVER_DEG
+}
+
+/// Tetrahedra with a dihedral angle outside `[lo_deg, hi_deg]` (or Q under
+/// [`FLAT_Q`]), worst angle score first, each given the best of a few
+/// candidate vertices: its centroid, its circumcentre, and the apex of the
+/// regular tetrahedron over each of its constrained faces, on the inside.
+/// The candidate's cavity is local ([`local_cavity`]), not its conflict
+/// region: in a region bounded by a sphere's mesh, the tetrahedra of four
+/// surface vertices all have about that sphere for circumsphere, and the
+/// conflict region of a point inside is then most of the region. A
+/// candidate counts when its cavity holds the tetrahedron and its star
+/// scores ([`cvdt_flips::angle_score`]) above the cavity's worst, with a
+/// worst Q of at least the smaller of the cavity's and `q_floor`. Returns
+/// the vertices added.
+pub fn split_out_of_bounds(mesh: &mut TetMesh, lo_deg: f64, hi_deg: f64, q_floor: f64) -> usize {
+    let (lo, hi) = (lo_deg.to_radians(), hi_deg.to_radians());
+    let mut bad: Vec<(f64, TetId)> = mesh
+        .finite_tets()
+        .filter(|&t| mesh.region(t) != EXTERIOR)
+        .filter_map(|t| {
+            let p = points(mesh, t);
+            let (q, a, b) = cvdt_quality::quality_and_dihedral_range(&p);
+            (q < FLAT_Q || a < lo || b > hi).then(|| (cvdt_flips::angle_score(&p), t))
+        })
+        .collect();
+    bad.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1 .0.cmp(&b.1 .0)));
+    let wanted: Vec<[VertId; 4]> = bad.iter().map(|&(_, t)| mesh.tet(t)).collect();
+    let mut added = 0;
+    for verts in wanted {
+        // The tetrahedron may be gone: a cavity took it.
+        let Some(t) = find_around(mesh, verts) else {
+            continue;
+        };
+        let p = points(mesh, t);
+        let mut cands = vec![(p[0] + p[1] + p[2] + p[3]) / 4.0];
+        cands.extend(cvdt_quality::tet::circumcentre(&p));
+        for i in 0..4 {
+            if mesh.is_constrained(t, i) {
+                let f = mesh.face_verts(t, i).map(|v| mesh.point(v));
+                let n = (f[1] - f[0]).cross(f[2] - f[0]).normalize();
+                let len = ((f[1] - f[0]).length() + (f[2] - f[1]).length() + (f[0] - f[2]).length()) / 3.0;
+                // Face i turns counter-clockwise seen from vertex i, so n
+                // points into the tetrahedron's side.
+                cands.push((f[0] + f[1] + f[2]) / 3.0 + n * len * (2.0f64 / 3.0).sqrt());
+            }
+        }
+        let mut best: Option<(f64, usize, Vec<TetId>)> = None;
+        for (k, &c) in cands.iter().enumerate() {
+            if !c.is_finite() {
+                continue;
+            }
+            let Some(cavity) = local_cavity(mesh, t, c) else {
+                continue;
+            };
+            let Some((s_min, q_min)) = star_scores(mesh, &cavity, c) else {
+                continue;
+            };
+            let (old_s, old_q) = cavity
+                .iter()
+                .map(|&x| cvdt_flips::angle_score_and_quality(&points(mesh, x)))
+                .fold((f64::INFINITY, f64::INFINITY), |a, b| {
+                    (a.0.min(b.0), a.1.min(b.1))
+                });
+            if s_min > old_s && q_min >= old_q.min(q_floor) && best.as_ref().is_none_or(|b| s_min > b.0) {
+                best = Some((s_min, k, cavity));
+            }
+        }
+        if let Some((_, k, cavity)) = best {
+            fill_star(mesh, &cavity, cands[k]);
+            added += 1;
+        }
+    }
+    added
+}
+
+/// The live tetrahedron with these vertices, found around its first vertex.
+fn find_around(mesh: &TetMesh, verts: [VertId; 4]) -> Option<TetId> {
+    let mut star = Vec::new();
+    mesh.tets_around_vertex(verts[0], &mut star);
+    let mut key = verts;
+    key.sort_unstable();
+    star.into_iter().find(|&t| {
+        let mut k = mesh.tet(t);
+        k.sort_unstable();
+        k == key
+    })
+}
+
+/// Largest cavity [`local_cavity`] builds.
+const MAX_CAVITY: usize = 32;
+
+/// A cavity for a new vertex at `c` that removes `t`: the tetrahedron
+/// holding `c` and `t`, grown across each boundary face `c` does not see
+/// strictly (exact `orient3d`) until its star is valid, then, while that
+/// raises the star's worst angle score, across the boundary face of its
+/// worst new tetrahedron. Only unconstrained faces between tetrahedra of
+/// `t`'s region are crossed. `None` when `c` is outside the region or the
+/// star cannot be made valid.
+fn local_cavity(mesh: &TetMesh, t: TetId, c: DVec3) -> Option<Vec<TetId>> {
+    let region = mesh.region(t);
+    let start = match cvdt_delaunay3d::locate(mesh, c, t) {
+        cvdt_delaunay3d::Location::Inside(x) if mesh.region(x) == region => x,
+        _ => return None,
+    };
+    let cp = c.to_array();
+    let open = |x: TetId, i: usize| {
+        let n = mesh.adj(x, i).tet();
+        (!mesh.is_constrained(x, i) && n != TetId::NONE && !mesh.is_hull(n) && mesh.region(n) == region)
+            .then_some(n)
+    };
+    // Grow `tets` until every boundary face is strictly visible from c.
+    let repair = |tets: &mut Vec<TetId>| -> Option<()> {
+        loop {
+            let mut hidden = None;
+            'scan: for &x in tets.iter() {
+                for i in 0..4 {
+                    if tets.contains(&mesh.adj(x, i).tet()) {
+                        continue;
+                    }
+                    let f = mesh.face_verts(x, i);
+                    if orient3d(mesh.p(f[0]), mesh.p(f[1]), mesh.p(f[2]), &cp) != Sign::Positive {
+                        hidden = Some((x, i));
+                        break 'scan;
+                    }
+                }
+            }
+            let Some((x, i)) = hidden else { return Some(()) };
+            let n = open(x, i)?;
+            if tets.len() >= MAX_CAVITY {
+                return None;
+            }
+            tets.push(n);
+        }
+    };
+    let mut tets = vec![start];
+    if t != start {
+        tets.push(t);
+    }
+    repair(&mut tets)?;
+    let mut score = star_scores(mesh, &tets, c)?.0;
+    loop {
+        // The boundary face of the worst new tetrahedron.
+        let mut worst: Option<(f64, TetId, usize)> = None;
+        for &x in &tets {
+            for i in 0..4 {
+                if tets.contains(&mesh.adj(x, i).tet()) {
+                    continue;
+                }
+                let f = mesh.face_verts(x, i).map(|v| mesh.point(v));
+                let q = cvdt_flips::angle_score(&[f[0], f[1], f[2], c]);
+                if worst.is_none_or(|w| q < w.0) {
+                    worst = Some((q, x, i));
+                }
+            }
+        }
+        let Some((_, x, i)) = worst else { break };
+        let Some(n) = open(x, i) else { break };
+        let mut grown = tets.clone();
+        grown.push(n);
+        if repair(&mut grown).is_none() {
+            break;
+        }
+        match star_scores(mesh, &grown, c) {
+            Some((g, _)) if g > score => {
+                score = g;
+                tets = grown;
+            }
+            _ => break,
+        }
+    }
+    Some(tets)
+}
+
+/// The worst angle score and worst Q of the star of `c` over the boundary
+/// faces of `cavity`, or `None` when it would not be a valid star: a face
+/// inside the cavity is constrained, a cavity vertex is on no boundary
+/// face, or a boundary edge is not on exactly two boundary faces.
+fn star_scores(mesh: &TetMesh, cavity: &[TetId], c: DVec3) -> Option<(f64, f64)> {
+    let mut edges: std::collections::BTreeMap<(VertId, VertId), u32> = Default::default();
+    let mut on_boundary: Vec<VertId> = Vec::new();
+    let (mut s_min, mut q_min) = (f64::INFINITY, f64::INFINITY);
+    for &x in cavity {
+        for i in 0..4 {
+            let inside = cavity.contains(&mesh.adj(x, i).tet());
+            if inside {
+                if mesh.is_constrained(x, i) {
+                    return None;
+                }
+                continue;
+            }
+            let f = mesh.face_verts(x, i);
+            for j in 0..3 {
+                let (a, b) = (f[j].min(f[(j + 1) % 3]), f[j].max(f[(j + 1) % 3]));
+                *edges.entry((a, b)).or_default() += 1;
+            }
+            on_boundary.extend(f);
+            let (s, q) = cvdt_flips::angle_score_and_quality(&[
+                mesh.point(f[0]),
+                mesh.point(f[1]),
+                mesh.point(f[2]),
+                c,
+            ]);
+            s_min = s_min.min(s);
+            q_min = q_min.min(q);
+        }
+    }
+    let all_kept = cavity
+        .iter()
+        .flat_map(|&x| mesh.tet(x))
+        .all(|v| on_boundary.contains(&v));
+    (all_kept && edges.values().all(|&n| n == 2)).then_some((s_min, q_min))
+}
+
+/// Replace `cavity` (checked by [`local_cavity`] and [`star_scores`]) by the
+/// star of a new interior vertex at `c`.
+fn fill_star(mesh: &mut TetMesh, cavity: &[TetId], c: DVec3) -> VertId {
+    let region = mesh.region(cavity[0]);
+    let mut faces = Vec::new();
+    for &x in cavity {
+        for i in 0..4 {
+            let n = mesh.adj(x, i);
+            if !cavity.contains(&n.tet()) {
+                faces.push((mesh.face_verts(x, i), n, mesh.is_constrained(x, i)));
+            }
+        }
+    }
+    for &x in cavity {
+        mesh.free_tet(x);
+    }
+    let v = mesh.push_point(c, VertKind::Interior);
+    let mut open: std::collections::BTreeMap<(VertId, VertId), TetFace> = Default::default();
+    for (f, outside, constrained) in faces {
+        let t = mesh.alloc_tet([f[0], f[1], f[2], v]);
+        mesh.set_region(t, region);
+        // Face 3 of [a, b, c, v] is (a, b, c), the cavity's boundary face.
+        if outside == TetFace::NONE {
+            mesh.set_adj_one(t, 3, TetFace::NONE);
+        } else {
+            mesh.link(TetFace::new(t, 3), outside);
+        }
+        mesh.set_constraint_bits(t, u8::from(constrained) << 3);
+        // Face i < 3 holds v and the edge of (a, b, c) without vertex i.
+        for i in 0..3 {
+            let (a, b) = (f[(i + 1) % 3], f[(i + 2) % 3]);
+            let key = (a.min(b), a.max(b));
+            match open.remove(&key) {
+                Some(other) => mesh.link(TetFace::new(t, i), other),
+                None => {
+                    open.insert(key, TetFace::new(t, i));
+                }
+            }
+        }
+        for w in [f[0], f[1], f[2], v] {
+            mesh.set_vert_tet(w, t);
+        }
+    }
+    debug_assert!(open.is_empty());
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{local_after_ccvdt, run, Config, Input, SizingSpec, Stage};
+    use cvdt_tetmesh::CheckOptions;
+
+    /// Tetrahedra out of [25°, 150°], the worst angle score and Q, the
+    /// volume of each region, and the constrained faces (sorted).
+    fn measure(m: &TetMesh) -> (usize, f64, f64, Vec<f64>, Vec<[VertId; 3]>) {
+        let (mut out, mut score, mut q) = (0, f64::INFINITY, f64::INFINITY);
+        let mut volumes = Vec::new();
+        let mut faces = Vec::new();
+        for t in m.domain_tets() {
+            let p = points(m, t);
+            let (s, qt) = cvdt_flips::angle_score_and_quality(&p);
+            let (lo, hi) = cvdt_quality::dihedral_range(&p);
+            out += usize::from(lo < 25f64.to_radians() || hi > 150f64.to_radians());
+            score = score.min(s);
+            q = q.min(qt);
+            let r = m.region(t) as usize;
+            if volumes.len() <= r {
+                volumes.resize(r + 1, 0.0);
+            }
+            volumes[r] += m.volume(t);
+            for i in 0..4 {
+                if m.is_constrained(t, i) {
+                    let mut f = m.face_verts(t, i);
+                    f.sort_unstable();
+                    faces.push(f);
+                }
+            }
+        }
+        faces.sort_unstable();
+        faces.dedup();
+        (out, score, q, volumes, faces)
+    }
+
+    /// A ball with a ball inclusion, its surface kept at about half the
+    /// size asked for: the inclusion gets few interior vertices, and the
+    /// local stage leaves tetrahedra out of the angle bounds between them
+    /// and its surface. The insertion rounds leave fewer, raise the worst
+    /// angle score, keep Q_min (above the floor), the mesh valid, every
+    /// region's volume and the constrained faces.
+    #[test]
+    fn insertion_rounds_bring_tetrahedra_into_the_angle_bounds() {
+        let (points, triangles) = cvdt_test_support::nested_spheres(3);
+        let input = Input {
+            tri_refs: vec![1; triangles.len()],
+            points,
+            triangles,
+            point_sizes: None,
+            faces: None,
+        };
+        let config = Config {
+            sizing: Some(SizingSpec::Constant(0.2)),
+            surface_refine: None,
+            until: Stage::Ccvdt,
+            ..Config::default()
+        };
+        let outcome = run(&input, &config, &mut |_| {}).unwrap();
+        let ccvdt = &outcome.stages.last().unwrap().1.mesh;
+        let mut without = ccvdt.clone();
+        let none = local_after_ccvdt(
+            &mut without,
+            &Config {
+                angle_splits: 0,
+                ..config.clone()
+            },
+        );
+        assert_eq!(none.angle_splits, 0);
+        let mut with = ccvdt.clone();
+        let done = local_after_ccvdt(&mut with, &config);
+        with.check(CheckOptions::closed()).unwrap();
+        let (out0, score0, q0, vol0, faces0) = measure(&without);
+        let (out1, score1, q1, vol1, faces1) = measure(&with);
+        assert!(done.angle_splits > 0, "nothing inserted");
+        assert_eq!(with.num_points(), without.num_points() + done.angle_splits);
+        assert!(out1 < out0, "{out0} -> {out1} out of bounds");
+        assert!(score1 > score0, "worst angle score {score0} -> {score1}");
+        assert!(q1 >= q0.min(0.3), "Q_min {q0} -> {q1}");
+        assert_eq!(vol0.len(), vol1.len());
+        for (a, b) in vol0.iter().zip(&vol1) {
+            assert!(
+                (a - b).abs() <= 1e-12 * a.abs().max(1.0),
+                "region volume {a} -> {b}"
+            );
+        }
+        assert_eq!(faces0, faces1, "the constrained faces changed");
+        let angles = done.angles.unwrap();
+        assert_eq!(angles.out_after, out1);
+    }
 }

@@ -31,7 +31,7 @@ pub use flip::{
     plan_flip44_diagonal, FlipError, FlipKind, FlipPlan, NewTets, TET_EDGES,
 };
 pub use schedule::{optimise, FlipConfig, FlipReport};
-pub use smooth::{local_baseline, LocalConfig, LocalReport};
+pub use smooth::{local_baseline, local_baseline_near, LocalConfig, LocalReport};
 
 use cvdt_tetmesh::{TetMesh, VertId};
 

@@ -152,12 +152,51 @@ fn smooth_vertex(mesh: &mut TetMesh, v: VertId, cfg: &LocalConfig, s: &mut Scrat
 /// tetrahedron, never lowers the worst Q of the domain, and leaves the mesh
 /// valid (`check(CheckOptions::closed())`).
 pub fn local_baseline(mesh: &mut TetMesh, cfg: &LocalConfig) -> LocalReport {
+    smooth_and_flip(mesh, cfg, None)
+}
+
+/// [`local_baseline`] smoothing only the vertices within `rings` edges of
+/// `seeds` (e.g. a few new vertices in a smoothed mesh); the flips are the
+/// same as there (their queue starts from every bad element of the mesh).
+/// Same guarantees as [`local_baseline`].
+pub fn local_baseline_near(
+    mesh: &mut TetMesh,
+    cfg: &LocalConfig,
+    seeds: &[VertId],
+    rings: usize,
+) -> LocalReport {
+    let mut near = vec![false; mesh.num_points()];
+    let mut front: Vec<VertId> = seeds.to_vec();
+    for &v in seeds {
+        near[v.idx()] = true;
+    }
+    let (mut scratch, mut nbrs) = (Vec::new(), Vec::new());
+    for _ in 0..rings {
+        let mut next = Vec::new();
+        for &v in &front {
+            mesh.vertex_neighbours(v, &mut scratch, &mut nbrs);
+            for &w in &nbrs {
+                if !near[w.idx()] {
+                    near[w.idx()] = true;
+                    next.push(w);
+                }
+            }
+        }
+        front = next;
+    }
+    smooth_and_flip(mesh, cfg, Some(&near))
+}
+
+fn smooth_and_flip(mesh: &mut TetMesh, cfg: &LocalConfig, only: Option<&[bool]>) -> LocalReport {
     let mut report = LocalReport::default();
     let mut s = Scratch::default();
     for round in 0..cfg.rounds {
         report.rounds += 1;
         let mut significant = 0;
         for v in 0..mesh.num_points() as u32 {
+            if only.is_some_and(|m| !m.get(v as usize).copied().unwrap_or(false)) {
+                continue;
+            }
             match smooth_vertex(mesh, VertId(v), cfg, &mut s) {
                 Moved::No => {}
                 Moved::Rejected => report.rejected += 1,

@@ -32,7 +32,8 @@ use cvdt_boundary_recovery::{
 };
 use cvdt_delaunay3d::Delaunay;
 use cvdt_flips::{
-    improve_angles, local_baseline, optimise, AngleConfig, AngleReport, FlipConfig, FlipReport, LocalConfig,
+    improve_angles, local_baseline, local_baseline_near, optimise, AngleConfig, AngleReport, FlipConfig,
+    FlipReport, LocalConfig,
 };
 use cvdt_quality::{mesh_stats, Stats};
 use cvdt_sizing::{
@@ -144,21 +145,30 @@ pub struct Config {
     /// 0.05 slab at `--size 0.05` kept one of volume 6.6e-20 between its
     /// two faces, its L-bracket at 0.1 one of 7.9° across a convex edge.
     pub split_flat: bool,
-    /// Rounds of vertex insertion, after the angle clean-up, for the
-    /// tetrahedra still out of its bounds ([`steiner::split_out_of_bounds`]:
-    /// each gets the best of a few candidate vertices, in a cavity of its
-    /// own, where the new star scores better), each round followed by the
-    /// smoothing, the flips and the angle clean-up again; a round that adds
-    /// nothing ends them. 0 (or `angles: None`) skips them. Default 3.
-    /// Measured with `cvdt mesh fixtures/paper3_inclusions.ron` (rounds:
-    /// tetrahedra out of [25°, 150°] / min-max dihedral / Q_min / mean Q /
-    /// vertices): 0: 601 / 8.0-161.5° / 0.163 / 0.634 / 5227; 1: 121 /
-    /// 14.7-147.3° / 0.232 / 0.632 / 5474; 2: 72 / 14.6-144.0°; 3: 58 /
-    /// 14.5-143.8° / 0.232 / 0.631 / 5522 (Gmsh + Netgen on the same input,
-    /// docs/gmsh.md: 14.0-147.1°, Q_min 0.306, mean 0.637). paper2: 44 ->
-    /// 41 out, 20.1 -> 20.9°, Q_min 0.358 -> 0.393, 4 vertices; paper1,
-    /// torus and shell: unchanged.
-    pub angle_splits: usize,
+    /// Rounds of vertex insertion, after the angle clean-up, for the poor
+    /// tetrahedra left (Q under 0.4 or a dihedral angle out of the clean-up's
+    /// bounds; [`steiner::split_poor`]: each gets the best of a few
+    /// candidate vertices, filled as the star of a small cavity of its own,
+    /// where that star scores better), each round followed by the smoothing
+    /// near the new vertices, the flips and the angle clean-up again; a
+    /// round that adds nothing ends them. 0 (or `angles: None`) skips them.
+    /// Default 2. Measured with `cvdt mesh fixtures/paper3_inclusions.ron`
+    /// (rounds: tetrahedra left out of [25°, 150°] / dihedral range / Q_min
+    /// / mean Q / vertices / seconds of the local stage on the shared VM):
+    /// 0: 601 / 8.0-161.5° / 0.163 / 0.634 / 5227 / 0.7; 1: 23 /
+    /// 19.5-144.4° / 0.278 / 0.637 / 5736 / 1.5; 2: 11 / 19.5-142.3° /
+    /// 0.310 / 0.641 / 5875 / 2.1; 3: 8 / 19.6-142.3° / 0.312 / 0.642 /
+    /// 5943 / 2.5; 5: 6 / 0.312 / 0.643 / 6004 / 4.5 (Gmsh + Netgen on the
+    /// same input, docs/gmsh.md: 14.0-147.1°, Q_min 0.306, mean 0.637,
+    /// 28165 elements to our 30508). paper2: 44 -> 7 out of bounds, Q_min
+    /// 0.358 -> 0.402, mean 0.718 -> 0.720, 28 vertices; shell: 2 -> 0,
+    /// 23.1 -> 25.1°; paper1 and torus unchanged (nothing poor). With the
+    /// centroid and circumcentre alone, and the apex over surface faces
+    /// only (one round): paper3 121 left, 14.7°, Q_min 0.232, mean 0.632.
+    /// The whole mesh smoothed after each round instead of two edge rings
+    /// around the new vertices: the same quality within 0.001, 1.2 s slower
+    /// on paper3 (three rounds).
+    pub split_poor: usize,
 }
 
 impl Default for Config {
@@ -180,7 +190,7 @@ impl Default for Config {
             angles: Some(AngleConfig::default()),
             surface_refine: Some(SurfaceRefineOptions::default().max_edge),
             split_flat: true,
-            angle_splits: 3,
+            split_poor: 2,
         }
     }
 }
@@ -963,15 +973,15 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
                 flips: rep,
                 angles,
                 split,
-                angle_splits,
+                poor_split,
             } = local_after_ccvdt(&mut m, config);
             verify_closed("ccvdt_local", &m, config.verify)?;
             let mut stats = stage_stats(&m, &sizing);
             if split > 0 {
                 stats.set_count("flat_split", split as u64);
             }
-            if angle_splits > 0 {
-                stats.set_count("angle_splits", angle_splits as u64);
+            if poor_split > 0 {
+                stats.set_count("poor_split", poor_split as u64);
             }
             stats.set_seconds(t2.elapsed().as_secs_f64());
             flip_extras(&mut stats, &rep);
@@ -1030,9 +1040,8 @@ pub struct LocalAfter {
     pub angles: Option<AngleReport>,
     /// Flat tetrahedra split ([`Config::split_flat`]).
     pub split: usize,
-    /// Vertices added for tetrahedra out of the angle bounds
-    /// ([`Config::angle_splits`]).
-    pub angle_splits: usize,
+    /// Vertices added for poor tetrahedra ([`Config::split_poor`]).
+    pub poor_split: usize,
 }
 
 /// The local stage after CCVDT as `config` says: the smoothing alternated
@@ -1054,34 +1063,40 @@ pub fn local_after_ccvdt(m: &mut TetMesh, config: &Config) -> LocalAfter {
     } else {
         0
     };
-    let mut angle_splits = 0;
-    let mut added = split;
-    for round in 0..=config.angle_splits {
-        if round > 0 {
-            added = match config.angles {
-                Some(a) => steiner::split_out_of_bounds(m, a.min_deg, a.max_deg, a.q_floor),
-                None => 0,
-            };
-            angle_splits += added;
-            if added == 0 {
-                break;
-            }
-        } else if added == 0 {
-            continue;
-        }
-        smooth_or_flip(m);
+    // The angle clean-up after a change, its figures added to the first run's.
+    let again = |m: &mut TetMesh, angles: &mut Option<AngleReport>| {
         if let (Some(a), Some(first)) = (config.angles, angles.as_mut()) {
             let again = improve_angles(m, &a);
             first.out_after = again.out_after;
             first.moves += again.moves;
             first.flips.accumulate(&again.flips);
         }
+    };
+    if split > 0 {
+        smooth_or_flip(m);
+        again(m, &mut angles);
+    }
+    let mut poor_split = 0;
+    if let Some(a) = config.angles {
+        for _ in 0..config.split_poor {
+            let added = steiner::split_poor(m, &a);
+            if added.is_empty() {
+                break;
+            }
+            poor_split += added.len();
+            if config.smooth_after_ccvdt {
+                local_baseline_near(m, &config.local, &added, 2);
+            } else {
+                optimise(m, &config.flips);
+            }
+            again(m, &mut angles);
+        }
     }
     LocalAfter {
         flips,
         angles,
         split,
-        angle_splits,
+        poor_split,
     }
 }
 

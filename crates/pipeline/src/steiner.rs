@@ -108,74 +108,103 @@ fn surface_sliver(mesh: &TetMesh, t: TetId) -> bool {
     cvdt_quality::dihedral_range(&points(mesh, t)).0.to_degrees() < SLIVER_DEG
 }
 
-/// Tetrahedra with a dihedral angle outside `[lo_deg, hi_deg]` (or Q under
-/// [`FLAT_Q`]), worst angle score first, each given the best of a few
-/// candidate vertices: its centroid, its circumcentre, and the apex of the
-/// regular tetrahedron over each of its constrained faces, on the inside.
-/// The candidate's cavity is local ([`local_cavity`]), not its conflict
-/// region: in a region bounded by a sphere's mesh, the tetrahedra of four
-/// surface vertices all have about that sphere for circumsphere, and the
-/// conflict region of a point inside is then most of the region. A
-/// candidate counts when its cavity holds the tetrahedron and its star
-/// scores ([`cvdt_flips::angle_score`]) above the cavity's worst, with a
-/// worst Q of at least the smaller of the cavity's and `q_floor`. Returns
-/// the vertices added.
-pub fn split_out_of_bounds(mesh: &mut TetMesh, lo_deg: f64, hi_deg: f64, q_floor: f64) -> usize {
-    let (lo, hi) = (lo_deg.to_radians(), hi_deg.to_radians());
-    let mut bad: Vec<(f64, TetId)> = mesh
+/// Tetrahedra under this `Q` are poor for [`split_poor`], whatever their
+/// angles: the paper's well-shaped bound (§6).
+pub const POOR_Q: f64 = 0.4;
+
+/// The share of a mesh's vertex count one [`split_poor`] adds at most, so
+/// that a mesh much coarser than its surface (where most tetrahedra are
+/// poor) is not refined far past the size asked for: the snapshot tests'
+/// paper3 at five times its sizes, surface kept, went from 3114 to 6385
+/// vertices in two rounds without it (mean Q 0.259 -> 0.542); the paper
+/// cases' first rounds add 9.7% (paper3) and under 1% (paper2).
+pub const POOR_SHARE: f64 = 0.1;
+
+/// The poor tetrahedra: `Q` under [`POOR_Q`] or a dihedral angle outside
+/// `[bounds.min_deg, bounds.max_deg]`, worst angle score first, each given
+/// the best of a few candidate vertices: its centroid, its circumcentre,
+/// the midpoint of each edge with an interior end, and the apex of the
+/// regular tetrahedron over each face, on the tetrahedron's side. A
+/// candidate's cavity is local ([`local_cavity`]), not its conflict region:
+/// in a region bounded by a sphere's mesh the tetrahedra of four surface
+/// vertices all have about that sphere for circumsphere, and the conflict
+/// region of a point inside is most of the region. A candidate counts when
+/// its cavity holds the tetrahedron and its star scores
+/// ([`cvdt_flips::angle_score`]) above the cavity's worst, with a worst Q of
+/// at least the smaller of the cavity's and `bounds.q_floor`; the best
+/// counting one is inserted. So every insertion strictly raises the worst
+/// score of the tetrahedra it replaces, the mesh stays valid, the
+/// constrained faces and every region's volume are kept. At most
+/// [`POOR_SHARE`] of the mesh's vertex count is added (the worst
+/// tetrahedra first). Returns the vertices added (new interior vertices,
+/// in insertion order).
+pub fn split_poor(mesh: &mut TetMesh, bounds: &cvdt_flips::AngleConfig) -> Vec<VertId> {
+    let max_new = ((mesh.num_points() as f64 * POOR_SHARE) as usize).max(1);
+    let (lo, hi) = (bounds.min_deg.to_radians(), bounds.max_deg.to_radians());
+    let mut poor: Vec<(f64, TetId)> = mesh
         .finite_tets()
         .filter(|&t| mesh.region(t) != EXTERIOR)
         .filter_map(|t| {
             let p = points(mesh, t);
             let (q, a, b) = cvdt_quality::quality_and_dihedral_range(&p);
-            (q < FLAT_Q || a < lo || b > hi).then(|| (cvdt_flips::angle_score(&p), t))
+            (q < POOR_Q || a < lo || b > hi).then(|| (cvdt_flips::angle_score(&p), t))
         })
         .collect();
-    bad.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1 .0.cmp(&b.1 .0)));
-    let wanted: Vec<[VertId; 4]> = bad.iter().map(|&(_, t)| mesh.tet(t)).collect();
-    let mut added = 0;
+    poor.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1 .0.cmp(&b.1 .0)));
+    let wanted: Vec<[VertId; 4]> = poor.iter().map(|&(_, t)| mesh.tet(t)).collect();
+    let mut added = Vec::new();
     for verts in wanted {
+        if added.len() >= max_new {
+            break;
+        }
         // The tetrahedron may be gone: a cavity took it.
         let Some(t) = find_around(mesh, verts) else {
             continue;
         };
         let p = points(mesh, t);
+        let v = mesh.tet(t);
         let mut cands = vec![(p[0] + p[1] + p[2] + p[3]) / 4.0];
         cands.extend(cvdt_quality::tet::circumcentre(&p));
-        for i in 0..4 {
-            if mesh.is_constrained(t, i) {
-                let f = mesh.face_verts(t, i).map(|v| mesh.point(v));
-                let n = (f[1] - f[0]).cross(f[2] - f[0]).normalize();
-                let len = ((f[1] - f[0]).length() + (f[2] - f[1]).length() + (f[0] - f[2]).length()) / 3.0;
-                // Face i turns counter-clockwise seen from vertex i, so n
-                // points into the tetrahedron's side.
-                cands.push((f[0] + f[1] + f[2]) / 3.0 + n * len * (2.0f64 / 3.0).sqrt());
+        // The midpoint of an edge between two surface vertices may be on
+        // the surface (its star is then refused); tried, they gave paper2
+        // 23.3 deg instead of 20.9 but Q_min 0.377 instead of 0.402.
+        for [i, j] in cvdt_flips::TET_EDGES {
+            if mesh.vert_kind(v[i]) == VertKind::Interior || mesh.vert_kind(v[j]) == VertKind::Interior {
+                cands.push((p[i] + p[j]) / 2.0);
             }
+        }
+        for i in 0..4 {
+            let f = mesh.face_verts(t, i).map(|v| mesh.point(v));
+            let n = (f[1] - f[0]).cross(f[2] - f[0]).normalize();
+            let len = ((f[1] - f[0]).length() + (f[2] - f[1]).length() + (f[0] - f[2]).length()) / 3.0;
+            // Face i turns counter-clockwise seen from vertex i, so n
+            // points into the tetrahedron's side.
+            cands.push((f[0] + f[1] + f[2]) / 3.0 + n * len * (2.0f64 / 3.0).sqrt());
         }
         let mut best: Option<(f64, usize, Vec<TetId>)> = None;
         for (k, &c) in cands.iter().enumerate() {
             if !c.is_finite() {
                 continue;
             }
-            let Some(cavity) = local_cavity(mesh, t, c) else {
+            let Some((cavity, star)) = local_cavity(mesh, t, c) else {
                 continue;
             };
-            let Some((s_min, q_min)) = star_scores(mesh, &cavity, c) else {
-                continue;
-            };
+            let (s_min, q_min) = (star.score, star.q);
             let (old_s, old_q) = cavity
                 .iter()
                 .map(|&x| cvdt_flips::angle_score_and_quality(&points(mesh, x)))
                 .fold((f64::INFINITY, f64::INFINITY), |a, b| {
                     (a.0.min(b.0), a.1.min(b.1))
                 });
-            if s_min > old_s && q_min >= old_q.min(q_floor) && best.as_ref().is_none_or(|b| s_min > b.0) {
+            if s_min > old_s
+                && q_min >= old_q.min(bounds.q_floor)
+                && best.as_ref().is_none_or(|b| s_min > b.0)
+            {
                 best = Some((s_min, k, cavity));
             }
         }
         if let Some((_, k, cavity)) = best {
-            fill_star(mesh, &cavity, cands[k]);
-            added += 1;
+            added.push(fill_star(mesh, &cavity, cands[k]));
         }
     }
     added
@@ -197,14 +226,25 @@ fn find_around(mesh: &TetMesh, verts: [VertId; 4]) -> Option<TetId> {
 /// Largest cavity [`local_cavity`] builds.
 const MAX_CAVITY: usize = 32;
 
-/// A cavity for a new vertex at `c` that removes `t`: the tetrahedron
-/// holding `c` and `t`, grown across each boundary face `c` does not see
-/// strictly (exact `orient3d`) until its star is valid, then, while that
-/// raises the star's worst angle score, across the boundary face of its
-/// worst new tetrahedron. Only unconstrained faces between tetrahedra of
-/// `t`'s region are crossed. `None` when `c` is outside the region or the
-/// star cannot be made valid.
-fn local_cavity(mesh: &TetMesh, t: TetId, c: DVec3) -> Option<Vec<TetId>> {
+/// The star of a point over a cavity's boundary faces.
+#[derive(Clone, Copy)]
+struct Star {
+    /// Worst angle score of the new tetrahedra.
+    score: f64,
+    /// Their worst Q.
+    q: f64,
+    /// The cavity face under the worst one (cavity tetrahedron, local face).
+    worst: (TetId, usize),
+}
+
+/// A cavity for a new vertex at `c` that removes `t`, with its star: the
+/// tetrahedron holding `c` and `t`, grown across each boundary face `c`
+/// does not see strictly (exact `orient3d`) until the star is valid, then,
+/// while that raises the star's worst angle score, across the face under
+/// its worst new tetrahedron. Only unconstrained faces between tetrahedra
+/// of `t`'s region are crossed. `None` when `c` is outside the region or
+/// the star cannot be made valid within [`MAX_CAVITY`] tetrahedra.
+fn local_cavity(mesh: &TetMesh, t: TetId, c: DVec3) -> Option<(Vec<TetId>, Star)> {
     let region = mesh.region(t);
     let start = match cvdt_delaunay3d::locate(mesh, c, t) {
         cvdt_delaunay3d::Location::Inside(x) if mesh.region(x) == region => x,
@@ -216,81 +256,76 @@ fn local_cavity(mesh: &TetMesh, t: TetId, c: DVec3) -> Option<Vec<TetId>> {
         (!mesh.is_constrained(x, i) && n != TetId::NONE && !mesh.is_hull(n) && mesh.region(n) == region)
             .then_some(n)
     };
-    // Grow `tets` until every boundary face is strictly visible from c.
+    // Grow `tets` until every boundary face is strictly visible from c
+    // (tetrahedra are only appended).
     let repair = |tets: &mut Vec<TetId>| -> Option<()> {
-        loop {
-            let mut hidden = None;
-            'scan: for &x in tets.iter() {
-                for i in 0..4 {
-                    if tets.contains(&mesh.adj(x, i).tet()) {
-                        continue;
+        let mut k = 0;
+        while k < tets.len() {
+            let x = tets[k];
+            let hidden = (0..4).find(|&i| {
+                if tets.contains(&mesh.adj(x, i).tet()) {
+                    return false;
+                }
+                let f = mesh.face_verts(x, i);
+                orient3d(mesh.p(f[0]), mesh.p(f[1]), mesh.p(f[2]), &cp) != Sign::Positive
+            });
+            match hidden {
+                None => k += 1,
+                Some(i) => {
+                    let n = open(x, i)?;
+                    if tets.len() >= MAX_CAVITY {
+                        return None;
                     }
-                    let f = mesh.face_verts(x, i);
-                    if orient3d(mesh.p(f[0]), mesh.p(f[1]), mesh.p(f[2]), &cp) != Sign::Positive {
-                        hidden = Some((x, i));
-                        break 'scan;
-                    }
+                    // A face of an earlier tetrahedron may now be inside:
+                    // scan again from the start.
+                    tets.push(n);
+                    k = 0;
                 }
             }
-            let Some((x, i)) = hidden else { return Some(()) };
-            let n = open(x, i)?;
-            if tets.len() >= MAX_CAVITY {
-                return None;
-            }
-            tets.push(n);
         }
+        Some(())
     };
     let mut tets = vec![start];
     if t != start {
         tets.push(t);
     }
     repair(&mut tets)?;
-    let mut score = star_scores(mesh, &tets, c)?.0;
+    let mut star = star_eval(mesh, &tets, c)?;
     loop {
-        // The boundary face of the worst new tetrahedron.
-        let mut worst: Option<(f64, TetId, usize)> = None;
-        for &x in &tets {
-            for i in 0..4 {
-                if tets.contains(&mesh.adj(x, i).tet()) {
-                    continue;
-                }
-                let f = mesh.face_verts(x, i).map(|v| mesh.point(v));
-                let q = cvdt_flips::angle_score(&[f[0], f[1], f[2], c]);
-                if worst.is_none_or(|w| q < w.0) {
-                    worst = Some((q, x, i));
-                }
-            }
-        }
-        let Some((_, x, i)) = worst else { break };
+        let (x, i) = star.worst;
         let Some(n) = open(x, i) else { break };
-        let mut grown = tets.clone();
-        grown.push(n);
-        if repair(&mut grown).is_none() {
-            break;
-        }
-        match star_scores(mesh, &grown, c) {
-            Some((g, _)) if g > score => {
-                score = g;
-                tets = grown;
+        let len = tets.len();
+        tets.push(n);
+        let grown = repair(&mut tets).and_then(|()| star_eval(mesh, &tets, c));
+        match grown {
+            Some(g) if g.score > star.score => star = g,
+            _ => {
+                tets.truncate(len);
+                break;
             }
-            _ => break,
         }
     }
-    Some(tets)
+    Some((tets, star))
 }
 
-/// The worst angle score and worst Q of the star of `c` over the boundary
-/// faces of `cavity`, or `None` when it would not be a valid star: a face
-/// inside the cavity is constrained, a cavity vertex is on no boundary
-/// face, or a boundary edge is not on exactly two boundary faces.
-fn star_scores(mesh: &TetMesh, cavity: &[TetId], c: DVec3) -> Option<(f64, f64)> {
-    let mut edges: std::collections::BTreeMap<(VertId, VertId), u32> = Default::default();
-    let mut on_boundary: Vec<VertId> = Vec::new();
-    let (mut s_min, mut q_min) = (f64::INFINITY, f64::INFINITY);
+/// The star of `c` over the boundary faces of `cavity`, or `None` when it
+/// would not be a valid star: a face inside the cavity is constrained, a
+/// cavity vertex is on no boundary face, or a boundary edge is not on
+/// exactly two boundary faces. (Strict visibility of every boundary face is
+/// [`local_cavity`]'s part.)
+fn star_eval(mesh: &TetMesh, cavity: &[TetId], c: DVec3) -> Option<Star> {
+    let mut edges: Vec<(VertId, VertId)> = Vec::with_capacity(3 * 2 * cavity.len() + 6);
+    let mut on_boundary: Vec<VertId> = Vec::with_capacity(3 * 2 * cavity.len() + 6);
+    let mut all: Vec<VertId> = Vec::with_capacity(4 * cavity.len());
+    let mut star = Star {
+        score: f64::INFINITY,
+        q: f64::INFINITY,
+        worst: (TetId::NONE, 0),
+    };
     for &x in cavity {
+        all.extend(mesh.tet(x));
         for i in 0..4 {
-            let inside = cavity.contains(&mesh.adj(x, i).tet());
-            if inside {
+            if cavity.contains(&mesh.adj(x, i).tet()) {
                 if mesh.is_constrained(x, i) {
                     return None;
                 }
@@ -298,28 +333,31 @@ fn star_scores(mesh: &TetMesh, cavity: &[TetId], c: DVec3) -> Option<(f64, f64)>
             }
             let f = mesh.face_verts(x, i);
             for j in 0..3 {
-                let (a, b) = (f[j].min(f[(j + 1) % 3]), f[j].max(f[(j + 1) % 3]));
-                *edges.entry((a, b)).or_default() += 1;
+                let (a, b) = (f[j], f[(j + 1) % 3]);
+                edges.push((a.min(b), a.max(b)));
             }
             on_boundary.extend(f);
-            let (s, q) = cvdt_flips::angle_score_and_quality(&[
-                mesh.point(f[0]),
-                mesh.point(f[1]),
-                mesh.point(f[2]),
-                c,
-            ]);
-            s_min = s_min.min(s);
-            q_min = q_min.min(q);
+            let p = [mesh.point(f[0]), mesh.point(f[1]), mesh.point(f[2]), c];
+            let (s, q) = cvdt_flips::angle_score_and_quality(&p);
+            if s < star.score {
+                star.score = s;
+                star.worst = (x, i);
+            }
+            star.q = star.q.min(q);
         }
     }
-    let all_kept = cavity
-        .iter()
-        .flat_map(|&x| mesh.tet(x))
-        .all(|v| on_boundary.contains(&v));
-    (all_kept && edges.values().all(|&n| n == 2)).then_some((s_min, q_min))
+    edges.sort_unstable();
+    on_boundary.sort_unstable();
+    all.sort_unstable();
+    // Every boundary edge exactly twice.
+    let paired = edges.chunks(2).all(|e| e.len() == 2 && e[0] == e[1])
+        && edges.windows(3).all(|w| !(w[0] == w[1] && w[1] == w[2]));
+    on_boundary.dedup();
+    all.dedup();
+    (paired && on_boundary == all).then_some(star)
 }
 
-/// Replace `cavity` (checked by [`local_cavity`] and [`star_scores`]) by the
+/// Replace `cavity` (checked by [`local_cavity`] and [`star_eval`]) by the
 /// star of a new interior vertex at `c`.
 fn fill_star(mesh: &mut TetMesh, cavity: &[TetId], c: DVec3) -> VertId {
     let region = mesh.region(cavity[0]);
@@ -431,18 +469,18 @@ mod tests {
         let none = local_after_ccvdt(
             &mut without,
             &Config {
-                angle_splits: 0,
+                split_poor: 0,
                 ..config.clone()
             },
         );
-        assert_eq!(none.angle_splits, 0);
+        assert_eq!(none.poor_split, 0);
         let mut with = ccvdt.clone();
         let done = local_after_ccvdt(&mut with, &config);
         with.check(CheckOptions::closed()).unwrap();
         let (out0, score0, q0, vol0, faces0) = measure(&without);
         let (out1, score1, q1, vol1, faces1) = measure(&with);
-        assert!(done.angle_splits > 0, "nothing inserted");
-        assert_eq!(with.num_points(), without.num_points() + done.angle_splits);
+        assert!(done.poor_split > 0, "nothing inserted");
+        assert_eq!(with.num_points(), without.num_points() + done.poor_split);
         assert!(out1 < out0, "{out0} -> {out1} out of bounds");
         assert!(score1 > score0, "worst angle score {score0} -> {score1}");
         assert!(q1 >= q0.min(0.3), "Q_min {q0} -> {q1}");

@@ -495,4 +495,57 @@ mod tests {
         let angles = done.angles.unwrap();
         assert_eq!(angles.out_after, out1);
     }
+
+    /// Random points in a cube, two regions split by the plane x = 0.5
+    /// (their shared faces constrained, as recovered surfaces are): every
+    /// insertion keeps the mesh valid, each region's volume, the
+    /// constrained faces, and never lowers the worst angle score of the
+    /// domain nor its worst Q below the floor (a Delaunay mesh of random
+    /// points is full of slivers: 1105 tetrahedra out of bounds for seed 3).
+    #[test]
+    fn random_insertions_keep_every_invariant() {
+        for seed in [3, 11] {
+            let pts = cvdt_test_support::random_points(400, seed, DVec3::ZERO, DVec3::ONE);
+            let (mut mesh, _) = Delaunay::from_points(&pts).unwrap();
+            let finite: Vec<TetId> = mesh.finite_tets().collect();
+            for &t in &finite {
+                let c = points(&mesh, t).iter().sum::<DVec3>() / 4.0;
+                mesh.set_region(t, if c.x < 0.5 { 1 } else { 2 });
+            }
+            for &t in &finite {
+                for i in 0..4 {
+                    let n = mesh.adj(t, i).tet();
+                    if !mesh.is_hull(n) && mesh.region(n) != mesh.region(t) {
+                        mesh.set_constrained(t, i, true);
+                    }
+                }
+            }
+            mesh.check(CheckOptions::closed()).unwrap();
+            let bounds = cvdt_flips::AngleConfig::default();
+            let (out0, score0, q0, vol0, faces0) = measure(&mesh);
+            let n0 = mesh.num_points();
+            let added = split_poor(&mut mesh, &bounds);
+            mesh.check(CheckOptions::closed()).unwrap();
+            let (out1, score1, q1, vol1, faces1) = measure(&mesh);
+            assert!(
+                !added.is_empty(),
+                "seed {seed}: nothing inserted ({out0} out of bounds)"
+            );
+            assert!(added.len() <= (n0 as f64 * POOR_SHARE) as usize);
+            assert_eq!(mesh.num_points(), n0 + added.len());
+            assert!(added.iter().all(|&v| mesh.vert_kind(v) == VertKind::Interior));
+            assert!(score1 >= score0, "seed {seed}: worst score {score0} -> {score1}");
+            assert!(q1 >= q0.min(0.3), "seed {seed}: Q_min {q0} -> {q1}");
+            for (a, b) in vol0.iter().zip(&vol1) {
+                assert!(
+                    (a - b).abs() <= 1e-12 * a.abs().max(1.0),
+                    "seed {seed}: volume {a} -> {b}"
+                );
+            }
+            assert_eq!(faces0, faces1, "seed {seed}: constrained faces changed");
+            // Not an invariant: a star better than the worst tetrahedron
+            // it replaces can hold more than one out of bounds.
+            let _ = (out0, out1);
+        }
+    }
 }

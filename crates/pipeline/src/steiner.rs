@@ -115,8 +115,9 @@ pub const POOR_Q: f64 = 0.4;
 /// The share of a mesh's vertex count one [`split_poor`] adds at most, so
 /// that a mesh much coarser than its surface (where most tetrahedra are
 /// poor) is not refined far past the size asked for: the snapshot tests'
-/// paper3 at five times its sizes, surface kept, went from 3114 to 6385
-/// vertices in two rounds without it (mean Q 0.259 -> 0.542); the paper
+/// paper3 at a constant size of 0.2 (ten times its spheres' surface edges,
+/// three Lloyd iterations) went from 3114 to 6385 vertices in two rounds
+/// without it (mean Q 0.259 -> 0.542), to 3767 with it (0.356); the paper
 /// cases' first rounds add 9.7% (paper3) and under 1% (paper2).
 pub const POOR_SHARE: f64 = 0.1;
 

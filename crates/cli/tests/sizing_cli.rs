@@ -39,14 +39,16 @@ fn box_off(x: f64, y: f64, z: f64) -> String {
 }
 
 /// A unit cube of twelve triangles (OFF) and a case meshing it with a size
-/// growing from 0.05 at the plane x = 0.5 by 1.5 per unit length, to 0.3.
+/// growing from 0.05 at the plane x = 0.5 by 3 per unit length, to 0.3 (at
+/// 1.5 per unit length the insertions for poor tetrahedra leave 21.8°, and
+/// no warning is due).
 fn steep_case(dir: &Path) -> PathBuf {
     write(dir, "cube.off", &box_off(1.0, 1.0, 1.0));
     write(
         dir,
         "steep.ron",
         "Case(surface: \"cube.off\", config: (sizing: Some(Analytic(Ramp(\
-         from: Plane(point: (0.5, 0.5, 0.5), normal: (1, 0, 0)), h_min: 0.05, slope: 1.5, h_max: 0.3)))))",
+         from: Plane(point: (0.5, 0.5, 0.5), normal: (1, 0, 0)), h_min: 0.05, slope: 3.0, h_max: 0.3)))))",
     )
 }
 
@@ -82,7 +84,7 @@ fn a_sizing_growing_fast_is_warned_about_and_its_graded_form_is_not() {
     // The growth measured along the edges: at most the ramp's slope, near
     // it where edges cross the plane's neighbourhood along x.
     let growth = last["sizing_growth"].as_f64().unwrap();
-    assert!(growth > 1.2 && growth <= 1.5 + 1e-9, "{growth}");
+    assert!(growth > 2.4 && growth <= 3.0 + 1e-9, "{growth}");
     let min_angle = last["dihedral_min_deg"].as_f64().unwrap();
     assert!(
         min_angle < 20.0,
@@ -124,9 +126,9 @@ fn a_sizing_growing_fast_is_warned_about_and_its_graded_form_is_not() {
 fn the_growth_warning_does_not_repeat_a_gradation_already_given() {
     let dir = tempfile::tempdir().unwrap();
     let case = steep_case(dir.path());
-    let err = mesh_ok(&["mesh", s(&case), "--lloyd-iters", "5", "-q", "--gradation", "2"]);
-    assert!(err.contains("grows by up to 1.5"), "{err}");
-    assert!(err.contains("--gradation 2 is set"), "{err}");
+    let err = mesh_ok(&["mesh", s(&case), "--lloyd-iters", "5", "-q", "--gradation", "4"]);
+    assert!(err.contains("grows by up to 2."), "{err}");
+    assert!(err.contains("--gradation 4 is set"), "{err}");
     assert!(!err.contains("--gradation 0.3 limits"), "{err}");
 }
 

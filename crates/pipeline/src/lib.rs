@@ -157,7 +157,9 @@ pub struct Config {
     /// / mean Q / vertices / seconds of the local stage on the shared VM):
     /// 0: 601 / 8.0-161.5° / 0.163 / 0.634 / 5227 / 0.7; 1: 23 /
     /// 19.5-144.4° / 0.278 / 0.637 / 5736 / 1.5; 2: 11 / 19.5-142.3° /
-    /// 0.310 / 0.641 / 5875 / 2.1; 3: 8 / 19.6-142.3° / 0.312 / 0.642 /
+    /// 0.310 / 0.641 / 5875 / 2.1 with ten smoothing rounds after each
+    /// insertion round, 8 / 19.6-142.3° / 0.312 / 0.641 / 5875 / 1.5-1.7
+    /// with four (the default); 3: 8 / 19.6-142.3° / 0.312 / 0.642 /
     /// 5943 / 2.5; 5: 6 / 0.312 / 0.643 / 6004 / 4.5 (Gmsh + Netgen on the
     /// same input, docs/gmsh.md: 14.0-147.1°, Q_min 0.306, mean 0.637,
     /// 28165 elements to our 30508). paper2: 44 -> 7 out of bounds, Q_min
@@ -1085,7 +1087,14 @@ pub fn local_after_ccvdt(m: &mut TetMesh, config: &Config) -> LocalAfter {
             }
             poor_split += added.len();
             if config.smooth_after_ccvdt {
-                local_baseline_near(m, &config.local, &added, 2);
+                // Four rounds: on paper3 as good as ten (8 poor left
+                // against 11, Q_min 0.312 against 0.310) and 0.2-0.4 s
+                // sooner; paper2, shell unchanged.
+                let near = LocalConfig {
+                    rounds: 4,
+                    ..config.local
+                };
+                local_baseline_near(m, &near, &added, 2);
             } else {
                 optimise(m, &config.flips);
             }

@@ -225,6 +225,39 @@ fn local_baseline_never_inverts_never_moves_constrained_vertices() {
     assert_eq!(constrained_faces(&mesh), constrained);
 }
 
+/// Smoothing near a few seeds moves only vertices within the given number
+/// of edge rings of them, with the same guarantees as the full smoothing.
+#[test]
+fn local_baseline_near_moves_only_the_rings_around_its_seeds() {
+    let mut mesh = random_mesh(1200, 23);
+    let seeds = [cvdt_tetmesh::VertId(100), cvdt_tetmesh::VertId(700)];
+    let mut ring: Vec<bool> = vec![false; mesh.num_points()];
+    let (mut scratch, mut nbrs) = (Vec::new(), Vec::new());
+    for &s in &seeds {
+        ring[s.idx()] = true;
+        mesh.vertex_neighbours(s, &mut scratch, &mut nbrs);
+        for w in &nbrs {
+            ring[w.idx()] = true;
+        }
+    }
+    let before = mesh.points().to_vec();
+    let vol = six_domain_volume(&mesh);
+    let q0 = min_q(&mesh);
+    let report = cvdt_flips::local_baseline_near(&mut mesh, &LocalConfig::default(), &seeds, 1);
+    mesh.check(CheckOptions::closed()).unwrap();
+    assert!(report.moves > 0, "{report:?}");
+    let moved: Vec<usize> = (0..before.len())
+        .filter(|&k| before[k] != mesh.points()[k])
+        .collect();
+    assert!(!moved.is_empty());
+    assert!(
+        moved.iter().all(|&k| ring[k]),
+        "moved outside the ring: {moved:?}"
+    );
+    assert!(min_q(&mesh) >= q0);
+    assert!(close(six_domain_volume(&mesh), vol));
+}
+
 fn avg_q(mesh: &TetMesh) -> f64 {
     let q: Vec<f64> = mesh
         .domain_tets()

@@ -1035,7 +1035,8 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
 /// What [`local_after_ccvdt`] did.
 #[derive(Clone, Debug)]
 pub struct LocalAfter {
-    /// The flips (of the smoothing rounds, or of the flips alone).
+    /// The flips (of the smoothing rounds, or of the flips alone), over
+    /// every run after a split too.
     pub flips: FlipReport,
     /// The angle clean-up, when it ran (a second run after splits adds its
     /// moves and flips, and gives the count left).
@@ -1074,8 +1075,10 @@ pub fn local_after_ccvdt(m: &mut TetMesh, config: &Config) -> LocalAfter {
             first.flips.accumulate(&again.flips);
         }
     };
+    let mut flips = flips;
     if split > 0 {
-        smooth_or_flip(m);
+        let more = smooth_or_flip(m);
+        flips.accumulate(&more);
         again(m, &mut angles);
     }
     let mut poor_split = 0;
@@ -1094,9 +1097,11 @@ pub fn local_after_ccvdt(m: &mut TetMesh, config: &Config) -> LocalAfter {
                     rounds: 4,
                     ..config.local
                 };
-                local_baseline_near(m, &near, &added, 2);
+                let more = local_baseline_near(m, &near, &added, 2).flips;
+                flips.accumulate(&more);
             } else {
-                optimise(m, &config.flips);
+                let more = optimise(m, &config.flips);
+                flips.accumulate(&more);
             }
             again(m, &mut angles);
         }

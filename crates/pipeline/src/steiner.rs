@@ -55,7 +55,7 @@ pub fn split_flat(mesh: &mut TetMesh) -> usize {
     let mut d = Delaunay::from_valid_mesh(std::mem::take(mesh));
     let mut added = 0;
     for verts in wanted {
-        let Some(t) = find_tet(d.mesh(), verts) else {
+        let Some(t) = find_around(d.mesh(), verts) else {
             continue;
         };
         let p = points(d.mesh(), t);
@@ -76,22 +76,12 @@ pub fn split_flat(mesh: &mut TetMesh) -> usize {
     added
 }
 
-/// The live tetrahedron with these vertices (in any order), if any.
-fn find_tet(mesh: &TetMesh, verts: [VertId; 4]) -> Option<TetId> {
-    let mut key = verts;
-    key.sort_unstable();
-    mesh.live_tets().find(|&t| {
-        let mut k = mesh.tet(t);
-        k.sort_unstable();
-        k == key
-    })
-}
-
 /// The worst `Q` of the tetrahedra around `v`.
 fn star_quality(mesh: &TetMesh, v: VertId) -> f64 {
-    mesh.live_tets()
-        .filter(|&t| mesh.tet(t).contains(&v))
-        .map(|t| quality(&points(mesh, t)))
+    let mut star = Vec::new();
+    mesh.tets_around_vertex(v, &mut star);
+    star.iter()
+        .map(|&t| quality(&points(mesh, t)))
         .fold(f64::INFINITY, f64::min)
 }
 

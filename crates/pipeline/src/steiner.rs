@@ -248,9 +248,10 @@ fn local_cavity(mesh: &TetMesh, t: TetId, c: DVec3) -> Option<(Vec<TetId>, Star)
             .then_some(n)
     };
     // Grow `tets` until every boundary face is strictly visible from c
-    // (tetrahedra are only appended).
-    let repair = |tets: &mut Vec<TetId>| -> Option<()> {
-        let mut k = 0;
+    // (tetrahedra are only appended), checking from `tets[k]` on: a face
+    // seen strictly stays seen and a face inside stays inside, so the
+    // tetrahedra before `k`, checked already, need no second look.
+    let repair = |tets: &mut Vec<TetId>, mut k: usize| -> Option<()> {
         while k < tets.len() {
             let x = tets[k];
             let hidden = (0..4).find(|&i| {
@@ -267,10 +268,8 @@ fn local_cavity(mesh: &TetMesh, t: TetId, c: DVec3) -> Option<(Vec<TetId>, Star)
                     if tets.len() >= MAX_CAVITY {
                         return None;
                     }
-                    // A face of an earlier tetrahedron may now be inside:
-                    // scan again from the start.
+                    // `x` again: it may have another hidden face.
                     tets.push(n);
-                    k = 0;
                 }
             }
         }
@@ -280,14 +279,17 @@ fn local_cavity(mesh: &TetMesh, t: TetId, c: DVec3) -> Option<(Vec<TetId>, Star)
     if t != start {
         tets.push(t);
     }
-    repair(&mut tets)?;
-    let mut star = star_eval(mesh, &tets, c)?;
+    repair(&mut tets, 0)?;
+    // The score and Q of the new tetrahedron over each cavity face met so
+    // far: the growth steps share most faces.
+    let mut scores = Vec::new();
+    let mut star = star_eval(mesh, &tets, c, &mut scores)?;
     loop {
         let (x, i) = star.worst;
         let Some(n) = open(x, i) else { break };
         let len = tets.len();
         tets.push(n);
-        let grown = repair(&mut tets).and_then(|()| star_eval(mesh, &tets, c));
+        let grown = repair(&mut tets, len).and_then(|()| star_eval(mesh, &tets, c, &mut scores));
         match grown {
             Some(g) if g.score > star.score => star = g,
             _ => {
@@ -304,7 +306,14 @@ fn local_cavity(mesh: &TetMesh, t: TetId, c: DVec3) -> Option<(Vec<TetId>, Star)
 /// cavity vertex is on no boundary face, or a boundary edge is not on
 /// exactly two boundary faces. (Strict visibility of every boundary face is
 /// [`local_cavity`]'s part.)
-fn star_eval(mesh: &TetMesh, cavity: &[TetId], c: DVec3) -> Option<Star> {
+/// `scores` keeps the score and Q of the new tetrahedron over each face
+/// (cavity tetrahedron, local face) for the next calls with the same `c`.
+fn star_eval(
+    mesh: &TetMesh,
+    cavity: &[TetId],
+    c: DVec3,
+    scores: &mut Vec<(TetId, usize, f64, f64)>,
+) -> Option<Star> {
     let mut edges: Vec<(VertId, VertId)> = Vec::with_capacity(3 * 2 * cavity.len() + 6);
     let mut on_boundary: Vec<VertId> = Vec::with_capacity(3 * 2 * cavity.len() + 6);
     let mut all: Vec<VertId> = Vec::with_capacity(4 * cavity.len());
@@ -328,8 +337,15 @@ fn star_eval(mesh: &TetMesh, cavity: &[TetId], c: DVec3) -> Option<Star> {
                 edges.push((a.min(b), a.max(b)));
             }
             on_boundary.extend(f);
-            let p = [mesh.point(f[0]), mesh.point(f[1]), mesh.point(f[2]), c];
-            let (s, q) = cvdt_flips::angle_score_and_quality(&p);
+            let (s, q) = match scores.iter().find(|e| e.0 == x && e.1 == i) {
+                Some(e) => (e.2, e.3),
+                None => {
+                    let p = [mesh.point(f[0]), mesh.point(f[1]), mesh.point(f[2]), c];
+                    let (s, q) = cvdt_flips::angle_score_and_quality(&p);
+                    scores.push((x, i, s, q));
+                    (s, q)
+                }
+            };
             if s < star.score {
                 star.score = s;
                 star.worst = (x, i);

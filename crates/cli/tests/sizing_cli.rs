@@ -39,15 +39,17 @@ fn box_off(x: f64, y: f64, z: f64) -> String {
 }
 
 /// A unit cube of twelve triangles (OFF) and a case meshing it with a size
-/// growing from 0.05 at the plane x = 0.5 by 3 per unit length, to 0.3 (at
-/// 1.5 per unit length the insertions for poor tetrahedra leave 21.8°, and
-/// no warning is due).
+/// growing from 0.05 at the plane x = 0.5 by 3 per unit length, to 0.3,
+/// without the insertions for poor tetrahedra (`split_poor: 0`): these
+/// tests are about the warning, and the insertions mend most of what the
+/// growth does to this cube (no dihedral angle under 20° is left, and no
+/// warning is due).
 fn steep_case(dir: &Path) -> PathBuf {
     write(dir, "cube.off", &box_off(1.0, 1.0, 1.0));
     write(
         dir,
         "steep.ron",
-        "Case(surface: \"cube.off\", config: (sizing: Some(Analytic(Ramp(\
+        "Case(surface: \"cube.off\", config: (split_poor: 0, sizing: Some(Analytic(Ramp(\
          from: Plane(point: (0.5, 0.5, 0.5), normal: (1, 0, 0)), h_min: 0.05, slope: 3.0, h_max: 0.3)))))",
     )
 }
@@ -151,30 +153,51 @@ fn a_plate_thinner_than_its_surface_edges_is_warned_about() {
 /// The warnings are about the mesh -o writes, whether or not --baseline
 /// adds its column last (they were judged on the last column: on paper3
 /// the surface-sliver warning of the output went missing with --baseline).
-/// On paper3 the growth warning quotes the output's smallest dihedral
-/// angle, which the LOCAL baseline's column does not share.
+/// The growth warning quotes the output's smallest dihedral angle, which
+/// the LOCAL baseline's column does not share.
 #[test]
 fn baseline_keeps_the_output_warnings() {
-    let case = fixture("paper3_inclusions.ron");
+    let dir = tempfile::tempdir().unwrap();
+    let case = steep_case(dir.path());
+    let json = dir.path().join("s.json");
     let warnings = |extra: &[&str]| {
-        let mut args = vec!["mesh", s(&case), "-q"];
+        let mut args = vec![
+            "mesh",
+            s(&case),
+            "--lloyd-iters",
+            "5",
+            "-q",
+            "--stats-json",
+            s(&json),
+        ];
         args.extend_from_slice(extra);
-        let o = cvdt(&args);
-        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-        stderr(&o)
-            .lines()
+        let err = mesh_ok(&args);
+        err.lines()
             .filter(|l| l.starts_with("cvdt: warning:"))
             .map(str::to_string)
             .collect::<Vec<_>>()
     };
     let plain = warnings(&[]);
+    let with_baseline = warnings(&["--baseline"]);
+    let stats = read_json(&json);
+    let angle = |stage: &str| {
+        format!(
+            "smallest dihedral angle is {:.1}°",
+            stats[stage]["dihedral_min_deg"].as_f64().unwrap()
+        )
+    };
+    assert_ne!(
+        angle("ccvdt_local"),
+        angle("local"),
+        "the columns no longer differ"
+    );
     assert!(
         plain
             .iter()
-            .any(|w| w.contains("the sizing field grows") && w.contains("smallest dihedral angle is")),
+            .any(|w| w.contains("the sizing field grows") && w.contains(&angle("ccvdt_local"))),
         "{plain:?}"
     );
-    assert_eq!(warnings(&["--baseline"]), plain);
+    assert_eq!(with_baseline, plain);
 }
 
 /// A slab one element thick (10 x 1 x 0.05 at --size 0.05, the new-user

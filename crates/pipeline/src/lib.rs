@@ -119,6 +119,20 @@ pub struct Config {
     /// 0.773 / 0.403; a plate with through-holes thinner than 2 H: 508 -> 15
     /// elements with Q < 0.1. `cargo xtask tables` runs both.
     pub smooth_after_ccvdt: bool,
+    /// Most rounds of that smoothing (each a sweep, then the flips) after
+    /// CCVDT; the LOCAL baseline keeps [`LocalConfig::rounds`]. Default 4:
+    /// the mesh out of Lloyd is smooth already, and rounds 5 to 10 changed
+    /// nothing measurable but the time. Measured with `cvdt mesh` on the
+    /// five fixtures, a 320-triangle icosphere at `--size 0.1` and a
+    /// 48-sided disc (r 1, height 0.2) at 0.05 (rounds 10 -> 4: seconds of
+    /// the local stage on the shared VM, tetrahedra out of [25°, 150°]):
+    /// torus 0.62 -> 0.30 s, shell 0.41 -> 0.24, icosphere 0.95 -> 0.49,
+    /// disc 1.20 -> 0.65 (22 -> 23 out, 23.8° -> 21.6°), paper3 1.68 ->
+    /// 1.56 (8 -> 6 out, 19.6° -> 24.2°); mean Q within 0.0003 and Q_min
+    /// within 0.006 on all seven. The counts out of bounds move either way
+    /// with the rounds (shell: 0 at 4 and 6, 1 at 3 and 5). 0 skips the
+    /// smoothing and its flips.
+    pub smooth_rounds: usize,
     /// Dihedral-angle clean-up at the end of the local stage after CCVDT
     /// (`cvdt_flips::improve_angles`): the few tetrahedra with a dihedral
     /// angle outside `[min_deg, max_deg]` get compass-search vertex moves
@@ -189,6 +203,7 @@ impl Default for Config {
             accept_non_delaunay: true,
             max_elements: 50_000_000,
             smooth_after_ccvdt: true,
+            smooth_rounds: 4,
             angles: Some(AngleConfig::default()),
             surface_refine: Some(SurfaceRefineOptions::default().max_edge),
             split_flat: true,
@@ -1054,7 +1069,11 @@ pub struct LocalAfter {
 pub fn local_after_ccvdt(m: &mut TetMesh, config: &Config) -> LocalAfter {
     let smooth_or_flip = |m: &mut TetMesh| {
         if config.smooth_after_ccvdt {
-            local_baseline(m, &config.local).flips
+            let after = LocalConfig {
+                rounds: config.smooth_rounds,
+                ..config.local
+            };
+            local_baseline(m, &after).flips
         } else {
             optimise(m, &config.flips)
         }

@@ -163,8 +163,8 @@ mod tests {
             "local:   CCVDT, then the local stage: the flips of §5, by default alternated with Laplacian smoothing \
              and followed by the dihedral-angle clean-up",
             "-o writes the last stage of the main run (--until), never the baseline",
-            "surface vertices move only by §4.3 projection/merge",
-            "the option then changes nothing",
+            "Without it surface vertices move only within flat axis-aligned faces",
+            "in the dihedral-angle clean-up",
             "\"CCVDT + Local mesh\" is the paper's: flips only",
         ] {
             assert!(mesh.contains(want), "{want}: {mesh}");

@@ -40,16 +40,17 @@ fn box_off(x: f64, y: f64, z: f64) -> String {
 
 /// A unit cube of twelve triangles (OFF) and a case meshing it with a size
 /// growing from 0.05 at the plane x = 0.5 by 3 per unit length, to 0.3,
-/// without the insertions for poor tetrahedra (`split_poor: 0`): these
-/// tests are about the warning, and the insertions mend most of what the
-/// growth does to this cube (no dihedral angle under 20° is left, and no
-/// warning is due).
+/// with its surface vertices fixed and without the insertions for poor
+/// tetrahedra (`fixed_boundary`, `split_poor: 0`): these tests are about
+/// the warning, and the vertices sliding in the cube's faces or the
+/// insertions each mend most of what the growth does to this cube (no
+/// dihedral angle under 20° is left, and no warning is due).
 fn steep_case(dir: &Path) -> PathBuf {
     write(dir, "cube.off", &box_off(1.0, 1.0, 1.0));
     write(
         dir,
         "steep.ron",
-        "Case(surface: \"cube.off\", config: (split_poor: 0, sizing: Some(Analytic(Ramp(\
+        "Case(surface: \"cube.off\", config: (split_poor: 0, lloyd: (fixed_boundary: true), sizing: Some(Analytic(Ramp(\
          from: Plane(point: (0.5, 0.5, 0.5), normal: (1, 0, 0)), h_min: 0.05, slope: 3.0, h_max: 0.3)))))",
     )
 }
@@ -231,20 +232,31 @@ fn a_flat_tetrahedron_across_a_slab_is_split() {
     stl.push_str("endsolid slab\n");
     let slab = write(dir.path(), "slab.stl", &stl);
     let stats = dir.path().join("stats.json");
-    mesh_ok(&[
-        "mesh",
-        s(&slab),
-        "--size",
-        "0.05",
-        "-q",
-        "--stats-json",
-        s(&stats),
-    ]);
-    let j = read_json(&stats);
-    let last = &j["ccvdt_local"];
-    assert!(last["flat_split"].as_u64().unwrap_or(0) >= 1, "{last}");
-    assert!(last["q_min"].as_f64().unwrap() >= 0.1, "{last}");
-    assert_eq!(last["bins"]["q_0.0_0.1"].as_u64(), Some(0), "{last}");
+    // With the surface vertices fixed, the flat tetrahedron stays until it
+    // is split; by default the angle clean-up slides the vertices of the
+    // slab's faces and none is left to split.
+    for fixed in [true, false] {
+        let mut args = vec![
+            "mesh",
+            s(&slab),
+            "--size",
+            "0.05",
+            "-q",
+            "--stats-json",
+            s(&stats),
+        ];
+        if fixed {
+            args.push("--fixed-boundary");
+        }
+        mesh_ok(&args);
+        let j = read_json(&stats);
+        let last = &j["ccvdt_local"];
+        if fixed {
+            assert!(last["flat_split"].as_u64().unwrap_or(0) >= 1, "{last}");
+        }
+        assert!(last["q_min"].as_f64().unwrap() >= 0.1, "{last}");
+        assert_eq!(last["bins"]["q_0.0_0.1"].as_u64(), Some(0), "{last}");
+    }
 }
 
 /// A CAD-style cylinder (48 tall side facets, fan caps) meshed without a
@@ -338,17 +350,27 @@ fn a_surface_sliver_on_flat_faces_is_split() {
          3 2 1 8\n3 2 8 7\n3 1 3 9\n3 1 9 8\n3 3 5 11\n3 3 11 9\n3 5 4 10\n3 5 10 11\n3 4 0 6\n3 4 6 10\n",
     );
     let stats = dir.path().join("stats.json");
-    let err = mesh_ok(&[
-        "mesh",
-        s(&bracket),
-        "--size",
-        "0.1",
-        "-q",
-        "--stats-json",
-        s(&stats),
-    ]);
-    let last = &read_json(&stats)["ccvdt_local"];
-    assert!(last["flat_split"].as_u64().unwrap_or(0) >= 1, "{last}");
-    assert!(last["dihedral_min_deg"].as_f64().unwrap() >= 10.0, "{last}");
-    assert!(!err.contains("all four vertices on the surface"), "{err}");
+    // As for the slab: split with its surface vertices fixed, mended by
+    // sliding them in its faces by default.
+    for fixed in [true, false] {
+        let mut args = vec![
+            "mesh",
+            s(&bracket),
+            "--size",
+            "0.1",
+            "-q",
+            "--stats-json",
+            s(&stats),
+        ];
+        if fixed {
+            args.push("--fixed-boundary");
+        }
+        let err = mesh_ok(&args);
+        let last = &read_json(&stats)["ccvdt_local"];
+        if fixed {
+            assert!(last["flat_split"].as_u64().unwrap_or(0) >= 1, "{last}");
+        }
+        assert!(last["dihedral_min_deg"].as_f64().unwrap() >= 10.0, "{last}");
+        assert!(!err.contains("all four vertices on the surface"), "{err}");
+    }
 }

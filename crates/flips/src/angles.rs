@@ -18,6 +18,14 @@
 //! 2. the §5 flips with [`Measure::Angles`] on the tetrahedra scoring below
 //!    the bounds' score, under the same conditions on Q.
 //!
+//! With [`improve_angles_sliding`], the boundary and interface vertices
+//! the caller lets slide take step 1 too, within the axis-aligned plane of
+//! their constrained faces when these all lie in one (measured with `cvdt
+//! mesh`, tetrahedra out of bounds / smallest dihedral angle, before ->
+//! after: a 12-triangle unit cube at `--size 0.05` 14 / 19.8° -> 0 /
+//! 25.1°, at 0.1 2 -> 0; a 10 x 1 x 0.05 slab at 0.05 158 / 20.0° -> 4 /
+//! 23.5°; a 48-sided disc at 0.05 23 / 21.6° -> 0 / 25.0°).
+//!
 //! Rounds stop when nothing is out of bounds or a round changes nothing.
 //! Every accepted change strictly raises the worst score of the
 //! tetrahedra it replaces, so the domain's worst score never drops and the
@@ -27,7 +35,7 @@ use crate::schedule::{optimise, FlipConfig, FlipReport};
 use crate::smooth::is_free;
 use crate::{angle_score_and_quality, Measure, REGULAR_DIHEDRAL};
 use cvdt_predicates::{orient3d, Sign};
-use cvdt_tetmesh::{TetId, TetMesh, VertId, EXTERIOR};
+use cvdt_tetmesh::{TetId, TetMesh, VertId, VertKind, EXTERIOR};
 use glam::DVec3;
 
 /// Options of [`improve_angles`].
@@ -113,41 +121,123 @@ fn violators(mesh: &TetMesh, lo: f64, hi: f64) -> Vec<TetId> {
         .collect()
 }
 
-/// Worst score, worst Q and mean Q of the star with `v` at its current
-/// position, or `None` if a tetrahedron is not Positive (exact) or scores
-/// `above` or less (the search gives up on a candidate at its first
-/// tetrahedron that cannot beat the best so far; the star is ordered worst
-/// first, so that this is usually the first one).
+/// Worst score, worst Q and mean Q of the domain tetrahedra of the star
+/// with `v` at its current position, or `None` if a finite tetrahedron is
+/// not Positive (exact) or a domain one scores `above` or less (the search
+/// gives up on a candidate at its first tetrahedron that cannot beat the
+/// best so far; the star is ordered worst first, so that this is usually
+/// the first one). Hull tetrahedra (only in the star of a vertex sliding
+/// in a flat hull face, whose hull stays the same) are skipped, exterior
+/// ones only checked for orientation.
 fn star_score(mesh: &TetMesh, star: &[TetId], above: f64) -> Option<(f64, f64, f64)> {
     let mut worst = f64::INFINITY;
     let mut worst_q = f64::INFINITY;
     let mut sum_q = 0.0;
+    let mut n = 0usize;
     for &t in star {
+        if mesh.is_hull(t) {
+            continue;
+        }
         let v = mesh.tet(t);
-        let (score, q) = angle_score_and_quality(&v.map(|w| mesh.point(w)));
+        let domain = mesh.region(t) != EXTERIOR;
+        let (score, q) = if domain {
+            angle_score_and_quality(&v.map(|w| mesh.point(w)))
+        } else {
+            (f64::INFINITY, f64::INFINITY)
+        };
         if score <= above
             || orient3d(mesh.p(v[0]), mesh.p(v[1]), mesh.p(v[2]), mesh.p(v[3])) != Sign::Positive
         {
             return None;
         }
-        worst = worst.min(score);
-        worst_q = worst_q.min(q);
-        sum_q += q;
+        if domain {
+            worst = worst.min(score);
+            worst_q = worst_q.min(q);
+            sum_q += q;
+            n += 1;
+        }
     }
-    Some((worst, worst_q, sum_q / star.len() as f64))
+    Some((worst, worst_q, sum_q / n as f64))
+}
+
+/// How the clean-up may move a vertex.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Freedom {
+    /// Anywhere (a free vertex: see the module documentation).
+    Free,
+    /// Within the axis-aligned plane where coordinate `.0` is constant: a
+    /// vertex the caller lets slide ([`improve_angles_sliding`]) whose
+    /// every constrained face lies in that plane.
+    Plane(usize),
+}
+
+/// The [`Freedom`] of `v` (its star in `star`), `None` when it stays.
+/// `slide[v]` (absent: false) lets a vertex of constrained faces slide
+/// when they all lie in one axis-aligned plane through it (bit-equal
+/// coordinates): the union of its faces, a polygon in that plane, is then
+/// the same after any move that keeps every finite tetrahedron of the star
+/// Positive, since each face is a face of a finite tetrahedron on the
+/// domain's side.
+fn freedom(mesh: &TetMesh, v: VertId, star: &[TetId], slide: &[bool]) -> Option<Freedom> {
+    if is_free(mesh, v, star) {
+        return Some(Freedom::Free);
+    }
+    if !slide.get(v.idx()).copied().unwrap_or(false) || mesh.vert_kind(v) == VertKind::Interior {
+        return None;
+    }
+    let z = mesh.point(v);
+    // Axes along which every constrained face at `v` keeps z's coordinate.
+    let mut axes = [true; 3];
+    let mut faces = 0usize;
+    for &t in star {
+        let verts = mesh.tet(t);
+        for (i, &w) in verts.iter().enumerate() {
+            if w == v || !mesh.is_constrained(t, i) {
+                continue;
+            }
+            faces += 1;
+            for u in mesh.face_verts(t, i) {
+                if u.is_infinite() {
+                    return None;
+                }
+                let p = mesh.point(u);
+                for a in 0..3 {
+                    axes[a] &= p[a].to_bits() == z[a].to_bits();
+                }
+            }
+        }
+    }
+    if faces == 0 {
+        return None;
+    }
+    (0..3).find(|&a| axes[a]).map(Freedom::Plane)
 }
 
 /// Compass search for `v` on the worst score of its star. Returns whether
 /// the vertex moved.
-fn search_vertex(mesh: &mut TetMesh, v: VertId, cfg: &AngleConfig, star: &mut Vec<TetId>) -> bool {
+fn search_vertex(
+    mesh: &mut TetMesh,
+    v: VertId,
+    cfg: &AngleConfig,
+    slide: &[bool],
+    star: &mut Vec<TetId>,
+) -> bool {
     mesh.tets_around_vertex(v, star);
-    if !is_free(mesh, v, star) {
+    let Some(freedom) = freedom(mesh, v, star, slide) else {
         return false;
-    }
-    // Worst first (ties by slot), for the early exit of `star_score`.
+    };
+    // Worst first (ties by slot), for the early exit of `star_score`; the
+    // hull and exterior tetrahedra of a sliding vertex last.
     let mut keyed: Vec<(f64, TetId)> = star
         .iter()
-        .map(|&t| (angle_score_and_quality(&mesh.tet(t).map(|w| mesh.point(w))).0, t))
+        .map(|&t| {
+            let key = if mesh.is_hull(t) || mesh.region(t) == EXTERIOR {
+                f64::INFINITY
+            } else {
+                angle_score_and_quality(&mesh.tet(t).map(|w| mesh.point(w))).0
+            };
+            (key, t)
+        })
         .collect();
     keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     star.clear();
@@ -156,15 +246,34 @@ fn search_vertex(mesh: &mut TetMesh, v: VertId, cfg: &AngleConfig, star: &mut Ve
         return false;
     };
     let start = mesh.point(v);
+    // The neighbours: for a sliding vertex, those in its plane (of its
+    // constrained faces), whose average then lies in the plane too.
+    let in_plane = |w: VertId| match freedom {
+        Freedom::Free => true,
+        Freedom::Plane(a) => mesh.point(w)[a].to_bits() == start[a].to_bits(),
+    };
     let mut nbrs: Vec<VertId> = star
         .iter()
         .flat_map(|&t| mesh.tet(t))
-        .filter(|&w| w != v)
+        .filter(|&w| w != v && !w.is_infinite() && in_plane(w))
         .collect();
     nbrs.sort_unstable();
     nbrs.dedup();
-    let avg = nbrs.iter().map(|&w| mesh.point(w)).sum::<DVec3>() / nbrs.len() as f64;
+    if nbrs.is_empty() {
+        return false;
+    }
+    let mut avg = nbrs.iter().map(|&w| mesh.point(w)).sum::<DVec3>() / nbrs.len() as f64;
     let mean_len = nbrs.iter().map(|&w| mesh.point(w).distance(start)).sum::<f64>() / nbrs.len() as f64;
+    // The axes a move may follow, and the plane's coordinate kept exact.
+    let (axes, fixed): (&[usize], Option<usize>) = match freedom {
+        Freedom::Free => (&[0, 1, 2], None),
+        Freedom::Plane(0) => (&[1, 2], Some(0)),
+        Freedom::Plane(1) => (&[0, 2], Some(1)),
+        Freedom::Plane(_) => (&[0, 1], Some(2)),
+    };
+    if let Some(a) = fixed {
+        avg[a] = start[a];
+    }
     let mut here = start;
     let mut delta = 0.25 * mean_len;
     let mut level = 0;
@@ -175,9 +284,11 @@ fn search_vertex(mesh: &mut TetMesh, v: VertId, cfg: &AngleConfig, star: &mut Ve
         budget -= 1;
         let mut cands = [here; 7];
         cands[0] = avg;
-        for (k, axis) in [DVec3::X, DVec3::Y, DVec3::Z].into_iter().enumerate() {
-            cands[1 + 2 * k] = here + axis * delta;
-            cands[2 + 2 * k] = here - axis * delta;
+        for (k, &a) in axes.iter().enumerate() {
+            let mut step = DVec3::ZERO;
+            step[a] = delta;
+            cands[1 + 2 * k] = here + step;
+            cands[2 + 2 * k] = here - step;
         }
         let mut pick: Option<(DVec3, f64)> = None;
         for &c in &cands {
@@ -218,6 +329,20 @@ fn search_vertex(mesh: &mut TetMesh, v: VertId, cfg: &AngleConfig, star: &mut Ve
 /// region's volume, and leaves the mesh valid
 /// (`check(CheckOptions::closed())`).
 pub fn improve_angles(mesh: &mut TetMesh, cfg: &AngleConfig) -> AngleReport {
+    improve_angles_sliding(mesh, cfg, &[])
+}
+
+/// [`improve_angles`], where also the boundary and interface vertices with
+/// `slide[v]` set (absent: not) take the compass search, in the plane of
+/// their constrained faces, when these all lie in one axis-aligned plane
+/// through the vertex (bit-equal coordinates, kept exactly). The union of
+/// those faces stays the same polygon, so the boundary and interfaces, and
+/// every region's volume, stay the same; the faces keep their vertices (a
+/// map from faces to surface ids stays right). The caller chooses which
+/// vertices may move (an input whose vertices must stay put has none; a
+/// vertex between faces of different surface ids in one plane must stay,
+/// or the border between them would move).
+pub fn improve_angles_sliding(mesh: &mut TetMesh, cfg: &AngleConfig, slide: &[bool]) -> AngleReport {
     let (lo, hi) = (cfg.min_deg.to_radians(), cfg.max_deg.to_radians());
     let mut report = AngleReport::default();
     let mut out = violators(mesh, lo, hi);
@@ -251,7 +376,7 @@ pub fn improve_angles(mesh: &mut TetMesh, cfg: &AngleConfig) -> AngleReport {
         verts.dedup();
         let mut moved = 0;
         for v in verts {
-            if search_vertex(mesh, v, cfg, &mut star) {
+            if search_vertex(mesh, v, cfg, slide, &mut star) {
                 moved += 1;
             } else {
                 stuck[v.idx()] = true;

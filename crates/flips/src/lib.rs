@@ -24,7 +24,7 @@ pub mod flip;
 pub mod schedule;
 pub mod smooth;
 
-pub use angles::{improve_angles, AngleConfig, AngleReport};
+pub use angles::{improve_angles, improve_angles_sliding, AngleConfig, AngleReport};
 pub use delaunay::{restore_delaunay, DelaunayRepair};
 pub use flip::{
     apply, flip23, flip32, flip44, plan_edge_flip, plan_flip23, plan_flip32, plan_flip44,

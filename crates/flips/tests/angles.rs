@@ -341,3 +341,111 @@ fn constraints_region_boundaries_and_fixed_vertices_stay_put() {
 fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-11 * a.abs().max(b.abs())
 }
+
+/// [`cage`] with its boundary as boundary recovery leaves one: the hull
+/// faces constrained (both sides) and the lattice vertices not interior.
+fn constrained_cage(n: usize, seed: u64, m: usize) -> (TetMesh, usize) {
+    let mut pts = random_points(n, seed, DVec3::splat(0.1), DVec3::splat(0.9));
+    for i in 0..=m {
+        for j in 0..=m {
+            for k in 0..=m {
+                if [i, j, k].iter().any(|&c| c == 0 || c == m) {
+                    pts.push(DVec3::new(i as f64, j as f64, k as f64) / m as f64);
+                }
+            }
+        }
+    }
+    let mut mesh = domain_mesh(&pts);
+    let finite: Vec<TetId> = mesh.finite_tets().collect();
+    for t in finite {
+        for i in 0..4 {
+            let n = mesh.adj(t, i);
+            if mesh.is_hull(n.tet()) {
+                mesh.set_constrained(t, i, true);
+                mesh.set_constrained(n.tet(), n.local(), true);
+            }
+        }
+    }
+    for v in n..pts.len() {
+        mesh.set_vert_kind(VertId(v as u32), VertKind::Fixed);
+    }
+    local_baseline(&mut mesh, &LocalConfig::default());
+    mesh.check(CheckOptions::closed()).unwrap();
+    (mesh, n)
+}
+
+/// Total area of the constrained faces.
+fn constrained_area(mesh: &TetMesh) -> f64 {
+    constrained_faces(mesh)
+        .iter()
+        .map(|f| {
+            let [a, b, c] = f.map(|v| mesh.point(v));
+            (b - a).cross(c - a).length() / 2.0
+        })
+        .sum()
+}
+
+/// Boundary vertices allowed to slide move only within the cube face they
+/// lie in (its coordinate kept bit for bit; vertices on the cube's edges
+/// and corners, in two or three faces, stay), the constrained faces keep
+/// their vertices, the boundary's area and the volume stay 1 and 6, the
+/// mesh stays valid, the worst angle score never drops; and sliding fixes
+/// more than the interior moves alone on these cages. An empty mask is
+/// `improve_angles` itself, bit for bit.
+#[test]
+fn boundary_vertices_slide_within_their_flat_faces() {
+    let cfg = AngleConfig::default();
+    let (mut slid_total, mut left_fixed, mut left_slid) = (0, 0, 0);
+    for seed in [1, 2, 3] {
+        let (start, n) = constrained_cage(300, seed, 5);
+        let faces = constrained_faces(&start);
+        let w0 = worst_score(&start);
+
+        let mut fixed = start.clone();
+        let rep_fixed = improve_angles(&mut fixed, &cfg);
+        let mut empty = start.clone();
+        assert_eq!(
+            cvdt_flips::improve_angles_sliding(&mut empty, &cfg, &[]),
+            rep_fixed
+        );
+        assert_eq!(empty.points(), fixed.points());
+        assert_eq!(empty.tet_records(), fixed.tet_records());
+
+        let slide = vec![true; start.num_points()];
+        let mut mesh = start.clone();
+        let rep = cvdt_flips::improve_angles_sliding(&mut mesh, &cfg, &slide);
+        mesh.check(CheckOptions::closed()).unwrap();
+        assert_eq!(constrained_faces(&mesh), faces, "seed {seed}");
+        assert!(close(six_domain_volume(&mesh), 6.0), "seed {seed}: volume");
+        assert!((constrained_area(&mesh) - 6.0).abs() < 1e-12, "seed {seed}: area");
+        assert!(worst_score(&mesh) >= w0, "seed {seed}");
+        assert_eq!(rep.out_after, out_of_bounds(&mesh, 25.0, 150.0), "seed {seed}");
+        for (k, (p0, p1)) in start.points().iter().zip(mesh.points()).enumerate().skip(n) {
+            let on: Vec<usize> = (0..3).filter(|&a| p0[a] == 0.0 || p0[a] == 1.0).collect();
+            if on.len() > 1 {
+                assert_eq!(p0, p1, "seed {seed}: edge or corner vertex {k} moved");
+            }
+            for &a in &on {
+                assert_eq!(
+                    p0[a].to_bits(),
+                    p1[a].to_bits(),
+                    "seed {seed}: vertex {k} left its face"
+                );
+            }
+            if p0 != p1 {
+                slid_total += 1;
+                assert!(
+                    (0..3).all(|a| (0.0..=1.0).contains(&p1[a])),
+                    "seed {seed}: vertex {k} left the cube"
+                );
+            }
+        }
+        left_fixed += rep_fixed.out_after;
+        left_slid += rep.out_after;
+    }
+    assert!(slid_total > 0, "no boundary vertex slid");
+    assert!(
+        left_slid < left_fixed,
+        "sliding left {left_slid} out of bounds, the interior moves alone {left_fixed}"
+    );
+}

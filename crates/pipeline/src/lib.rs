@@ -32,8 +32,8 @@ use cvdt_boundary_recovery::{
 };
 use cvdt_delaunay3d::Delaunay;
 use cvdt_flips::{
-    improve_angles, local_baseline, local_baseline_near, optimise, AngleConfig, AngleReport, FlipConfig,
-    FlipReport, LocalConfig,
+    improve_angles_sliding, local_baseline, local_baseline_near, optimise, AngleConfig, AngleReport,
+    FlipConfig, FlipReport, LocalConfig,
 };
 use cvdt_quality::{mesh_stats, Stats};
 use cvdt_sizing::{
@@ -327,7 +327,9 @@ pub struct LloydOptions {
     /// Keep every surface vertex where it is (the paper's first run of
     /// Example 2). Default false: §4.3 projection/merge moves surface
     /// vertices within their planar patches and along straight feature
-    /// lines, re-recovering the boundary.
+    /// lines, re-recovering the boundary, and the angle clean-up after
+    /// CCVDT slides those of flat axis-aligned faces of one surface id in
+    /// their plane (`local_after_ccvdt`).
     pub fixed_boundary: bool,
     /// Centres closer than this times H to the boundary get the §4.3
     /// treatment (dropped, or projection/merge). Default 0.25.
@@ -991,7 +993,7 @@ pub fn run(input: &Input, config: &Config, progress: &mut dyn FnMut(Progress)) -
                 angles,
                 split,
                 poor_split,
-            } = local_after_ccvdt(&mut m, config);
+            } = local_after_ccvdt(&mut m, ccvdt_refs.as_ref().unwrap_or(&face_refs), config);
             verify_closed("ccvdt_local", &m, config.verify)?;
             let mut stats = stage_stats(&m, &sizing);
             if split > 0 {
@@ -1062,11 +1064,56 @@ pub struct LocalAfter {
     pub poor_split: usize,
 }
 
+/// The boundary and interface vertices the angle clean-up may slide in the
+/// plane of their faces ([`cvdt_flips::improve_angles_sliding`], which
+/// checks that the faces lie in one axis-aligned plane): every vertex of a
+/// constrained face whose faces all carry one surface id in `face_refs`
+/// (between faces of different ids a move would shift the border between
+/// them), none with a fixed boundary ([`LloydOptions::fixed_boundary`]).
+fn sliding_vertices(m: &TetMesh, face_refs: &HashMap<[VertId; 3], i32>, config: &Config) -> Vec<bool> {
+    if config.lloyd.fixed_boundary {
+        return Vec::new();
+    }
+    // The one surface id of each vertex's faces: `Some(Some(id))`, or
+    // `Some(None)` when they differ or one is unknown.
+    let mut id: Vec<Option<Option<i32>>> = vec![None; m.num_points()];
+    for t in m.live_tets() {
+        for i in 0..4 {
+            if !m.is_constrained(t, i) {
+                continue;
+            }
+            let mut key = m.face_verts(t, i);
+            key.sort_unstable();
+            let r = face_refs.get(&key).copied();
+            for w in key {
+                if w.is_infinite() {
+                    continue;
+                }
+                let e = &mut id[w.idx()];
+                *e = match (*e, r) {
+                    (None, r) => Some(r),
+                    (Some(Some(a)), Some(b)) if a == b => Some(Some(a)),
+                    _ => Some(None),
+                };
+            }
+        }
+    }
+    id.into_iter().map(|e| matches!(e, Some(Some(_)))).collect()
+}
+
 /// The local stage after CCVDT as `config` says: the smoothing alternated
 /// with the flips ([`Config::smooth_after_ccvdt`]) or the flips alone, the
 /// angle clean-up ([`Config::angles`]), and where tetrahedra under Q 0.1
-/// are left, their split ([`Config::split_flat`]) and the same again.
-pub fn local_after_ccvdt(m: &mut TetMesh, config: &Config) -> LocalAfter {
+/// are left, their split ([`Config::split_flat`]) and the same again. The
+/// angle clean-up also slides boundary vertices within flat axis-aligned
+/// faces of one surface id (`face_refs`, the mesh's faces' ids), unless
+/// the boundary is fixed.
+pub fn local_after_ccvdt(
+    m: &mut TetMesh,
+    face_refs: &HashMap<[VertId; 3], i32>,
+    config: &Config,
+) -> LocalAfter {
+    let slide = sliding_vertices(m, face_refs, config);
     let smooth_or_flip = |m: &mut TetMesh| {
         if config.smooth_after_ccvdt {
             let after = LocalConfig {
@@ -1079,7 +1126,7 @@ pub fn local_after_ccvdt(m: &mut TetMesh, config: &Config) -> LocalAfter {
         }
     };
     let flips = smooth_or_flip(m);
-    let mut angles = config.angles.map(|a| improve_angles(m, &a));
+    let mut angles = config.angles.map(|a| improve_angles_sliding(m, &a, &slide));
     let split = if config.split_flat {
         steiner::split_flat(m)
     } else {
@@ -1088,7 +1135,7 @@ pub fn local_after_ccvdt(m: &mut TetMesh, config: &Config) -> LocalAfter {
     // The angle clean-up after a change, its figures added to the first run's.
     let again = |m: &mut TetMesh, angles: &mut Option<AngleReport>| {
         if let (Some(a), Some(first)) = (config.angles, angles.as_mut()) {
-            let again = improve_angles(m, &a);
+            let again = improve_angles_sliding(m, &a, &slide);
             first.out_after = again.out_after;
             first.moves += again.moves;
             first.flips.accumulate(&again.flips);

@@ -475,6 +475,7 @@ mod tests {
         let mut without = ccvdt.clone();
         let none = local_after_ccvdt(
             &mut without,
+            &outcome.face_refs,
             &Config {
                 split_poor: 0,
                 ..config.clone()
@@ -482,7 +483,7 @@ mod tests {
         );
         assert_eq!(none.poor_split, 0);
         let mut with = ccvdt.clone();
-        let done = local_after_ccvdt(&mut with, &config);
+        let done = local_after_ccvdt(&mut with, &outcome.face_refs, &config);
         with.check(CheckOptions::closed()).unwrap();
         let (out0, score0, q0, vol0, faces0) = measure(&without);
         let (out1, score1, q1, vol1, faces1) = measure(&with);

@@ -158,7 +158,7 @@ fn section(
             split_flat,
             ..config.clone()
         };
-        cvdt_pipeline::local_after_ccvdt(&mut m, &default);
+        cvdt_pipeline::local_after_ccvdt(&mut m, ccvdt.face_refs(&outcome), &default);
         let mut stats = cvdt_quality::mesh_stats(&m);
         stats.set_seconds(t.elapsed().as_secs_f64());
         let c = cvdt_pipeline::sizing_conformity(&m, &outcome.sizing);

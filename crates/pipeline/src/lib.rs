@@ -1470,6 +1470,66 @@ mod tests {
         assert!((volume - 1.0).abs() < 1e-12, "{volume}");
     }
 
+    /// The angle clean-up slides the boundary vertices of the box's faces
+    /// within their faces: each keeps the coordinate of its face bit for
+    /// bit, edge and corner vertices stay, the boundary faces keep their
+    /// surface ids, area 6 and volume 1; with `fixed_boundary` no boundary
+    /// vertex moves after CCVDT.
+    #[test]
+    fn boundary_vertices_slide_in_their_faces_unless_the_boundary_is_fixed() {
+        let input = unit_box_12();
+        let config = Config {
+            sizing: Some(SizingSpec::Constant(0.1)),
+            ..Config::default()
+        };
+        let mut fixed = config.clone();
+        fixed.lloyd.fixed_boundary = true;
+        for (config, sliding) in [(config, true), (fixed, false)] {
+            let out = run(&input, &config, &mut |_| {}).unwrap();
+            let stage = |name: &str| &out.stages.iter().find(|(k, _)| *k == name).unwrap().1;
+            let (before, after) = (&stage("ccvdt").mesh, &stage("ccvdt_local").mesh);
+            let faces = after.boundary_faces();
+            let on_box = |c: f64| c == 0.0 || c == 1.0;
+            let mut moved = 0;
+            let mut seen = vec![false; after.num_points()];
+            for f in &faces {
+                for v in after.face(*f) {
+                    if std::mem::replace(&mut seen[v.idx()], true) {
+                        continue;
+                    }
+                    let (p0, p1) = (before.point(v), after.point(v));
+                    let axes: Vec<usize> = (0..3).filter(|&a| on_box(p0[a])).collect();
+                    assert!(!axes.is_empty(), "{v:?} at {p0} is not on the box");
+                    for &a in &axes {
+                        assert_eq!(p0[a].to_bits(), p1[a].to_bits(), "{v:?} left its face");
+                    }
+                    if axes.len() > 1 {
+                        assert_eq!(p0, p1, "edge or corner vertex {v:?} moved");
+                    }
+                    moved += usize::from(p0 != p1);
+                }
+            }
+            if sliding {
+                assert!(moved > 0, "no boundary vertex slid");
+            } else {
+                assert_eq!(moved, 0, "a boundary vertex moved with fixed_boundary");
+            }
+            let area: f64 = faces
+                .iter()
+                .map(|f| {
+                    let [a, b, c] = after.face(*f).map(|v| after.point(v));
+                    (b - a).cross(c - a).length() / 2.0
+                })
+                .sum();
+            assert!((area - 6.0).abs() < 1e-12, "{area}");
+            let volume: f64 = after.domain_tets().map(|t| after.volume(t)).sum();
+            assert!((volume - 1.0).abs() < 1e-12, "{volume}");
+            let vm = to_volume_mesh(after, stage("ccvdt_local").face_refs(&out));
+            assert_eq!(vm.triangles.len(), faces.len());
+            assert!(vm.tri_refs.iter().all(|&r| r == 1));
+        }
+    }
+
     /// A rotated 12-triangle box, an icosahedron, and an axis-aligned box
     /// holding a rotated one (two regions), meshed at a size far below
     /// their triangles: tilted and curved faces are refined too, in their

@@ -327,9 +327,10 @@ pub struct LloydOptions {
     /// Keep every surface vertex where it is (the paper's first run of
     /// Example 2). Default false: §4.3 projection/merge moves surface
     /// vertices within their planar patches and along straight feature
-    /// lines, re-recovering the boundary, and the angle clean-up after
-    /// CCVDT slides those of flat axis-aligned faces of one surface id in
-    /// their plane (`local_after_ccvdt`).
+    /// lines, re-recovering the boundary, and, on a refined surface
+    /// ([`Config::surface_refine`]), the angle clean-up after CCVDT slides
+    /// those of flat axis-aligned faces of one surface id in their plane
+    /// (`local_after_ccvdt`).
     pub fixed_boundary: bool,
     /// Centres closer than this times H to the boundary get the §4.3
     /// treatment (dropped, or projection/merge). Default 0.25.
@@ -1069,9 +1070,14 @@ pub struct LocalAfter {
 /// checks that the faces lie in one axis-aligned plane): every vertex of a
 /// constrained face whose faces all carry one surface id in `face_refs`
 /// (between faces of different ids a move would shift the border between
-/// them), none with a fixed boundary ([`LloydOptions::fixed_boundary`]).
+/// them); none with a fixed boundary ([`LloydOptions::fixed_boundary`]) or
+/// with the surface kept as given ([`Config::surface_refine`] `None`: a
+/// surface mesh made to match another part's must keep its vertices; on a
+/// 12-triangle cube kept at `--size 0.1` sliding also left more tetrahedra
+/// out of bounds, 506 against 429, where on refined surfaces it leaves
+/// fewer).
 fn sliding_vertices(m: &TetMesh, face_refs: &HashMap<[VertId; 3], i32>, config: &Config) -> Vec<bool> {
-    if config.lloyd.fixed_boundary {
+    if config.lloyd.fixed_boundary || config.surface_refine.is_none() {
         return Vec::new();
     }
     // The one surface id of each vertex's faces: `Some(Some(id))`, or
@@ -1107,7 +1113,7 @@ fn sliding_vertices(m: &TetMesh, face_refs: &HashMap<[VertId; 3], i32>, config: 
 /// are left, their split ([`Config::split_flat`]) and the same again. The
 /// angle clean-up also slides boundary vertices within flat axis-aligned
 /// faces of one surface id (`face_refs`, the mesh's faces' ids), unless
-/// the boundary is fixed.
+/// the boundary is fixed or the surface kept as given.
 pub fn local_after_ccvdt(
     m: &mut TetMesh,
     face_refs: &HashMap<[VertId; 3], i32>,
@@ -1473,8 +1479,8 @@ mod tests {
     /// The angle clean-up slides the boundary vertices of the box's faces
     /// within their faces: each keeps the coordinate of its face bit for
     /// bit, edge and corner vertices stay, the boundary faces keep their
-    /// surface ids, area 6 and volume 1; with `fixed_boundary` no boundary
-    /// vertex moves after CCVDT.
+    /// surface ids, area 6 and volume 1; with `fixed_boundary`, or with the
+    /// surface kept as given, no boundary vertex moves after CCVDT.
     #[test]
     fn boundary_vertices_slide_in_their_faces_unless_the_boundary_is_fixed() {
         let input = unit_box_12();
@@ -1484,7 +1490,11 @@ mod tests {
         };
         let mut fixed = config.clone();
         fixed.lloyd.fixed_boundary = true;
-        for (config, sliding) in [(config, true), (fixed, false)] {
+        let kept = Config {
+            surface_refine: None,
+            ..config.clone()
+        };
+        for (config, sliding) in [(config, true), (fixed, false), (kept, false)] {
             let out = run(&input, &config, &mut |_| {}).unwrap();
             let stage = |name: &str| &out.stages.iter().find(|(k, _)| *k == name).unwrap().1;
             let (before, after) = (&stage("ccvdt").mesh, &stage("ccvdt_local").mesh);
@@ -1512,7 +1522,7 @@ mod tests {
             if sliding {
                 assert!(moved > 0, "no boundary vertex slid");
             } else {
-                assert_eq!(moved, 0, "a boundary vertex moved with fixed_boundary");
+                assert_eq!(moved, 0, "a boundary vertex moved with a fixed or kept surface");
             }
             let area: f64 = faces
                 .iter()

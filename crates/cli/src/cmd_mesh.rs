@@ -76,15 +76,16 @@ pub struct MeshArgs {
     /// move only within flat axis-aligned faces: by §4.3 projection/merge,
     /// when a Lloyd centre comes within 0.25 H of the boundary (stats
     /// lloyd_projected, lloyd_boundary_moved; the paper's three cases: 0),
-    /// and in the dihedral-angle clean-up (those of faces of one surface
-    /// id), which keeps the boundary the same set.
+    /// and, on a refined surface (not --keep-surface), in the
+    /// dihedral-angle clean-up (those of faces of one surface id), which
+    /// keeps the boundary the same set.
     #[arg(long)]
     pub fixed_boundary: bool,
-    /// Mesh the input surface triangles as they are (their vertices may
-    /// still slide within flat axis-aligned faces: --fixed-boundary keeps
-    /// them). By default edges longer than 1.6 H are split and the flat
-    /// faces around them retriangulated to the size: new vertices exactly
-    /// on axis-aligned faces, within rounding of tilted and curved ones.
+    /// Mesh the input surface triangles as they are, their vertices kept
+    /// in place by the angle clean-up. By default edges longer than 1.6 H
+    /// are split and the flat faces around them retriangulated to the
+    /// size: new vertices exactly on axis-aligned faces, within rounding of
+    /// tilted and curved ones.
     #[arg(long)]
     pub keep_surface: bool,
     /// Lloyd over-relaxation factor in (0, 2): vertices move to z + W (c - z);

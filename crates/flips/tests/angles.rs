@@ -22,8 +22,9 @@ fn smoothed_cage(n: usize, seed: u64) -> TetMesh {
     cage(n, seed, 6)
 }
 
-/// [`smoothed_cage`] with `m` lattice intervals along each cube edge.
-fn cage(n: usize, seed: u64, m: usize) -> TetMesh {
+/// `n` random points inside the unit cube, then the points of a square
+/// lattice of `m` intervals per edge on its faces.
+fn cage_points(n: usize, seed: u64, m: usize) -> Vec<DVec3> {
     let mut pts = random_points(n, seed, DVec3::splat(0.1), DVec3::splat(0.9));
     for i in 0..=m {
         for j in 0..=m {
@@ -34,7 +35,12 @@ fn cage(n: usize, seed: u64, m: usize) -> TetMesh {
             }
         }
     }
-    let mut mesh = domain_mesh(&pts);
+    pts
+}
+
+/// [`smoothed_cage`] with `m` lattice intervals along each cube edge.
+fn cage(n: usize, seed: u64, m: usize) -> TetMesh {
+    let mut mesh = domain_mesh(&cage_points(n, seed, m));
     local_baseline(&mut mesh, &LocalConfig::default());
     mesh
 }
@@ -345,16 +351,7 @@ fn close(a: f64, b: f64) -> bool {
 /// [`cage`] with its boundary as boundary recovery leaves one: the hull
 /// faces constrained (both sides) and the lattice vertices not interior.
 fn constrained_cage(n: usize, seed: u64, m: usize) -> (TetMesh, usize) {
-    let mut pts = random_points(n, seed, DVec3::splat(0.1), DVec3::splat(0.9));
-    for i in 0..=m {
-        for j in 0..=m {
-            for k in 0..=m {
-                if [i, j, k].iter().any(|&c| c == 0 || c == m) {
-                    pts.push(DVec3::new(i as f64, j as f64, k as f64) / m as f64);
-                }
-            }
-        }
-    }
+    let pts = cage_points(n, seed, m);
     let mut mesh = domain_mesh(&pts);
     let finite: Vec<TetId> = mesh.finite_tets().collect();
     for t in finite {

@@ -55,6 +55,22 @@ fn steep_case(dir: &Path) -> PathBuf {
     )
 }
 
+/// `cvdt mesh CASE --lloyd-iters 5 -q --stats-json JSON EXTRA...` (the
+/// steep case's run), checked to succeed; its standard error.
+fn mesh_steep(case: &Path, json: &Path, extra: &[&str]) -> String {
+    let mut args = vec![
+        "mesh",
+        s(case),
+        "--lloyd-iters",
+        "5",
+        "-q",
+        "--stats-json",
+        s(json),
+    ];
+    args.extend_from_slice(extra);
+    mesh_ok(&args)
+}
+
 /// Run `cvdt` with `args`, check it succeeded, and give its standard error.
 fn mesh_ok(args: &[&str]) -> String {
     let o = cvdt(args);
@@ -73,15 +89,7 @@ fn a_sizing_growing_fast_is_warned_about_and_its_graded_form_is_not() {
     let dir = tempfile::tempdir().unwrap();
     let case = steep_case(dir.path());
     let json = dir.path().join("s.json");
-    let err = mesh_ok(&[
-        "mesh",
-        s(&case),
-        "--lloyd-iters",
-        "5",
-        "-q",
-        "--stats-json",
-        s(&json),
-    ]);
+    let err = mesh_steep(&case, &json, &[]);
     let stats = read_json(&json);
     let last = &stats["ccvdt_local"];
     // The growth measured along the edges: at most the ramp's slope, near
@@ -103,17 +111,7 @@ fn a_sizing_growing_fast_is_warned_about_and_its_graded_form_is_not() {
     );
     assert!(err.contains(&expected), "{err}");
 
-    let err = mesh_ok(&[
-        "mesh",
-        s(&case),
-        "--lloyd-iters",
-        "5",
-        "-q",
-        "--gradation",
-        "0.3",
-        "--stats-json",
-        s(&json),
-    ]);
+    let err = mesh_steep(&case, &json, &["--gradation", "0.3"]);
     assert!(!err.contains("grows by up to"), "{err}");
     let stats = read_json(&json);
     // Graded on a grid (`cvdt_sizing::Graded`: about 1.13 g along grid
@@ -129,7 +127,7 @@ fn a_sizing_growing_fast_is_warned_about_and_its_graded_form_is_not() {
 fn the_growth_warning_does_not_repeat_a_gradation_already_given() {
     let dir = tempfile::tempdir().unwrap();
     let case = steep_case(dir.path());
-    let err = mesh_ok(&["mesh", s(&case), "--lloyd-iters", "5", "-q", "--gradation", "4"]);
+    let err = mesh_steep(&case, &dir.path().join("s.json"), &["--gradation", "4"]);
     assert!(err.contains("grows by up to 2."), "{err}");
     assert!(err.contains("--gradation 4 is set"), "{err}");
     assert!(!err.contains("--gradation 0.3 limits"), "{err}");
@@ -162,17 +160,7 @@ fn baseline_keeps_the_output_warnings() {
     let case = steep_case(dir.path());
     let json = dir.path().join("s.json");
     let warnings = |extra: &[&str]| {
-        let mut args = vec![
-            "mesh",
-            s(&case),
-            "--lloyd-iters",
-            "5",
-            "-q",
-            "--stats-json",
-            s(&json),
-        ];
-        args.extend_from_slice(extra);
-        let err = mesh_ok(&args);
+        let err = mesh_steep(&case, &json, extra);
         err.lines()
             .filter(|l| l.starts_with("cvdt: warning:"))
             .map(str::to_string)

@@ -1224,6 +1224,9 @@ fn relocate(
     // The vertices of the tetrahedra the moves invert wait: removed now,
     // inserted at their targets at the end.
     let mut late: Vec<VertId> = Vec::new();
+    // The tetrahedra of the moved vertices: the flips' seeds when no
+    // vertex waits (the mesh is then the one just tested).
+    let mut seeds = Vec::new();
     for t in m.live_tets() {
         if !m.tet(t).iter().any(|&w| moves(w, &target)) {
             continue;
@@ -1234,6 +1237,7 @@ fn relocate(
         if !positive(&m, t) {
             late.extend(m.tet(t).into_iter().filter(|&w| moves(w, &target)));
         }
+        seeds.push(t);
     }
     late.sort_unstable();
     late.dedup();
@@ -1251,14 +1255,16 @@ fn relocate(
                 m.set_point(VertId(v as u32), *p);
             }
         }
-    }
-    let mut seeds = Vec::new();
-    for t in m.live_tets() {
-        if m.tet(t).iter().any(|&w| moves(w, &target)) {
-            if !positive(&m, t) {
-                return None;
+        // The removals changed the tetrahedra around the waiting vertices:
+        // the remaining moves' tetrahedra, tested again.
+        seeds.clear();
+        for t in m.live_tets() {
+            if m.tet(t).iter().any(|&w| moves(w, &target)) {
+                if !positive(&m, t) {
+                    return None;
+                }
+                seeds.push(t);
             }
-            seeds.push(t);
         }
     }
     let repair = cvdt_flips::restore_delaunay(&mut m, seeds);

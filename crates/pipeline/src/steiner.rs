@@ -144,6 +144,7 @@ pub fn split_poor(mesh: &mut TetMesh, bounds: &cvdt_flips::AngleConfig) -> Vec<V
     poor.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1 .0.cmp(&b.1 .0)));
     let wanted: Vec<[VertId; 4]> = poor.iter().map(|&(_, t)| mesh.tet(t)).collect();
     let mut added = Vec::new();
+    let mut scratch = StarScratch::default();
     for verts in wanted {
         if added.len() >= max_new {
             break;
@@ -177,10 +178,15 @@ pub fn split_poor(mesh: &mut TetMesh, bounds: &cvdt_flips::AngleConfig) -> Vec<V
             if !c.is_finite() {
                 continue;
             }
-            let Some((cavity, star)) = local_cavity(mesh, t, c) else {
+            let Some((cavity, star)) = local_cavity(mesh, t, c, &mut scratch) else {
                 continue;
             };
             let (s_min, q_min) = (star.score, star.q);
+            // Not better than the best so far: the cavity's scores need
+            // not be measured.
+            if best.as_ref().is_some_and(|b| !beats(s_min, b.0)) {
+                continue;
+            }
             let (old_s, old_q) = cavity
                 .iter()
                 .map(|&x| cvdt_flips::angle_score_and_quality(&points(mesh, x)))
@@ -235,7 +241,7 @@ struct Star {
 /// its worst new tetrahedron. Only unconstrained faces between tetrahedra
 /// of `t`'s region are crossed. `None` when `c` is outside the region or
 /// the star cannot be made valid within [`MAX_CAVITY`] tetrahedra.
-fn local_cavity(mesh: &TetMesh, t: TetId, c: DVec3) -> Option<(Vec<TetId>, Star)> {
+fn local_cavity(mesh: &TetMesh, t: TetId, c: DVec3, scratch: &mut StarScratch) -> Option<(Vec<TetId>, Star)> {
     let region = mesh.region(t);
     let start = match cvdt_delaunay3d::locate(mesh, c, t) {
         cvdt_delaunay3d::Location::Inside(x) if mesh.region(x) == region => x,
@@ -282,17 +288,19 @@ fn local_cavity(mesh: &TetMesh, t: TetId, c: DVec3) -> Option<(Vec<TetId>, Star)
     repair(&mut tets, 0)?;
     // The score and Q of the new tetrahedron over each cavity face met so
     // far: the growth steps share most faces.
-    let mut scores = Vec::new();
-    let mut star = star_eval(mesh, &tets, c, &mut scores)?;
+    scratch.scores.clear();
+    let mut star = star_eval(mesh, &tets, c, scratch, None)?;
     loop {
         let (x, i) = star.worst;
         let Some(n) = open(x, i) else { break };
         let len = tets.len();
         tets.push(n);
-        let grown = repair(&mut tets, len).and_then(|()| star_eval(mesh, &tets, c, &mut scores));
+        // A grown star counts only when valid and better.
+        let grown =
+            repair(&mut tets, len).and_then(|()| star_eval(mesh, &tets, c, scratch, Some(star.score)));
         match grown {
-            Some(g) if g.score > star.score => star = g,
-            _ => {
+            Some(g) => star = g,
+            None => {
                 tets.truncate(len);
                 break;
             }
@@ -306,17 +314,26 @@ fn local_cavity(mesh: &TetMesh, t: TetId, c: DVec3) -> Option<(Vec<TetId>, Star)
 /// cavity vertex is on no boundary face, or a boundary edge is not on
 /// exactly two boundary faces. (Strict visibility of every boundary face is
 /// [`local_cavity`]'s part.)
-/// `scores` keeps the score and Q of the new tetrahedron over each face
-/// (cavity tetrahedron, local face) for the next calls with the same `c`.
+/// `scratch.scores` keeps the score and Q of the new tetrahedron over each
+/// face (cavity tetrahedron, local face) for the next calls with the same
+/// `c`. With `above`, also `None` when the star's worst score is not above it
+/// (then its validity, the sorts below, is not checked).
 fn star_eval(
     mesh: &TetMesh,
     cavity: &[TetId],
     c: DVec3,
-    scores: &mut Vec<(TetId, usize, f64, f64)>,
+    scratch: &mut StarScratch,
+    above: Option<f64>,
 ) -> Option<Star> {
-    let mut edges: Vec<(VertId, VertId)> = Vec::with_capacity(3 * 2 * cavity.len() + 6);
-    let mut on_boundary: Vec<VertId> = Vec::with_capacity(3 * 2 * cavity.len() + 6);
-    let mut all: Vec<VertId> = Vec::with_capacity(4 * cavity.len());
+    let StarScratch {
+        scores,
+        edges,
+        on_boundary,
+        all,
+    } = scratch;
+    edges.clear();
+    on_boundary.clear();
+    all.clear();
     let mut star = Star {
         score: f64::INFINITY,
         q: f64::INFINITY,
@@ -334,7 +351,8 @@ fn star_eval(
             let f = mesh.face_verts(x, i);
             for j in 0..3 {
                 let (a, b) = (f[j], f[(j + 1) % 3]);
-                edges.push((a.min(b), a.max(b)));
+                // The sorted pair as one key: a single comparison in the sort.
+                edges.push((u64::from(a.min(b).0) << 32) | u64::from(a.max(b).0));
             }
             on_boundary.extend(f);
             let (s, q) = match scores.iter().find(|e| e.0 == x && e.1 == i) {
@@ -353,6 +371,9 @@ fn star_eval(
             star.q = star.q.min(q);
         }
     }
+    if above.is_some_and(|a| !beats(star.score, a)) {
+        return None;
+    }
     edges.sort_unstable();
     on_boundary.sort_unstable();
     all.sort_unstable();
@@ -362,6 +383,23 @@ fn star_eval(
     on_boundary.dedup();
     all.dedup();
     (paired && on_boundary == all).then_some(star)
+}
+
+/// `a > b`: false when either is NaN, as the acceptance tests compare.
+fn beats(a: f64, b: f64) -> bool {
+    a > b
+}
+
+/// Buffers of [`local_cavity`] and [`star_eval`], reused across candidates.
+#[derive(Default)]
+struct StarScratch {
+    /// Per candidate: (cavity tetrahedron, local face, score, Q) of the new
+    /// tetrahedron over each face met.
+    scores: Vec<(TetId, usize, f64, f64)>,
+    /// Boundary edges, as sorted vertex pairs packed in one key.
+    edges: Vec<u64>,
+    on_boundary: Vec<VertId>,
+    all: Vec<VertId>,
 }
 
 /// Replace `cavity` (checked by [`local_cavity`] and [`star_eval`]) by the

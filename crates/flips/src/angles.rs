@@ -37,6 +37,7 @@ use crate::{angle_score_and_quality, Measure, REGULAR_DIHEDRAL};
 use cvdt_predicates::{orient3d, Sign};
 use cvdt_tetmesh::{TetId, TetMesh, VertId, VertKind, EXTERIOR};
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// Options of [`improve_angles`].
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -116,8 +117,16 @@ fn out_of_bounds(mesh: &TetMesh, t: TetId, lo: f64, hi: f64) -> bool {
 
 /// Domain tetrahedra out of bounds, in slot order.
 fn violators(mesh: &TetMesh, lo: f64, hi: f64) -> Vec<TetId> {
-    mesh.live_tets()
-        .filter(|&t| !mesh.is_hull(t) && mesh.region(t) != EXTERIOR && out_of_bounds(mesh, t, lo, hi))
+    // In slot order, whatever the number of threads.
+    (0..mesh.num_tet_slots() as u32)
+        .into_par_iter()
+        .map(TetId)
+        .filter(|&t| {
+            mesh.is_live(t)
+                && !mesh.is_hull(t)
+                && mesh.region(t) != EXTERIOR
+                && out_of_bounds(mesh, t, lo, hi)
+        })
         .collect()
 }
 

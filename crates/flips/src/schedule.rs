@@ -21,6 +21,7 @@
 use crate::flip::{apply, plan_edge_flip, plan_flip23, FlipKind, FlipPlan, TET_EDGES};
 use crate::{tet_measure, Measure};
 use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, EXTERIOR};
+use rayon::prelude::*;
 
 /// Options of [`optimise`].
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -284,7 +285,10 @@ pub fn optimise(mesh: &mut TetMesh, cfg: &FlipConfig) -> FlipReport {
         stamp: vec![0; n],
         current: 1,
         items: Vec::new(),
+        // Each value depends on its tetrahedron alone: the same array
+        // for any number of threads.
         q: (0..n as u32)
+            .into_par_iter()
             .map(|t| domain_q(mesh, TetId(t), cfg.measure).unwrap_or(f64::NAN))
             .collect(),
         seen: vec![0; n],

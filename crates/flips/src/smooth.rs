@@ -67,6 +67,22 @@ pub struct LocalReport {
 struct Scratch {
     star: Vec<TetId>,
     nbrs: Vec<VertId>,
+    /// Q of each tetrahedron slot at the current points, NaN where not
+    /// known: valid for one sweep (the flips between sweeps change the
+    /// tetrahedra), kept right by every accepted move (whose test measured
+    /// the star at the new point). Each tetrahedron's Q would otherwise be
+    /// measured again for the floor of each of its vertices.
+    q: Vec<f64>,
+    /// The star's Q at a trial point, in star order.
+    trial: Vec<f64>,
+}
+
+impl Scratch {
+    /// Forget every cached Q, for a mesh of `slots` tetrahedron slots.
+    fn start_sweep(&mut self, slots: usize) {
+        self.q.clear();
+        self.q.resize(slots, f64::NAN);
+    }
 }
 
 /// True if `v` may move: interior kind, star finite, one region, not
@@ -85,17 +101,30 @@ pub(crate) fn is_free(mesh: &TetMesh, v: VertId, star: &[TetId]) -> bool {
     })
 }
 
-fn star_ok(mesh: &TetMesh, star: &[TetId], floor: f64) -> bool {
+/// Every tetrahedron of `star` Positive (exact) with Q at least `floor`;
+/// their Q in `trial` (complete when true).
+fn star_ok(mesh: &TetMesh, star: &[TetId], floor: f64, trial: &mut Vec<f64>) -> bool {
+    trial.clear();
     star.iter().all(|&t| {
         let v = mesh.tet(t);
-        orient3d(mesh.p(v[0]), mesh.p(v[1]), mesh.p(v[2]), mesh.p(v[3])) == Sign::Positive
-            && tet_quality(mesh, &v) >= floor
+        orient3d(mesh.p(v[0]), mesh.p(v[1]), mesh.p(v[2]), mesh.p(v[3])) == Sign::Positive && {
+            let q = tet_quality(mesh, &v);
+            trial.push(q);
+            q >= floor
+        }
     })
 }
 
-fn star_min_q(mesh: &TetMesh, star: &[TetId]) -> f64 {
+/// The worst Q of `star`, from the cache `q` where known (and filled).
+fn star_min_q(mesh: &TetMesh, star: &[TetId], q: &mut [f64]) -> f64 {
     star.iter()
-        .map(|&t| tet_quality(mesh, &mesh.tet(t)))
+        .map(|&t| {
+            let c = &mut q[t.idx()];
+            if c.is_nan() {
+                *c = tet_quality(mesh, &mesh.tet(t));
+            }
+            *c
+        })
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -124,13 +153,16 @@ fn smooth_vertex(mesh: &mut TetMesh, v: VertId, cfg: &LocalConfig, s: &mut Scrat
         return Moved::No;
     }
     let mean_len = s.nbrs.iter().map(|&w| mesh.point(w).distance(old)).sum::<f64>() / s.nbrs.len() as f64;
-    let floor = star_min_q(mesh, &s.star);
+    let floor = star_min_q(mesh, &s.star, &mut s.q);
     let mut step = cfg.relaxation;
     for _ in 0..=cfg.backtracks {
         let cand = old + (avg - old) * step;
         if cand.is_finite() && cand != old {
             mesh.set_point(v, cand);
-            if star_ok(mesh, &s.star, floor) {
+            if star_ok(mesh, &s.star, floor, &mut s.trial) {
+                for (&t, &q) in s.star.iter().zip(&s.trial) {
+                    s.q[t.idx()] = q;
+                }
                 return Moved::Yes {
                     fraction: (cand - old).length() / mean_len,
                 };
@@ -193,6 +225,7 @@ fn smooth_and_flip(mesh: &mut TetMesh, cfg: &LocalConfig, only: Option<&[bool]>)
     for round in 0..cfg.rounds {
         report.rounds += 1;
         let mut significant = 0;
+        s.start_sweep(mesh.num_tet_slots());
         for v in 0..mesh.num_points() as u32 {
             if only.is_some_and(|m| !m.get(v as usize).copied().unwrap_or(false)) {
                 continue;

@@ -78,11 +78,20 @@ pub fn longest_edge(p: &[DVec3; 4]) -> f64 {
 /// Outward-or-inward normals of the four faces (face `i` opposite vertex
 /// `i`), each of length twice the face area. All four point the same way
 /// relative to the tetrahedron (all outward for a positive tetrahedron).
+#[inline]
 fn face_normals(p: &[DVec3; 4]) -> [DVec3; 4] {
     // Face i = the other three vertices in an order that keeps orientation
-    // consistent; with these, n_0 + n_1 + n_2 + n_3 = 0.
-    const FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
-    FACES.map(|[a, b, c]| (p[b] - p[a]).cross(p[c] - p[a]))
+    // consistent; with these, n_0 + n_1 + n_2 + n_3 = 0. Written out, not
+    // through `[_; 4]::map`, whose closure the compiler left out of line in
+    // the local stage's hot loops (16% of its instructions in the call).
+    let n = |a: usize, b: usize, c: usize| (p[b] - p[a]).cross(p[c] - p[a]);
+    [n(1, 2, 3), n(0, 3, 2), n(0, 1, 3), n(0, 2, 1)]
+}
+
+/// The lengths of the four [`face_normals`].
+#[inline]
+fn lengths(n: &[DVec3; 4]) -> [f64; 4] {
+    [n[0].length(), n[1].length(), n[2].length(), n[3].length()]
 }
 
 /// Areas of the four faces (face `i` opposite vertex `i`).
@@ -92,12 +101,15 @@ pub fn face_areas(p: &[DVec3; 4]) -> [f64; 4] {
 
 /// Inradius ρ = 3|V| / (total face area); 0 if every face is degenerate.
 pub fn inradius(p: &[DVec3; 4]) -> f64 {
-    inradius_from(p, &face_normals(p).map(|n| n.length()))
+    inradius_from(p, &lengths(&face_normals(p)))
 }
 
 /// [`inradius`] from the lengths of the [`face_normals`].
+#[inline]
 fn inradius_from(p: &[DVec3; 4], normal_lengths: &[f64; 4]) -> f64 {
-    let area: f64 = normal_lengths.map(|l| 0.5 * l).iter().sum();
+    // Summed left to right, as `Iterator::sum` did.
+    let l = normal_lengths;
+    let area = 0.5 * l[0] + 0.5 * l[1] + 0.5 * l[2] + 0.5 * l[3];
     if area > 0.0 {
         3.0 * signed_volume(p).abs() / area
     } else {
@@ -168,7 +180,7 @@ pub fn dihedral_angles(p: &[DVec3; 4]) -> [f64; 6] {
 /// angle falls as its cosine rises).
 pub fn dihedral_range(p: &[DVec3; 4]) -> (f64, f64) {
     let n = face_normals(p);
-    dihedral_range_from(&n, &n.map(|x| x.length()))
+    dihedral_range_from(&n, &lengths(&n))
 }
 
 /// Q ([`quality`]) and the dihedral range ([`dihedral_range`]) together,
@@ -176,7 +188,7 @@ pub fn dihedral_range(p: &[DVec3; 4]) -> (f64, f64) {
 /// normals and their lengths.
 pub fn quality_and_dihedral_range(p: &[DVec3; 4]) -> (f64, f64, f64) {
     let n = face_normals(p);
-    let len = n.map(|x| x.length());
+    let len = lengths(&n);
     let h = longest_edge(p);
     let q = if h > 0.0 {
         Q_SCALE * inradius_from(p, &len) / h

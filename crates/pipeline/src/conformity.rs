@@ -12,6 +12,7 @@
 use cvdt_sizing::SizingField;
 use cvdt_tetmesh::{TetMesh, VertKind};
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// Mean edge length over H, for the volume and the surface edges of a
 /// mesh's domain.
@@ -87,25 +88,42 @@ pub fn conformity(
     surface.sort_unstable();
     surface.dedup();
     let (mut vol_sum, mut vol_n, mut surf_sum, mut surf_n) = (0.0, 0usize, 0.0, 0usize);
-    // H at the vertices, each evaluated once.
-    let mut at_vertex = vec![f64::NAN; points.len()];
-    let mut h = |v: u32| -> f64 {
-        let slot = &mut at_vertex[v as usize];
-        if slot.is_nan() {
-            *slot = sizing.eval(points[v as usize]);
-        }
-        *slot
-    };
-    let mut growth: f64 = 0.0;
+    // H at the vertices of the edges, each evaluated once; then per edge its
+    // growth term (NaN for a zero length), its length over H at its middle
+    // and whether it is a surface edge. All in parallel, each value from
+    // its own points, and summed in edge order below: the same sums for
+    // any number of threads.
+    let mut used = vec![false; points.len()];
     for e in &edges {
-        let (p, q) = (points[e[0] as usize], points[e[1] as usize]);
-        let len = (q - p).length();
-        if len > 0.0 {
-            // `max` skips a NaN (a size undefined at a vertex).
-            growth = growth.max((h(e[0]) - h(e[1])).abs() / len);
-        }
-        let ratio = len / sizing.eval(0.5 * (p + q));
-        if surface.binary_search(e).is_ok() {
+        used[e[0] as usize] = true;
+        used[e[1] as usize] = true;
+    }
+    let at_vertex: Vec<f64> = (0..points.len())
+        .into_par_iter()
+        .map(|v| if used[v] { sizing.eval(points[v]) } else { f64::NAN })
+        .collect();
+    let per_edge: Vec<(f64, f64, bool)> = edges
+        .par_iter()
+        .map(|e| {
+            let (p, q) = (points[e[0] as usize], points[e[1] as usize]);
+            let len = (q - p).length();
+            let grow = if len > 0.0 {
+                (at_vertex[e[0] as usize] - at_vertex[e[1] as usize]).abs() / len
+            } else {
+                f64::NAN
+            };
+            (
+                grow,
+                len / sizing.eval(0.5 * (p + q)),
+                surface.binary_search(e).is_ok(),
+            )
+        })
+        .collect();
+    let mut growth: f64 = 0.0;
+    for &(grow, ratio, on_surface) in &per_edge {
+        // `max` skips a NaN (a zero length, or a size undefined at a vertex).
+        growth = growth.max(grow);
+        if on_surface {
             surf_sum += ratio;
             surf_n += 1;
         } else {

@@ -13,6 +13,7 @@ use std::fmt;
 
 use cvdt_tetmesh::{TetId, TetMesh};
 use glam::DVec3;
+use rayon::prelude::*;
 use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::tet::{measure, TetMeasures};
@@ -421,11 +422,17 @@ pub fn measure_tet(mesh: &TetMesh, t: TetId) -> Option<TetMeasures> {
 /// but the exterior (region 0), in id order; hull tetrahedra are never
 /// measured.
 pub fn mesh_stats(mesh: &TetMesh) -> Stats {
+    // Measured in parallel, added in id order: the same sums for any
+    // number of threads.
+    let measured: Vec<(TetId, TetMeasures)> = mesh
+        .domain_tets()
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .filter_map(|t| measure_tet(mesh, t).map(|m| (t, m)))
+        .collect();
     let mut b = StatsBuilder::new();
-    for t in mesh.domain_tets() {
-        if let Some(m) = measure_tet(mesh, t) {
-            b.add_tet(mesh.tet(t).map(|v| v.idx()), &m);
-        }
+    for (t, m) in &measured {
+        b.add_tet(mesh.tet(*t).map(|v| v.idx()), m);
     }
     b.finish()
 }

@@ -88,6 +88,25 @@ pub(crate) struct TetDual {
     inside: u8,
 }
 
+/// `a.map(f)` for three elements, written out: the array `map` closures of
+/// the hot loops below stayed out of line (a call per element).
+#[inline(always)]
+fn map3<T: Copy, U>(a: [T; 3], f: impl Fn(T) -> U) -> [U; 3] {
+    [f(a[0]), f(a[1]), f(a[2])]
+}
+
+/// `std::array::from_fn(f)` for three elements, written out ([`map3`]).
+#[inline(always)]
+fn from3<U>(f: impl Fn(usize) -> U) -> [U; 3] {
+    [f(0), f(1), f(2)]
+}
+
+/// `a.map(f)` for four elements, written out ([`map3`]).
+#[inline(always)]
+fn map4<T: Copy, U>(a: [T; 4], f: impl Fn(T) -> U) -> [U; 4] {
+    [f(a[0]), f(a[1]), f(a[2]), f(a[3])]
+}
+
 /// Circumcentre of the triangle `abc`.
 pub(crate) fn tri_circumcentre(a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
     let u = b - a;
@@ -122,17 +141,17 @@ fn tet_dual(mesh: &TetMesh, t: TetId, domain_only: bool) -> TetDual {
         return d;
     }
     let v = mesh.tet(t);
-    let p = v.map(|w| mesh.point(w));
+    let p = map4(v, |w| mesh.point(w));
     d.cc = tet_circumcentre(p[0], p[1], p[2], p[3]);
     for l in 0..4 {
         // Canonical vertex order (by id) so both tetrahedra sharing the
         // face compute the bit-identical point.
-        let mut f = FACE_VERTS[l].map(|k| v[k]);
+        let mut f = map3(FACE_VERTS[l], |k| v[k]);
         f.sort_unstable();
         d.fcc[l] = tri_circumcentre(mesh.point(f[0]), mesh.point(f[1]), mesh.point(f[2]));
     }
     // Inward face planes; a point is inside when on the inner side of all.
-    let planes = FACE_VERTS.map(|f| {
+    let planes = map4(FACE_VERTS, |f| {
         let n = (p[f[1]] - p[f[0]]).cross(p[f[2]] - p[f[0]]);
         (n, n.dot(p[f[0]]))
     });
@@ -440,9 +459,9 @@ impl WholePieces {
     #[inline(always)]
     fn add_piece(&mut self, sn: &Seen, t_in_r: bool, clear2: f64, rz: f64) -> bool {
         let o = OTHERS[sn.i];
-        let m2 = o.map(|k| sn.m2[k]);
-        let f2 = o.map(|k| sn.f2[k]);
-        let in_t = o.map(|k| sn.inside & (1 << 4) != 0 && sn.inside & (1 << k) != 0);
+        let m2 = map3(o, |k| sn.m2[k]);
+        let f2 = map3(o, |k| sn.f2[k]);
+        let in_t = map3(o, |k| sn.inside & (1 << 4) != 0 && sn.inside & (1 << k) != 0);
         let c2 = sn.c2;
         for (a, c) in PAIRS {
             let whole = if in_t[c] {
@@ -455,20 +474,20 @@ impl WholePieces {
             }
         }
         let (yc, rc) = (sn.yc, sn.rho.cc);
-        let ym = o.map(|k| sn.ym[k]);
-        let yf = o.map(|k| sn.yf[k]);
-        let rm = o.map(|k| sn.rm[k]);
-        let rf = o.map(|k| sn.rho.fcc[k]);
+        let ym = map3(o, |k| sn.ym[k]);
+        let yf = map3(o, |k| sn.yf[k]);
+        let rm = map3(o, |k| sn.rm[k]);
+        let rf = map3(o, |k| sn.rho.fcc[k]);
         // Per edge (position `a`) and per face (`c`): the volume's cross
         // product, and the sums' parts of the edge, face and centre.
-        let g = yf.map(|y| y.cross(yc));
-        let rs_a = rm.map(|r| rz + r + rc);
-        let ys_a = ym.map(|y| y + yc);
-        let ry_a: [DVec3; 3] = std::array::from_fn(|a| rm[a] * ym[a] + rc * yc);
-        let yy_a = m2.map(|m| m + c2);
-        let ryy_a: [f64; 3] = std::array::from_fn(|a| rm[a] * m2[a] + rc * c2);
-        let ry_c: [DVec3; 3] = std::array::from_fn(|c| rf[c] * yf[c]);
-        let ryy_c: [f64; 3] = std::array::from_fn(|c| rf[c] * f2[c]);
+        let g = map3(yf, |y| y.cross(yc));
+        let rs_a = map3(rm, |r| rz + r + rc);
+        let ys_a = map3(ym, |y| y + yc);
+        let ry_a: [DVec3; 3] = from3(|a| rm[a] * ym[a] + rc * yc);
+        let yy_a = map3(m2, |m| m + c2);
+        let ryy_a: [f64; 3] = from3(|a| rm[a] * m2[a] + rc * c2);
+        let ry_c: [DVec3; 3] = from3(|c| rf[c] * yf[c]);
+        let ryy_c: [f64; 3] = from3(|c| rf[c] * f2[c]);
         let subs = &SUBS[sn.i];
         for (n, (a, c)) in PAIRS.into_iter().enumerate() {
             let vol6 = ym[a].dot(g[c]);
@@ -666,7 +685,7 @@ fn star_clearance(
     for sn in seen {
         let (t, i) = (sn.t, sn.i);
         star_in &= sel.holds(mesh.region(t));
-        let [a, b, c] = FACE_VERTS[i].map(|k| mesh.point(mesh.tet(t)[k]));
+        let [a, b, c] = map3(FACE_VERTS[i], |k| mesh.point(mesh.tet(t)[k]));
         let n = (b - a).cross(c - a);
         let h = n.dot(z - a);
         link2 = link2.min(h * h / n.length_squared());

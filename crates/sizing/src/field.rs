@@ -85,6 +85,17 @@ fn unit_from(p: DVec3, q: DVec3) -> (f64, DVec3) {
     }
 }
 
+/// The first part of [`unit_from`]: `|p - q|`, zero where that is not
+/// positive (a NaN too).
+fn distance_to(p: DVec3, q: DVec3) -> f64 {
+    let d = (p - q).length();
+    if d > 0.0 {
+        d
+    } else {
+        0.0
+    }
+}
+
 impl Primitive {
     /// Distance from `p`: the value of [`Primitive::distance_and_gradient`]
     /// (the same arithmetic, bit for bit), without the gradient's
@@ -93,9 +104,25 @@ impl Primitive {
     pub fn distance(&self, p: DVec3) -> f64 {
         match self {
             Primitive::Point(c) => (p - v(*c)).length(),
-            Primitive::Segment { .. } | Primitive::Line { .. } | Primitive::Box { .. } => {
-                self.distance_and_gradient(p).0
+            // The same closest points as the gradient path, without its
+            // division by the distance.
+            Primitive::Line { point, direction } => {
+                let o = v(*point);
+                let u = v(*direction).normalize();
+                distance_to(p, o + (p - o).dot(u) * u)
             }
+            Primitive::Segment { a, b } => {
+                let (a, b) = (v(*a), v(*b));
+                let ab = b - a;
+                let len2 = ab.length_squared();
+                let t = if len2 > 0.0 {
+                    ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                distance_to(p, a + t * ab)
+            }
+            Primitive::Box { .. } => self.distance_and_gradient(p).0,
             Primitive::Plane { point, normal } => {
                 let n = v(*normal).normalize();
                 n.dot(p - v(*point)).abs()

@@ -85,6 +85,28 @@ fn unit_from(p: DVec3, q: DVec3) -> (f64, DVec3) {
     }
 }
 
+/// The point of the line through `point` along `direction` closest to `p`.
+#[inline]
+fn line_closest(p: DVec3, point: &[f64; 3], direction: &[f64; 3]) -> DVec3 {
+    let o = v(*point);
+    let u = v(*direction).normalize();
+    o + (p - o).dot(u) * u
+}
+
+/// The point of the segment `ab` closest to `p` (`a` when it is a point).
+#[inline]
+fn segment_closest(p: DVec3, a: &[f64; 3], b: &[f64; 3]) -> DVec3 {
+    let (a, b) = (v(*a), v(*b));
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    a + t * ab
+}
+
 /// The first part of [`unit_from`]: `|p - q|`, zero where that is not
 /// positive (a NaN too).
 fn distance_to(p: DVec3, q: DVec3) -> f64 {
@@ -106,22 +128,8 @@ impl Primitive {
             Primitive::Point(c) => (p - v(*c)).length(),
             // The same closest points as the gradient path, without its
             // division by the distance.
-            Primitive::Line { point, direction } => {
-                let o = v(*point);
-                let u = v(*direction).normalize();
-                distance_to(p, o + (p - o).dot(u) * u)
-            }
-            Primitive::Segment { a, b } => {
-                let (a, b) = (v(*a), v(*b));
-                let ab = b - a;
-                let len2 = ab.length_squared();
-                let t = if len2 > 0.0 {
-                    ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                distance_to(p, a + t * ab)
-            }
+            Primitive::Line { point, direction } => distance_to(p, line_closest(p, point, direction)),
+            Primitive::Segment { a, b } => distance_to(p, segment_closest(p, a, b)),
             Primitive::Box { .. } => self.distance_and_gradient(p).0,
             Primitive::Plane { point, normal } => {
                 let n = v(*normal).normalize();
@@ -157,23 +165,8 @@ impl Primitive {
     pub fn distance_and_gradient(&self, p: DVec3) -> (f64, DVec3) {
         match self {
             Primitive::Point(c) => unit_from(p, v(*c)),
-            Primitive::Line { point, direction } => {
-                let o = v(*point);
-                let u = v(*direction).normalize();
-                let q = o + (p - o).dot(u) * u;
-                unit_from(p, q)
-            }
-            Primitive::Segment { a, b } => {
-                let (a, b) = (v(*a), v(*b));
-                let ab = b - a;
-                let len2 = ab.length_squared();
-                let t = if len2 > 0.0 {
-                    ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                unit_from(p, a + t * ab)
-            }
+            Primitive::Line { point, direction } => unit_from(p, line_closest(p, point, direction)),
+            Primitive::Segment { a, b } => unit_from(p, segment_closest(p, a, b)),
             Primitive::Plane { point, normal } => {
                 let n = v(*normal).normalize();
                 let s = n.dot(p - v(*point));

@@ -96,7 +96,13 @@ fn line_closest(p: DVec3, point: &[f64; 3], direction: &[f64; 3]) -> DVec3 {
 /// The point of the segment `ab` closest to `p` (`a` when it is a point).
 #[inline]
 fn segment_closest(p: DVec3, a: &[f64; 3], b: &[f64; 3]) -> DVec3 {
-    let (a, b) = (v(*a), v(*b));
+    closest_on_segment(p, v(*a), v(*b)).0
+}
+
+/// The point of the segment `ab` closest to `p` and its parameter `t` in
+/// [0, 1] (`a`, 0 when the segment is a point).
+#[inline]
+pub(crate) fn closest_on_segment(p: DVec3, a: DVec3, b: DVec3) -> (DVec3, f64) {
     let ab = b - a;
     let len2 = ab.length_squared();
     let t = if len2 > 0.0 {
@@ -104,7 +110,7 @@ fn segment_closest(p: DVec3, a: &[f64; 3], b: &[f64; 3]) -> DVec3 {
     } else {
         0.0
     };
-    a + t * ab
+    (a + t * ab, t)
 }
 
 /// The first part of [`unit_from`]: `|p - q|`, zero where that is not

@@ -48,16 +48,7 @@ pub fn closest_point_on_triangle(p: DVec3, [a, b, c]: [DVec3; 3]) -> (DVec3, [f6
     let denom = va + vb + vc;
     if denom == 0.0 || !denom.is_finite() {
         // Degenerate triangle: the best of its three edges.
-        let edge = |x: DVec3, y: DVec3| {
-            let xy = y - x;
-            let l2 = xy.length_squared();
-            let t = if l2 > 0.0 {
-                ((p - x).dot(xy) / l2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            (x + t * xy, t)
-        };
+        let edge = |x: DVec3, y: DVec3| crate::field::closest_on_segment(p, x, y);
         let (q0, t0) = edge(a, b);
         let (q1, t1) = edge(b, c);
         let (q2, t2) = edge(c, a);

@@ -80,13 +80,7 @@ pub fn interpolate_on_triangle(tri: [DVec3; 3], h: [f64; 3], p: DVec3) -> f64 {
 /// `H` at `p` (a Steiner point on an input edge) interpolated linearly
 /// between `ha` at `a` and `hb` at `b`, after projecting `p` onto the segment.
 pub fn interpolate_on_segment(a: DVec3, b: DVec3, ha: f64, hb: f64, p: DVec3) -> f64 {
-    let ab = b - a;
-    let l2 = ab.length_squared();
-    let t = if l2 > 0.0 {
-        ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let (_, t) = crate::field::closest_on_segment(p, a, b);
     ha + t * (hb - ha)
 }
 

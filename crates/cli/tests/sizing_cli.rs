@@ -223,27 +223,27 @@ fn a_flat_tetrahedron_across_a_slab_is_split() {
     // With the surface vertices fixed, the flat tetrahedron stays until it
     // is split; by default the angle clean-up slides the vertices of the
     // slab's faces and none is left to split.
+    split_when_fixed(&slab, "0.05", &stats, |last, _| {
+        assert!(last["q_min"].as_f64().unwrap() >= 0.1, "{last}");
+        assert_eq!(last["bins"]["q_0.0_0.1"].as_u64(), Some(0), "{last}");
+    });
+}
+
+/// Mesh `input` at `size` with `--fixed-boundary` and without: with it, a
+/// flat tetrahedron is split (stat `flat_split`); then `check` on both
+/// runs' local-stage stats and stderr.
+fn split_when_fixed(input: &Path, size: &str, stats: &Path, check: impl Fn(&serde_json::Value, &str)) {
     for fixed in [true, false] {
-        let mut args = vec![
-            "mesh",
-            s(&slab),
-            "--size",
-            "0.05",
-            "-q",
-            "--stats-json",
-            s(&stats),
-        ];
+        let mut args = vec!["mesh", s(input), "--size", size, "-q", "--stats-json", s(stats)];
         if fixed {
             args.push("--fixed-boundary");
         }
-        mesh_ok(&args);
-        let j = read_json(&stats);
-        let last = &j["ccvdt_local"];
+        let err = mesh_ok(&args);
+        let last = &read_json(stats)["ccvdt_local"];
         if fixed {
             assert!(last["flat_split"].as_u64().unwrap_or(0) >= 1, "{last}");
         }
-        assert!(last["q_min"].as_f64().unwrap() >= 0.1, "{last}");
-        assert_eq!(last["bins"]["q_0.0_0.1"].as_u64(), Some(0), "{last}");
+        check(last, &err);
     }
 }
 
@@ -340,25 +340,8 @@ fn a_surface_sliver_on_flat_faces_is_split() {
     let stats = dir.path().join("stats.json");
     // As for the slab: split with its surface vertices fixed, mended by
     // sliding them in its faces by default.
-    for fixed in [true, false] {
-        let mut args = vec![
-            "mesh",
-            s(&bracket),
-            "--size",
-            "0.1",
-            "-q",
-            "--stats-json",
-            s(&stats),
-        ];
-        if fixed {
-            args.push("--fixed-boundary");
-        }
-        let err = mesh_ok(&args);
-        let last = &read_json(&stats)["ccvdt_local"];
-        if fixed {
-            assert!(last["flat_split"].as_u64().unwrap_or(0) >= 1, "{last}");
-        }
+    split_when_fixed(&bracket, "0.1", &stats, |last, err| {
         assert!(last["dihedral_min_deg"].as_f64().unwrap() >= 10.0, "{last}");
         assert!(!err.contains("all four vertices on the surface"), "{err}");
-    }
+    });
 }

@@ -170,3 +170,64 @@ fn sorted_face(mesh: &TetMesh, f: TetFace) -> [VertId; 3] {
     k.sort_unstable();
     k
 }
+
+/// The exact, perturbed in-sphere test of a face gives one answer from its
+/// two tetrahedra, so `restore_delaunay` reaches the same decision from
+/// whichever side it tests a face. On moved random points (many faces not
+/// locally Delaunay) and on a lattice whose inner vertices moved by half a
+/// cell (cospherical points across many faces, whose answers come from the
+/// symbolic perturbation).
+#[test]
+fn a_face_is_locally_delaunay_from_both_sides_or_neither() {
+    let (pts, corners) = cube_points(400, 11);
+    let mut random = domain_mesh(&pts);
+    jiggle(&mut random, corners, 0.08, &mut SplitMix64::new(5));
+    let n = 6;
+    let lattice_pts: Vec<DVec3> = (0..n * n * n)
+        .map(|k| DVec3::new((k % n) as f64, ((k / n) % n) as f64, (k / (n * n)) as f64))
+        .collect();
+    let mut lattice = domain_mesh(&lattice_pts);
+    let mut rng = SplitMix64::new(9);
+    let mut star = Vec::new();
+    for v in 0..lattice.num_points() {
+        let v = VertId(v as u32);
+        let p = lattice.point(v);
+        if [p.x, p.y, p.z].iter().any(|&c| c == 0.0 || c == (n - 1) as f64) {
+            continue;
+        }
+        // A move by half a cell along one axis, kept only while every
+        // tetrahedron around the vertex stays positive.
+        let axis = (rng.next_u64() % 3) as usize;
+        let mut q = p;
+        q[axis] += if rng.next_u64() % 2 == 0 { 0.5 } else { -0.5 };
+        lattice.set_point(v, q);
+        lattice.tets_around_vertex(v, &mut star);
+        let positive = star.iter().all(|&t| {
+            let w = lattice.tet(t);
+            lattice.is_hull(t)
+                || orient3d(lattice.p(w[0]), lattice.p(w[1]), lattice.p(w[2]), lattice.p(w[3]))
+                    == Sign::Positive
+        });
+        if !positive {
+            lattice.set_point(v, p);
+        }
+    }
+    for mesh in [&random, &lattice] {
+        let (mut faces, mut positive) = (0, 0);
+        for t in mesh.domain_tets() {
+            for i in 0..4 {
+                let n = mesh.adj(t, i);
+                if mesh.is_hull(n.tet()) || mesh.region(n.tet()) == EXTERIOR {
+                    continue;
+                }
+                let here = mesh.conflict(t, mesh.tet(n.tet())[n.local()]);
+                let there = mesh.conflict(n.tet(), mesh.tet(t)[i]);
+                assert_eq!(here, there, "face {i} of {t:?}");
+                faces += 1;
+                positive += usize::from(here == Sign::Positive);
+            }
+        }
+        // Both answers occur, so the comparison tested something.
+        assert!(positive > 0 && positive < faces, "{positive} of {faces}");
+    }
+}

@@ -204,19 +204,21 @@ impl Delaunay {
     /// Insert vertex `v` (already in the mesh's points, in no tetrahedron).
     pub(crate) fn insert_vertex(&mut self, v: VertId, hint: TetId) -> Result<Inserted, Error> {
         Ok(self
-            .insert_vertex_or_defer(v, hint, false)?
+            .insert_vertex_or_defer(v, hint, false, None)?
             .expect("not deferred"))
     }
 
     /// [`Delaunay::insert_vertex`]; with `defer`, a cavity that touches a
     /// constrained face and is not known to be the plain Bowyer–Watson
     /// cavity (see [`Delaunay::set_fully_delaunay`]) leaves the mesh as it
-    /// is and gives `None`.
+    /// is and gives `None`; so does a cavity `reject` refuses (asked before
+    /// any other check, with the cavity's tetrahedra).
     pub(crate) fn insert_vertex_or_defer(
         &mut self,
         v: VertId,
         hint: TetId,
         defer: bool,
+        reject: Option<&dyn Fn(&TetMesh, &[TetId]) -> bool>,
     ) -> Result<Option<Inserted>, Error> {
         let p = self.mesh.point(v);
         let hint = if hint == TetId::NONE { self.last } else { hint };
@@ -231,6 +233,10 @@ impl Delaunay {
         }
         self.next_stamp();
         self.find_cavity(t0, v, p);
+        if reject.is_some_and(|r| r(&self.mesh, &self.cavity)) {
+            self.clear_marks(false);
+            return Ok(None);
+        }
         let plain = self.cavity_constrained && self.fully_delaunay && !self.cavity_cut_short(v, p);
         if defer && self.cavity_constrained && !plain {
             self.clear_marks(false);

@@ -349,7 +349,34 @@ impl Delaunay {
     ) -> Result<Option<Inserted>, Error> {
         validate_points(&[p.to_array()])?;
         let v = self.mesh.push_point(p, kind);
-        let r = self.insert_vertex_or_defer(v, hint, true);
+        let r = self.insert_vertex_or_defer(v, hint, true, None);
+        if !matches!(r, Ok(Some(Inserted::New(_)))) {
+            self.mesh.pop_point();
+        }
+        r
+    }
+
+    /// [`Delaunay::insert`], except that the point is not inserted when
+    /// `reject` refuses its cavity: `Ok(None)`, the mesh unchanged.
+    /// `reject` sees the mesh before the insertion and the tetrahedra of
+    /// the cavity (those in conflict with `p`, reachable from the one
+    /// containing it without crossing a constrained face:
+    /// [`TetMesh::conflict_region`]'s), before any other check. Their
+    /// vertices are the neighbours `p` would have, so the nearest vertex
+    /// of `p` is among them: the refinement's distance filter, at the cost
+    /// of the cavity search the insertion makes anyway.
+    ///
+    /// [`TetMesh::conflict_region`]: cvdt_tetmesh::TetMesh::conflict_region
+    pub fn insert_unless(
+        &mut self,
+        p: DVec3,
+        kind: VertKind,
+        hint: TetId,
+        reject: &dyn Fn(&TetMesh, &[TetId]) -> bool,
+    ) -> Result<Option<Inserted>, Error> {
+        validate_points(&[p.to_array()])?;
+        let v = self.mesh.push_point(p, kind);
+        let r = self.insert_vertex_or_defer(v, hint, false, Some(reject));
         if !matches!(r, Ok(Some(Inserted::New(_)))) {
             self.mesh.pop_point();
         }

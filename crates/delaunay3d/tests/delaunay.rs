@@ -482,6 +482,64 @@ fn insert_unless_cut_defers_the_points_a_constraint_cuts() {
     d.mesh().check(CheckOptions::delaunay()).unwrap();
 }
 
+/// `insert_unless` shows `reject` exactly the conflict region (the
+/// tetrahedra in conflict reachable without crossing a constraint,
+/// independently computed by `TetMesh::conflict_region`); a refused point
+/// leaves the mesh as it was (records, points), and an accepted one is
+/// inserted as `insert` would: the same points, refused or taken alike,
+/// give the same mesh as `insert` on the accepted ones alone.
+#[test]
+fn insert_unless_shows_the_conflict_region_and_a_refusal_changes_nothing() {
+    use cvdt_tetmesh::{TetId, VertKind};
+    let (mesh, mut rng) = constrained_delaunay(17, 300);
+    let mut d = Delaunay::from_mesh(mesh.clone());
+    let mut plain = Delaunay::from_mesh(mesh);
+    let (mut taken, mut refused) = (0, 0);
+    let mut region = Vec::new();
+    for k in 0..400 {
+        let p = rng.point();
+        let loc = d.locate(p, TetId::NONE);
+        let index = d.mesh().num_points() as u64;
+        d.mesh()
+            .conflict_region(&p.to_array(), index, loc.tet(), &mut region);
+        region.sort_unstable();
+        let shown = std::cell::RefCell::new(Vec::new());
+        let refuse = k % 3 == 0;
+        let before = (d.mesh().tet_records().to_vec(), d.mesh().num_points());
+        let r = d.insert_unless(p, VertKind::Interior, loc.tet(), &|_, cavity| {
+            shown.borrow_mut().extend_from_slice(cavity);
+            refuse
+        });
+        let mut shown = shown.into_inner();
+        shown.sort_unstable();
+        assert_eq!(
+            shown, region,
+            "point {k}: the cavity shown is not the conflict region"
+        );
+        if refuse {
+            assert!(matches!(r, Ok(None)), "point {k}: {r:?}");
+            assert_eq!(
+                (d.mesh().tet_records().to_vec(), d.mesh().num_points()),
+                before,
+                "a refused point changed the mesh"
+            );
+            refused += 1;
+        } else {
+            // Inserted, or blocked by a constraint, as `insert` has it.
+            let theirs = plain.insert(p, VertKind::Interior, TetId::NONE);
+            match (r, theirs) {
+                (Ok(Some(a)), Ok(b)) => assert_eq!(a, b, "point {k}"),
+                (Err(_), Err(_)) => {}
+                (a, b) => panic!("point {k}: {a:?} against {b:?}"),
+            }
+            taken += 1;
+        }
+    }
+    assert!(taken > 200 && refused > 100, "{taken} taken, {refused} refused");
+    assert_eq!(d.mesh().tet_records(), plain.mesh().tet_records());
+    d.mesh().check(CheckOptions::delaunay()).unwrap();
+}
+
 /// `locate`'s answer holds under the exact predicates: `Inside(t)`, no face
 /// of the finite `t` has `p` strictly beyond it; `Outside(t)`, `p` is
 /// strictly beyond the finite face of the hull tetrahedron `t`.

@@ -5,7 +5,7 @@
 //! reusing freed slots, with neighbours matched through a small stamped hash
 //! table (no allocation per insertion once warm).
 
-use crate::{Delaunay, Error, Inserted};
+use crate::{CavityFilter, Delaunay, Error, Inserted};
 use cvdt_predicates::filter::{
     insphere_filter, insphere_filter_flags_static, insphere_static_bound, orient3d, orient3d_filter,
     orient3d_static, orient3d_static_bound,
@@ -218,7 +218,7 @@ impl Delaunay {
         v: VertId,
         hint: TetId,
         defer: bool,
-        reject: Option<&dyn Fn(&TetMesh, &[TetId]) -> bool>,
+        reject: Option<CavityFilter<'_>>,
     ) -> Result<Option<Inserted>, Error> {
         let p = self.mesh.point(v);
         let hint = if hint == TetId::NONE { self.last } else { hint };

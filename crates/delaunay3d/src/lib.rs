@@ -83,6 +83,10 @@ pub enum Inserted {
     Duplicate(VertId),
 }
 
+/// A test of a cavity before an insertion ([`Delaunay::insert_unless`]):
+/// the mesh and the cavity's tetrahedra; true refuses the point.
+pub type CavityFilter<'a> = &'a dyn Fn(&TetMesh, &[TetId]) -> bool;
+
 /// An incremental Delaunay tetrahedralization: the mesh plus the scratch
 /// state of the insertion kernel (stamps, stacks), reused across insertions
 /// so that the hot loop does not allocate.
@@ -372,7 +376,7 @@ impl Delaunay {
         p: DVec3,
         kind: VertKind,
         hint: TetId,
-        reject: &dyn Fn(&TetMesh, &[TetId]) -> bool,
+        reject: CavityFilter<'_>,
     ) -> Result<Option<Inserted>, Error> {
         validate_points(&[p.to_array()])?;
         let v = self.mesh.push_point(p, kind);

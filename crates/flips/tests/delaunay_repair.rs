@@ -199,7 +199,11 @@ fn a_face_is_locally_delaunay_from_both_sides_or_neither() {
         // tetrahedron around the vertex stays positive.
         let axis = (rng.next_u64() % 3) as usize;
         let mut q = p;
-        q[axis] += if rng.next_u64() % 2 == 0 { 0.5 } else { -0.5 };
+        q[axis] += if rng.next_u64().is_multiple_of(2) {
+            0.5
+        } else {
+            -0.5
+        };
         lattice.set_point(v, q);
         lattice.tets_around_vertex(v, &mut star);
         let positive = star.iter().all(|&t| {

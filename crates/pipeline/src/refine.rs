@@ -10,7 +10,7 @@
 //! `cvdt-delaunay3d`; repeated until no point is generated.
 
 use cvdt_delaunay3d::{sort::hilbert_sort, Delaunay, Inserted, Location};
-use cvdt_tetmesh::{TetId, VertId, VertKind, EXTERIOR};
+use cvdt_tetmesh::{TetId, TetMesh, VertId, VertKind, EXTERIOR};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -80,13 +80,29 @@ pub struct RefineReport {
     pub rejected_blocked: usize,
 }
 
-/// A hashed grid of points with a fixed cell size: a cheap pre-filter of
-/// the candidates (only the 27 cells around a query are searched; the exact
-/// test against the mesh follows at insertion).
+/// A grid of points with a fixed cell size: a cheap pre-filter of the
+/// candidates (only the 27 cells around a query are searched; the exact
+/// test against the mesh follows at insertion). Dense over the box it is
+/// made for (each cell's points chained from its last one), hashed outside
+/// it (candidates beyond the mesh's box, such as far circumcentres) and
+/// everywhere when the box would take more than [`MAX_DENSE`] cells.
 struct Grid {
     cell: f64,
-    cells: HashMap<u64, Vec<DVec3>, BuildHasherDefault<CellHasher>>,
+    /// Cell coordinates of the dense box's first cell, and its size in
+    /// cells (zero: no dense part).
+    lo: [i64; 3],
+    dims: [i64; 3],
+    /// Per dense cell, its last point (`u32::MAX`: none).
+    head: Vec<u32>,
+    /// The dense cells' points, and for each the one before it in its cell.
+    points: Vec<DVec3>,
+    next: Vec<u32>,
+    /// The cells outside the dense box.
+    sparse: HashMap<u64, Vec<DVec3>, BuildHasherDefault<CellHasher>>,
 }
+
+/// Most cells of a grid's dense part (16 MiB of heads).
+const MAX_DENSE: i64 = 1 << 22;
 
 /// A multiplicative hasher for packed cell keys (no DoS concern here).
 #[derive(Default)]
@@ -107,11 +123,29 @@ impl Hasher for CellHasher {
 }
 
 impl Grid {
-    fn new(cell: f64) -> Grid {
-        Grid {
+    /// A grid of cells of size `cell`, dense over the box `lo..=hi`.
+    fn new(cell: f64, lo: DVec3, hi: DVec3) -> Grid {
+        let mut grid = Grid {
             cell,
-            cells: HashMap::default(),
+            lo: [0; 3],
+            dims: [0; 3],
+            head: Vec::new(),
+            points: Vec::new(),
+            next: Vec::new(),
+            sparse: HashMap::default(),
+        };
+        let (a, b) = (grid.coords(lo), grid.coords(hi));
+        let dims = [0, 1, 2].map(|k| b[k].saturating_sub(a[k]).saturating_add(1).max(0));
+        let cells = dims
+            .iter()
+            .try_fold(1i64, |n, &d| n.checked_mul(d))
+            .filter(|&n| n <= MAX_DENSE);
+        if let Some(n) = cells {
+            grid.lo = a;
+            grid.dims = dims;
+            grid.head = vec![u32::MAX; n as usize];
         }
+        grid
     }
 
     fn coords(&self, p: DVec3) -> [i64; 3] {
@@ -124,21 +158,54 @@ impl Grid {
         ((c[0] as u64) & m) | (((c[1] as u64) & m) << 21) | (((c[2] as u64) & m) << 42)
     }
 
+    /// The dense cell at coordinates `c`, if in the dense box.
+    fn dense(&self, c: [i64; 3]) -> Option<usize> {
+        let mut index = 0i64;
+        for k in (0..3).rev() {
+            let x = c[k].checked_sub(self.lo[k])?;
+            if x < 0 || x >= self.dims[k] {
+                return None;
+            }
+            index = index * self.dims[k] + x;
+        }
+        Some(index as usize)
+    }
+
     fn insert(&mut self, p: DVec3) {
-        let k = Grid::key(self.coords(p));
-        self.cells.entry(k).or_default().push(p);
+        let c = self.coords(p);
+        match self.dense(c) {
+            Some(i) => {
+                self.next.push(self.head[i]);
+                self.head[i] = self.points.len() as u32;
+                self.points.push(p);
+            }
+            None => self.sparse.entry(Grid::key(c)).or_default().push(p),
+        }
     }
 
     /// True if some point of the 27 cells around `p` is closer than `r`.
     fn any_near(&self, p: DVec3, r: f64) -> bool {
         let c = self.coords(p);
         let r2 = r * r;
+        let near = |q: &DVec3| (*q - p).length_squared() < r2;
         for x in -1..=1 {
             for y in -1..=1 {
                 for z in -1..=1 {
-                    if let Some(v) = self.cells.get(&Grid::key([c[0] + x, c[1] + y, c[2] + z])) {
-                        if v.iter().any(|q| (*q - p).length_squared() < r2) {
-                            return true;
+                    let n = [c[0] + x, c[1] + y, c[2] + z];
+                    match self.dense(n) {
+                        Some(i) => {
+                            let mut k = self.head[i];
+                            while k != u32::MAX {
+                                if near(&self.points[k as usize]) {
+                                    return true;
+                                }
+                                k = self.next[k as usize];
+                            }
+                        }
+                        None => {
+                            if self.sparse.get(&Grid::key(n)).is_some_and(|v| v.iter().any(near)) {
+                                return true;
+                            }
                         }
                     }
                 }
@@ -159,13 +226,14 @@ pub fn refine_interior(
     let mut report = RefineReport::default();
     let mut size: Vec<f64> = d.mesh().points().iter().map(|&p| h(p)).collect();
     let h_min = size.iter().copied().fold(f64::INFINITY, f64::min).max(1e-300);
-    let mut grid = Grid::new(h_min * cfg.filter.max(0.1));
+    let (lo, hi) = d.mesh().extent();
+    let mut grid = Grid::new(h_min * cfg.filter.max(0.1), lo, hi);
     for &p in d.mesh().points() {
         grid.insert(p);
     }
     // Edges of the recovered surface are never divided: their points would
-    // lie on the surface, not in the interior.
-    let mut surface_edges = std::collections::HashSet::new();
+    // lie on the surface, not in the interior. As sorted edge keys.
+    let mut surface_edges: Vec<u64> = Vec::new();
     {
         let mesh = d.mesh();
         for t in mesh.live_tets() {
@@ -173,13 +241,14 @@ pub fn refine_interior(
                 if mesh.is_constrained(t, i) {
                     let f = mesh.face_verts(t, i);
                     for k in 0..3 {
-                        let (a, b) = (f[k].0, f[(k + 1) % 3].0);
-                        surface_edges.insert((a.min(b), a.max(b)));
+                        surface_edges.push(edge_key(f[k].0, f[(k + 1) % 3].0));
                     }
                 }
             }
         }
     }
+    surface_edges.sort_unstable();
+    surface_edges.dedup();
     for round in 0..cfg.max_rounds {
         report.rounds += 1;
         let mesh = d.mesh();
@@ -193,21 +262,26 @@ pub fn refine_interior(
                 }
             }
         }
-        // Unique interior edges of domain tetrahedra, in a fixed order.
-        let mut edges: Vec<(u32, u32)> = Vec::new();
+        // Unique interior edges of domain tetrahedra, in a fixed order (by
+        // their end vertices), less the surface's.
+        let mut edges: Vec<u64> = Vec::new();
         for t in mesh.domain_tets() {
             let v = mesh.tet(t);
             for a in 0..4 {
                 for b in a + 1..4 {
-                    let (x, y) = (v[a].0.min(v[b].0), v[a].0.max(v[b].0));
-                    edges.push((x, y));
+                    edges.push(edge_key(v[a].0, v[b].0));
                 }
             }
         }
         edges.sort_unstable();
         edges.dedup();
-        edges.retain(|e| !surface_edges.contains(e));
-        for &(a, b) in &edges {
+        let mut surface = surface_edges.iter().peekable();
+        edges.retain(|&e| {
+            while surface.next_if(|&&s| s < e).is_some() {}
+            surface.peek() != Some(&&e)
+        });
+        for &e in &edges {
+            let (a, b) = ((e >> 32) as u32, e as u32);
             let (pa, pb) = (mesh.point(VertId(a)), mesh.point(VertId(b)));
             let (ha, hb) = (size[a as usize], size[b as usize]);
             let len = (pb - pa).length();
@@ -251,7 +325,6 @@ pub fn refine_interior(
         hilbert_sort(&points, &mut order);
         let mut hint = TetId::NONE;
         let mut added = 0;
-        let mut scratch = Vec::new();
         for &i in &order {
             let (p, want) = candidates[i as usize];
             // Only points inside the domain (and, for a surface offset
@@ -263,36 +336,28 @@ pub fn refine_interior(
                 report.rejected_outside += 1;
                 continue;
             }
-            // The conflict region (its vertices hold p's nearest vertex).
-            // Whether it reaches the surface does not matter: the kernel's
-            // constrained insertion refuses points without a valid,
-            // Delaunay star, so the mesh stays constrained Delaunay.
-            let _ = d.mesh().conflict_region(
-                &p.to_array(),
-                d.mesh().num_points() as u64,
-                loc.tet(),
-                &mut scratch,
-            );
-            // The exact distance filter: p's nearest vertex is one of its
-            // Delaunay neighbours-to-be, the vertices of its conflict region.
+            // The exact distance filter, on the insertion's own cavity: its
+            // vertices are p's Delaunay neighbours-to-be, so they hold p's
+            // nearest vertex. Whether the cavity reaches the surface does
+            // not matter: the kernel's constrained insertion refuses points
+            // without a valid, Delaunay star, so the mesh stays constrained
+            // Delaunay.
             let r2 = (cfg.filter * h(p)).powi(2);
-            let mesh = d.mesh();
-            let too_close = scratch.iter().any(|&t| {
-                mesh.tet(t)
-                    .iter()
-                    .any(|&w| !w.is_infinite() && (mesh.point(w) - p).length_squared() < r2)
-            });
-            if too_close {
-                report.rejected_close += 1;
-                continue;
-            }
-            match d.insert(p, VertKind::Interior, loc.tet()) {
-                Ok(Inserted::New(v)) => {
+            let too_close = |mesh: &TetMesh, cavity: &[TetId]| {
+                cavity.iter().any(|&t| {
+                    mesh.tet(t)
+                        .iter()
+                        .any(|&w| !w.is_infinite() && (mesh.point(w) - p).length_squared() < r2)
+                })
+            };
+            match d.insert_unless(p, VertKind::Interior, loc.tet(), &too_close) {
+                Ok(None) => report.rejected_close += 1,
+                Ok(Some(Inserted::New(v))) => {
                     hint = d.mesh().vert_tet(v);
                     size.push(h(p));
                     added += 1;
                 }
-                Ok(Inserted::Duplicate(_)) => report.rejected_close += 1,
+                Ok(Some(Inserted::Duplicate(_))) => report.rejected_close += 1,
                 Err(_) => report.rejected_blocked += 1,
             }
         }
@@ -302,6 +367,12 @@ pub fn refine_interior(
         }
     }
     report
+}
+
+/// An edge as one sortable key: the smaller vertex id in the high half, so
+/// that keys sort as the pairs (smaller, larger) do.
+fn edge_key(a: u32, b: u32) -> u64 {
+    (u64::from(a.min(b)) << 32) | u64::from(a.max(b))
 }
 
 /// The boundary-layer candidates of [`RefineConfig::offset`]: for each side
@@ -379,6 +450,65 @@ fn edge_division(len: f64, ha: f64, hb: f64) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `any_near` against brute force: some inserted point closer than `r`
+    /// in the 27 cells around the query, on a grid whose dense box holds
+    /// part of the points (the others hashed, some far away) and on one with
+    /// no dense part (its box too large).
+    #[test]
+    fn grid_queries_equal_brute_force_in_and_out_of_the_dense_box() {
+        let mut rng = cvdt_test_support::SplitMix64::new(3);
+        let mut point =
+            |lo: f64, hi: f64| DVec3::new(rng.range(lo, hi), rng.range(lo, hi), rng.range(lo, hi));
+        // Several points per cell (four on average in the dense box).
+        let cell = 0.2;
+        let points: Vec<DVec3> = (0..600)
+            .map(|k| match k % 4 {
+                // Around the dense box's sides, and far off.
+                3 => point(-0.3, 1.3) * if k % 8 == 3 { 1e3 } else { 1.0 },
+                _ => point(0.0, 1.0),
+            })
+            .collect();
+        // Half of them next to a point (of every kind above).
+        let queries: Vec<(DVec3, f64)> = (0..400)
+            .map(|k| {
+                let q = if k % 2 == 0 {
+                    points[(k * 7) % points.len()] + point(-0.1, 0.1)
+                } else {
+                    point(-0.4, 1.4)
+                };
+                (q, [0.03, 0.1, 0.3][k % 3])
+            })
+            .collect();
+        for huge in [false, true] {
+            let hi = if huge { DVec3::splat(1e9) } else { DVec3::ONE };
+            let mut grid = Grid::new(cell, DVec3::ZERO, hi);
+            assert_eq!(grid.head.is_empty(), huge);
+            let (mut hits, mut misses, mut outside) = (0, 0, 0);
+            for (k, &p) in points.iter().enumerate() {
+                grid.insert(p);
+                let inserted = &points[..=k];
+                for &(q, r) in &queries[k % 7..][..20] {
+                    let c = grid.coords(q);
+                    let expected = inserted.iter().any(|&x| {
+                        let cx = grid.coords(x);
+                        (0..3).all(|a| (cx[a] - c[a]).abs() <= 1) && (x - q).length_squared() < r * r
+                    });
+                    assert_eq!(grid.any_near(q, r), expected, "query {q} radius {r}");
+                    if expected {
+                        hits += 1;
+                        outside += usize::from(grid.dense(c).is_none());
+                    } else {
+                        misses += 1;
+                    }
+                }
+            }
+            assert!(
+                hits > 100 && misses > 100 && outside > 20,
+                "{hits} hits ({outside} outside the dense box), {misses} misses"
+            );
+        }
+    }
 
     #[test]
     fn uniform_division_is_even() {

@@ -11,7 +11,7 @@ use cvdt_predicates::filter::{
     orient3d_static, orient3d_static_bound,
 };
 use cvdt_predicates::{hull_conflict_sos, insphere_sos, Indexed, Sign, P3};
-use cvdt_tetmesh::{TetFace, TetId, TetMesh, TetRecord, VertId, EXTERIOR, FACE_VERTS};
+use cvdt_tetmesh::{edge_key, TetFace, TetId, TetMesh, TetRecord, VertId, EXTERIOR, FACE_VERTS};
 use glam::DVec3;
 
 /// Where a point lies.
@@ -528,7 +528,7 @@ impl Delaunay {
                 continue;
             }
             for (a, b) in [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])] {
-                let key = (u64::from(a.0.min(b.0)) << 32) | u64::from(a.0.max(b.0));
+                let key = edge_key(a, b);
                 let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 32) as usize & mask;
                 loop {
                     let slot = &mut table[h];
@@ -729,8 +729,7 @@ fn link_star_faces<const I: usize>(
             continue;
         }
         // Face j of the new tet holds v and the other two vertices.
-        let (a, b) = (verts[l0].0, verts[l1].0);
-        let key = (u64::from(a.min(b)) << 32) | u64::from(a.max(b));
+        let key = edge_key(verts[l0], verts[l1]);
         let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 32) as usize & mask;
         loop {
             let slot = &mut table[h];

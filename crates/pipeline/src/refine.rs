@@ -10,7 +10,7 @@
 //! `cvdt-delaunay3d`; repeated until no point is generated.
 
 use cvdt_delaunay3d::{sort::hilbert_sort, Delaunay, Inserted, Location};
-use cvdt_tetmesh::{TetId, TetMesh, VertId, VertKind, EXTERIOR};
+use cvdt_tetmesh::{edge_key, TetId, TetMesh, VertId, VertKind, EXTERIOR};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -241,7 +241,7 @@ pub fn refine_interior(
                 if mesh.is_constrained(t, i) {
                     let f = mesh.face_verts(t, i);
                     for k in 0..3 {
-                        surface_edges.push(edge_key(f[k].0, f[(k + 1) % 3].0));
+                        surface_edges.push(edge_key(f[k], f[(k + 1) % 3]));
                     }
                 }
             }
@@ -269,7 +269,7 @@ pub fn refine_interior(
             let v = mesh.tet(t);
             for a in 0..4 {
                 for b in a + 1..4 {
-                    edges.push(edge_key(v[a].0, v[b].0));
+                    edges.push(edge_key(v[a], v[b]));
                 }
             }
         }
@@ -367,12 +367,6 @@ pub fn refine_interior(
         }
     }
     report
-}
-
-/// An edge as one sortable key: the smaller vertex id in the high half, so
-/// that keys sort as the pairs (smaller, larger) do.
-fn edge_key(a: u32, b: u32) -> u64 {
-    (u64::from(a.min(b)) << 32) | u64::from(a.max(b))
 }
 
 /// The boundary-layer candidates of [`RefineConfig::offset`]: for each side

@@ -17,7 +17,7 @@
 use cvdt_delaunay3d::{Delaunay, Inserted};
 use cvdt_predicates::{orient3d, Sign};
 use cvdt_quality::quality;
-use cvdt_tetmesh::{TetFace, TetId, TetMesh, VertId, VertKind, EXTERIOR};
+use cvdt_tetmesh::{edge_key, TetFace, TetId, TetMesh, VertId, VertKind, EXTERIOR};
 use glam::DVec3;
 
 /// The tetrahedra of a region with `Q` below this are tried.
@@ -351,8 +351,8 @@ fn star_eval(
             let f = mesh.face_verts(x, i);
             for j in 0..3 {
                 let (a, b) = (f[j], f[(j + 1) % 3]);
-                // The sorted pair as one key: a single comparison in the sort.
-                edges.push((u64::from(a.min(b).0) << 32) | u64::from(a.max(b).0));
+                // One key: a single comparison in the sort.
+                edges.push(edge_key(a, b));
             }
             on_boundary.extend(f);
             let (s, q) = match scores.iter().find(|e| e.0 == x && e.1 == i) {

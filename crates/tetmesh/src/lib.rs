@@ -54,6 +54,14 @@ impl VertId {
     }
 }
 
+/// The undirected edge `ab` as one key: the smaller id in the high half, so
+/// that keys sort as the pairs (smaller, larger) do and compare in one
+/// instruction.
+#[inline]
+pub fn edge_key(a: VertId, b: VertId) -> u64 {
+    (u64::from(a.0.min(b.0)) << 32) | u64::from(a.0.max(b.0))
+}
+
 /// A tetrahedron id: an index into the mesh's tetrahedra.
 #[repr(transparent)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Pod, Zeroable, Default)]

@@ -12,7 +12,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::error::{Error, Location, Result};
-use crate::text::{capacity, parse_f64, Lexer, Token, F};
+use crate::text::{capacity, parse_f64, write_int_line, Lexer, Token, F};
 use crate::VolumeMesh;
 
 /// Sections skipped by count: keyword and numbers per entry (Dimension 3).
@@ -422,13 +422,15 @@ pub fn write_mesh_to(w: &mut dyn Write, mesh: &VolumeMesh) -> io::Result<()> {
     if !mesh.triangles.is_empty() {
         writeln!(w, "\nTriangles\n{}", mesh.triangles.len())?;
         for (t, r) in mesh.triangles.iter().zip(&mesh.tri_refs) {
-            writeln!(w, "{} {} {} {r}", t[0] + 1, t[1] + 1, t[2] + 1)?;
+            let v = |k: usize| i64::from(t[k]) + 1;
+            write_int_line(w, &[v(0), v(1), v(2), i64::from(*r)])?;
         }
     }
     if !mesh.tets.is_empty() {
         writeln!(w, "\nTetrahedra\n{}", mesh.tets.len())?;
         for (t, r) in mesh.tets.iter().zip(&mesh.tet_refs) {
-            writeln!(w, "{} {} {} {} {r}", t[0] + 1, t[1] + 1, t[2] + 1, t[3] + 1)?;
+            let v = |k: usize| i64::from(t[k]) + 1;
+            write_int_line(w, &[v(0), v(1), v(2), v(3), i64::from(*r)])?;
         }
     }
     writeln!(w, "\nEnd")

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 
 use crate::error::{Error, Location, Result};
-use crate::text::{capacity, Lexer, Token, F};
+use crate::text::{capacity, write_int_line, Lexer, Token, F};
 use crate::{PointSet, VolumeMesh};
 
 /// Reads a `.node` file.
@@ -307,15 +307,8 @@ fn write_node_to(w: &mut dyn Write, points: &[DVec3], refs: &[i32]) -> io::Resul
 fn write_ele_to(w: &mut dyn Write, mesh: &VolumeMesh) -> io::Result<()> {
     writeln!(w, "# written by cvdt\n{} 4 1", mesh.tets.len())?;
     for (i, (t, r)) in mesh.tets.iter().zip(&mesh.tet_refs).enumerate() {
-        writeln!(
-            w,
-            "{} {} {} {} {} {r}",
-            i + 1,
-            t[0] + 1,
-            t[1] + 1,
-            t[2] + 1,
-            t[3] + 1
-        )?;
+        let v = |k: usize| i64::from(t[k]) + 1;
+        write_int_line(w, &[i as i64 + 1, v(0), v(1), v(2), v(3), i64::from(*r)])?;
     }
     Ok(())
 }
@@ -323,7 +316,8 @@ fn write_ele_to(w: &mut dyn Write, mesh: &VolumeMesh) -> io::Result<()> {
 fn write_face_to(w: &mut dyn Write, mesh: &VolumeMesh) -> io::Result<()> {
     writeln!(w, "# written by cvdt\n{} 1", mesh.triangles.len())?;
     for (i, (t, r)) in mesh.triangles.iter().zip(&mesh.tri_refs).enumerate() {
-        writeln!(w, "{} {} {} {} {r}", i + 1, t[0] + 1, t[1] + 1, t[2] + 1)?;
+        let v = |k: usize| i64::from(t[k]) + 1;
+        write_int_line(w, &[i as i64 + 1, v(0), v(1), v(2), i64::from(*r)])?;
     }
     Ok(())
 }

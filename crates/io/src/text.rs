@@ -260,13 +260,73 @@ pub(crate) struct F(pub f64);
 
 impl std::fmt::Display for F {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{:?}", self.0)
+        // `{:?}` of the value, through the caller's formatter (every caller
+        // writes it with a plain `{}`), not a second `write!` inside it.
+        std::fmt::Debug::fmt(&self.0, f)
     }
 }
+
+/// Write one line of integers separated by single spaces: the bytes of
+/// `writeln!(w, "{} {} ...")`, with one `write_all` instead of the
+/// formatting machinery's calls per field (the element lines of the
+/// writers: a million tetrahedra are five million integers). At most
+/// [`MAX_INTS`] values.
+pub(crate) fn write_int_line(w: &mut dyn std::io::Write, values: &[i64]) -> std::io::Result<()> {
+    // Each value: a sign, 19 digits and a separator.
+    let mut buf = [0u8; MAX_INTS * 21];
+    let mut n = 0;
+    for (k, &v) in values.iter().enumerate() {
+        if k > 0 {
+            buf[n] = b' ';
+            n += 1;
+        }
+        if v < 0 {
+            buf[n] = b'-';
+            n += 1;
+        }
+        let mut digits = [0u8; 20];
+        let mut d = digits.len();
+        let mut x = v.unsigned_abs();
+        loop {
+            d -= 1;
+            digits[d] = b'0' + (x % 10) as u8;
+            x /= 10;
+            if x == 0 {
+                break;
+            }
+        }
+        buf[n..n + digits.len() - d].copy_from_slice(&digits[d..]);
+        n += digits.len() - d;
+    }
+    buf[n] = b'\n';
+    w.write_all(&buf[..=n])
+}
+
+/// Most values of one [`write_int_line`].
+pub(crate) const MAX_INTS: usize = 8;
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn int_lines_are_what_writeln_writes() {
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        let mut values: Vec<i64> = vec![0, 1, -1, 9, 10, -10, 99, 100, i64::MAX, i64::MIN, i64::MIN + 1];
+        values.extend((0..2000).map(|k| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            // Every magnitude, both signs.
+            (x >> (k % 64)) as i64 * if k % 3 == 0 { -1 } else { 1 }
+        }));
+        for line in values.chunks(MAX_INTS).chain(values.chunks(3)).chain([&[][..]]) {
+            let mut ours = Vec::new();
+            write_int_line(&mut ours, line).unwrap();
+            let text: Vec<String> = line.iter().map(|v| v.to_string()).collect();
+            assert_eq!(String::from_utf8(ours).unwrap(), format!("{}\n", text.join(" ")));
+        }
+    }
 
     #[test]
     fn tokens_skip_comments_and_count_lines() {
